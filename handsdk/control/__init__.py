@@ -1,0 +1,1 @@
+"""Control below the skills: PD law, posture interpolation, safety (limits, rates, watchdogs)."""

@@ -1,0 +1,1 @@
+"""Published facts about the supported hands (limits, gains, kinematics), as data."""

@@ -1,0 +1,100 @@
+"""The ``Hand`` role: joint state in, joint targets out, through the safety layer.
+
+``read()`` and ``command()`` are the same for every backend: state checks, validation, age stamping
+and the target guard happen here; backends implement ``_read()`` and ``_send()`` only, so no
+backend can send an unchecked target.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import abstractmethod
+from typing import ClassVar
+
+import numpy as np
+
+from handsdk.control.safety import TargetGuard
+from handsdk.interfaces.device import Clock, Device
+from handsdk.interfaces.errors import ProtocolError
+from handsdk.interfaces.samples import HandState, JointTarget
+from handsdk.interfaces.specs import HandSpec
+
+
+class Hand(Device):
+    """A multi-joint hand commanded by joint position targets.
+
+    >>> from handsdk.testing.fakes import FakeHand
+    >>> with FakeHand() as hand:
+    ...     _ = hand.activate()
+    ...     sent = hand.command(JointTarget(hand.read().positions))
+    ...     sent.positions.shape
+    (16,)
+    """
+
+    role: ClassVar[str] = "hand"
+
+    def __init__(self, name: str, spec: HandSpec, clock: Clock | None = None) -> None:
+        super().__init__(name, clock)
+        self._spec = spec
+        self._guard = TargetGuard(spec)
+        self._last_sent: JointTarget | None = None
+
+    @property
+    def spec(self) -> HandSpec:
+        return self._spec
+
+    @property
+    def last_sent(self) -> JointTarget | None:
+        """The last target that went out after safety, or None before the first command."""
+        return self._last_sent
+
+    def read(self) -> HandState:
+        """The newest joint state, with its age."""
+        self._require_connected()
+        state = self._read()
+        n = self._spec.n_joints
+        if state.positions.shape != (n,) or state.velocities.shape != (n,):
+            raise ProtocolError(
+                f"{self.label} returned positions {state.positions.shape}, "
+                f"velocities {state.velocities.shape}; expected ({n},)"
+            )
+        return dataclasses.replace(state, age=max(0.0, self.clock.now() - state.timestamp))
+
+    def command(self, target: JointTarget) -> JointTarget:
+        """Send a target through the safety layer.
+
+        Raises:
+            SafetyLimitError: NaN, infinite or wrong-shape positions; nothing is sent.
+            NotActiveError: the hand is not active.
+
+        Returns:
+            The target actually sent: clamped to the joint limits and to ``spec.max_step`` from
+            the previous target.
+        """
+        self._require_active()
+        reference = (
+            self._last_sent.positions if self._last_sent is not None else self._read().positions
+        )
+        safe = self._guard.apply(target, reference)
+        sent = self._send(safe)
+        self._last_sent = sent
+        return sent
+
+    def activate(self) -> "Hand":
+        # The first target after activation is stepped from the measured posture.
+        self._last_sent = None
+        super().activate()
+        return self
+
+    @abstractmethod
+    def _read(self) -> HandState:
+        """Newest state from the backend."""
+
+    @abstractmethod
+    def _send(self, target: JointTarget) -> JointTarget:
+        """Apply an already-checked target; return what was sent."""
+
+
+def hold_target(state: HandState) -> JointTarget:
+    """A target that holds the hand where it is."""
+    return JointTarget(np.array(state.positions), timestamp=state.timestamp)

@@ -1,0 +1,104 @@
+"""The ``Stage`` role: an XYZ positioning stage (seed 002 Fig. 5) that places objects.
+
+Soft limits and resolution are enforced here, before a backend sees a move: a target outside
+the travel raises :class:`SafetyLimitError` and nothing moves.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import abstractmethod
+from typing import ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from handsdk.interfaces.device import Clock, Device
+from handsdk.interfaces.errors import DeviceTimeoutError, SafetyLimitError
+from handsdk.interfaces.samples import FloatArray, StageState
+from handsdk.interfaces.specs import StageSpec
+
+
+class Stage(Device):
+    """A three-axis positioning stage; positions in m in the stage frame."""
+
+    role: ClassVar[str] = "stage"
+
+    def __init__(self, name: str, spec: StageSpec, clock: Clock | None = None) -> None:
+        super().__init__(name, clock)
+        self._spec = spec
+
+    @property
+    def spec(self) -> StageSpec:
+        return self._spec
+
+    def state(self) -> StageState:
+        self._require_connected()
+        state = self._state_now()
+        return dataclasses.replace(state, age=max(0.0, self.clock.now() - state.timestamp))
+
+    def position(self) -> FloatArray:
+        """(3,) m."""
+        return self.state().position
+
+    def is_idle(self) -> bool:
+        return self.state().is_idle
+
+    def home(self, wait: bool = True, timeout: float = 60.0) -> None:
+        self._require_active()
+        self._home()
+        if wait:
+            self.wait_idle(timeout)
+
+    def move_to(self, position: npt.ArrayLike, wait: bool = True, timeout: float = 30.0) -> FloatArray:
+        """Move to an absolute position (3,) m; returns the position commanded after rounding to
+        the stage's resolution.
+
+        Raises:
+            SafetyLimitError: non-finite or outside the soft limits; nothing moves.
+        """
+        self._require_active()
+        target = self._checked(position)
+        self._move_to(target)
+        if wait:
+            self.wait_idle(timeout)
+        return target
+
+    def move_by(self, delta: npt.ArrayLike, wait: bool = True, timeout: float = 30.0) -> FloatArray:
+        return self.move_to(self.position() + np.asarray(delta, dtype=np.float64), wait, timeout)
+
+    def wait_idle(self, timeout: float = 30.0) -> None:
+        """Block until no move is in progress; :class:`DeviceTimeoutError` after ``timeout`` s."""
+        deadline = self.clock.now() + timeout
+        while not self._state_now().is_idle:
+            if self.clock.now() > deadline:
+                raise DeviceTimeoutError(f"{self.label} still moving after {timeout:.1f} s")
+            self._wait(0.01)
+
+    def _checked(self, position: npt.ArrayLike) -> FloatArray:
+        target = np.asarray(position, dtype=np.float64)
+        if target.shape != (3,) or not np.all(np.isfinite(target)):
+            raise SafetyLimitError(f"{self.label}: target {position!r} is not 3 finite numbers (m)")
+        spec = self._spec
+        if np.any(target < spec.lower - 1e-12) or np.any(target > spec.upper + 1e-12):
+            raise SafetyLimitError(
+                f"{self.label}: target {np.round(target, 6).tolist()} m is outside the soft limits "
+                f"{spec.lower.tolist()} .. {spec.upper.tolist()} m; nothing moved"
+            )
+        return np.round(target / spec.resolution) * spec.resolution
+
+    def _wait(self, seconds: float) -> None:
+        """Let time pass while polling (hardware: sleep; sim: step the world)."""
+        import time
+
+        time.sleep(seconds)
+
+    @abstractmethod
+    def _state_now(self) -> StageState: ...
+
+    @abstractmethod
+    def _home(self) -> None: ...
+
+    @abstractmethod
+    def _move_to(self, position: FloatArray) -> None:
+        """Start a move to an already-checked absolute position (m)."""

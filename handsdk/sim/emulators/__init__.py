@@ -1,0 +1,1 @@
+"""handsdk.sim.emulators"""
