@@ -1,0 +1,5 @@
+import sys
+
+from handsdk.cli import main
+
+sys.exit(main())
