@@ -27,7 +27,7 @@ FINGER_BASES = {
     "ring": ((0.0, -0.0435, -0.001542), (0.999048, 0.0436194, 0.0, 0.0)),
 }
 THUMB_BASE = ((-0.0182, 0.019333, -0.045987), (0.477714, -0.521334, -0.521334, -0.477714))
-PALM_QUAT = (0.7071067811865476, 0.0, 0.7071067811865475, 0.0)  # §3: palm quat "0 1 0 1"
+PALM_QUAT = (1.0, 0.0, 0.0, 0.0)  # upright: fingers up (+z), palm facing +x (the seeds set-up)
 
 LINK_HALF = (0.0098, 0.01375)  # §3 collision boxes: half-sizes across the link, m
 # Finger chain, §3: (child offset along z, joint axis, box half-length, link mass from the URDF).

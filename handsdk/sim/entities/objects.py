@@ -1,0 +1,32 @@
+"""Grasped objects: spheres, cylinders, eggs and cubes of 20-60 mm in light foam.
+
+Seed 001 Fig. 5 and Table IV: Styrofoam sphere and cylinder of 40 mm (and 50, 60 mm for
+generalisation), daily objects of 4-11 g. The object is a free body; its geom is ``object``.
+"""
+
+from __future__ import annotations
+
+import mujoco
+
+from handsdk.sim.config import ObjectConfig
+
+OBJECT_SOLREF = (0.01, 1.0)
+
+
+def build_object(parent: mujoco.MjsBody, cfg: ObjectConfig, pos) -> mujoco.MjsBody:
+    body = parent.add_body(name="object", pos=list(pos))
+    body.add_freejoint(name="object_free")
+    r = cfg.size / 2
+    shapes = {
+        "sphere": (mujoco.mjtGeom.mjGEOM_SPHERE, [r, 0, 0]),
+        # Cylinder axis along the world y (across the fingertips' grip line at the start).
+        "cylinder": (mujoco.mjtGeom.mjGEOM_CYLINDER, [r, r * 1.5, 0]),
+        "egg": (mujoco.mjtGeom.mjGEOM_ELLIPSOID, [r, r, r * 1.3]),
+        "cube": (mujoco.mjtGeom.mjGEOM_BOX, [r, r, r]),
+    }
+    gtype, size = shapes[cfg.shape]
+    quat = [0.7071068, 0.7071068, 0, 0] if cfg.shape == "cylinder" else [1, 0, 0, 0]
+    body.add_geom(name="object", type=gtype, size=size, quat=quat, mass=cfg.mass, condim=4,
+                  friction=[cfg.friction, 0.005, 0.0001], solref=list(OBJECT_SOLREF),
+                  rgba=[0.95, 0.55, 0.2, 1.0])
+    return body

@@ -1,0 +1,25 @@
+"""The XYZ positioning stage (seed 002 Fig. 5): a holder that carries the object to a commanded
+offset from the fingertip centres, holds it while the fingers close, then lets go.
+
+The holder is a mocap body; holding is a weld equality between holder and object, switched off
+on release (the real stage lowers its holder away; a weld is how the sim lets the object go
+without dragging it). The holder's small pin is visual only.
+"""
+
+from __future__ import annotations
+
+import mujoco
+
+STAGE_WELD = "stage_hold"
+
+
+def build_stage(spec: mujoco.MjSpec, pos) -> None:
+    holder = spec.worldbody.add_body(name="stage_holder", pos=list(pos), mocap=True)
+    holder.add_geom(name="stage_pin", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.002, 0.03, 0],
+                    pos=[0, 0, -0.05], contype=0, conaffinity=0, rgba=[0.5, 0.5, 0.55, 0.6])
+    weld = spec.add_equality(name=STAGE_WELD, type=mujoco.mjtEq.mjEQ_WELD, name1="stage_holder",
+                             name2="object", objtype=mujoco.mjtObj.mjOBJ_BODY)
+    # anchor (3), relative position (3), relative quaternion (4), torque scale: the object sits
+    # at the holder's origin, unrotated. (Set explicitly: MjSpec's defaults are not XML's.)
+    weld.data[:11] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1]
+    weld.solref = [0.005, 1.0]

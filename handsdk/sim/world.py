@@ -1,0 +1,290 @@
+"""The MuJoCo world: parts composed with ``mujoco.MjSpec``, compiled once, stepped, read out.
+
+Roles (after dm_control's composer): entities in :mod:`handsdk.sim.entities` build their own
+fragments; this module composes them (the seeds' scene: Allegro right hand, palm down, uSkin
+fingertips with an F/T sensor each on index and thumb, the object, the XYZ stage), steps the
+physics and offers named readouts. Sim backends read only through these readouts; skills never
+see MuJoCo.
+
+Determinism: every random effect draws from one ``np.random.Generator`` seeded by
+``SimConfig.seed``; MuJoCo itself is deterministic for the same inputs.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from handsdk.hands import allegro
+from handsdk.layouts import load_layout
+from handsdk.sim.config import SimConfig
+from handsdk.sim.entities.allegro_hand import PALM_QUAT, build_hand
+from handsdk.sim.entities.fingertip import build_fingertip, taxel_geometry
+from handsdk.sim.entities.ft_sensor import add_ft_sensor
+from handsdk.sim.entities.objects import build_object
+from handsdk.sim.entities.stage import STAGE_WELD, build_stage
+from handsdk.sim.tactile_model import TaxelModel
+
+logger = logging.getLogger(__name__)
+
+FINGERTIPS = ("index", "thumb")  # the seeds' two fingers (seed 001 Sec. III-A)
+PALM_POS = (0.0, 0.0, 0.20)  # m: palm upright, its base 20 cm above the floor
+DROP_HEIGHT = 0.12  # m: an object whose centre falls below this was dropped
+
+
+def build_spec(config: SimConfig) -> mujoco.MjSpec:
+    """Compose the seeds' scene as an MjSpec (not compiled)."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "handsdk_seed_scene"
+    spec.compiler.degree = False  # radians everywhere: the published limits are radians
+    spec.option.timestep = config.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 5.0  # stiffer friction cones: less creep in a light pinch
+    spec.option.noslip_iterations = 0
+    spec.visual.global_.offwidth = 640
+    spec.visual.global_.offheight = 480
+    spec.worldbody.add_light(name="key", pos=[0.1, -0.3, 0.8], dir=[-0.1, 0.4, -1.0])
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.5, 0.5, 0.01],
+                            rgba=[0.85, 0.87, 0.9, 1.0])
+    names = build_hand(spec, spec.worldbody, PALM_POS, PALM_QUAT, config.hand_drive)
+    for finger in allegro.FINGERS:
+        mount = spec.site(names.tip_mounts[finger])
+        tip = mount.parent.add_body(name=f"{finger}_fingertip", pos=list(mount.pos))
+        if finger in FINGERTIPS:
+            build_fingertip(tip, prefix=f"{finger}_")
+            add_ft_sensor(spec, f"{finger}_ft", f"{finger}_ft")
+        else:  # parked fingers keep the published round tip
+            tip.add_geom(name=f"{finger}_pad", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0],
+                         pos=[0, 0, 0.012], mass=0.0168, rgba=[0.3, 0.3, 0.3, 1.0])
+    if config.gravity_compensation:
+        for body in spec.bodies:
+            if body.name not in ("world", "object", "stage_holder"):
+                body.gravcomp = 1.0
+    build_object(spec.worldbody, config.object, pos=(0.1, 0.0, 0.2))
+    build_stage(spec, pos=(0.1, 0.0, 0.2))
+    spec.worldbody.add_camera(name="side", pos=[0.10, -0.32, 0.27], xyaxes=[1, 0, 0, 0, 0.2, 1])
+    return spec
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact between the object and a fingertip, in the fingertip frame."""
+
+    geom: str  # "pad" or "nail"
+    position: np.ndarray  # (3,) m
+    force: np.ndarray  # (3,) N, the object's push on the fingertip
+
+
+class World:
+    """The compiled scene, its state and its readouts.
+
+    >>> world = World(SimConfig.ideal())
+    >>> world.hand_positions().shape
+    (16,)
+    """
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config or SimConfig()
+        self.layout = load_layout(self.config.tactile_layout)
+        self.spec = build_spec(self.config)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in allegro.JOINT_NAMES])
+        self._dadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in allegro.JOINT_NAMES])
+        self._act = np.array([m.actuator(f"{j}_act").id for j in allegro.JOINT_NAMES])
+        self._object_body = m.body("object").id
+        self._object_geom = m.geom("object").id
+        self._object_qadr = m.jnt_qposadr[m.joint("object_free").id]
+        self._object_dadr = m.jnt_dofadr[m.joint("object_free").id]
+        self._holder_mocap = m.body_mocapid[m.body("stage_holder").id]
+        self._weld = m.equality(STAGE_WELD).id
+        self._tip_body = {f: m.body(f"{f}_fingertip").id for f in FINGERTIPS}
+        self._tip_geoms = {f: {m.geom(f"{f}_pad").id: "pad", m.geom(f"{f}_nail").id: "nail"}
+                           for f in FINGERTIPS}
+        self._ft_adr = {f: (m.sensor_adr[m.sensor(f"{f}_ft_force").id],
+                            m.sensor_adr[m.sensor(f"{f}_ft_torque").id]) for f in FINGERTIPS}
+        self.rng = np.random.default_rng(self.config.seed)
+        geometry = taxel_geometry(self.layout)
+        self.taxels = {f: TaxelModel(geometry, self.layout, self.config.tactile, self.rng)
+                       for f in FINGERTIPS}
+        self._cache_step = -1
+        self._cache: dict[str, np.ndarray] = {}
+        self._steps = 0
+        self._force6 = np.zeros(6)
+        self.reset()
+
+    # -- time -------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def now(self) -> float:
+        return float(self.data.time)
+
+    def step(self, n_physics_steps: int = 1) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=n_physics_steps)
+        self._steps += n_physics_steps
+
+    def step_control(self) -> None:
+        """Advance one control period (``SimConfig.control_period``)."""
+        self.step(self.config.substeps)
+
+    def tick(self, period: float) -> None:
+        """Timebase protocol: advance ``period`` s (a whole number of physics steps)."""
+        n = int(round(period / self.timestep))
+        if abs(n * self.timestep - period) > 1e-9 or n < 1:
+            raise ValueError(f"period {period} s is not a whole number of {self.timestep} s steps")
+        self.step(n)
+
+    # -- reset ------------------------------------------------------------------------------
+    def reset(self, hand_posture: npt.ArrayLike | None = None,
+              object_position: npt.ArrayLike | None = None, holding: bool = True) -> None:
+        """Put the hand at ``hand_posture`` (rad, default home) at rest and the object, held by
+        the stage, at ``object_position`` (m, world; default: the stage's current holder)."""
+        mujoco.mj_resetData(self.model, self.data)
+        q = np.asarray(allegro.HOME if hand_posture is None else hand_posture, dtype=float)
+        self.data.qpos[self._qadr] = q
+        if self.config.hand_drive == "pd":
+            self.data.ctrl[self._act] = q
+        pos = np.asarray(object_position if object_position is not None else
+                         self.model.body_pos[self._object_body], dtype=float)
+        self.data.qpos[self._object_qadr:self._object_qadr + 3] = pos
+        self.data.qpos[self._object_qadr + 3:self._object_qadr + 7] = [1, 0, 0, 0]
+        self.data.mocap_pos[self._holder_mocap] = pos
+        self.data.mocap_quat[self._holder_mocap] = [1, 0, 0, 0]
+        self.data.eq_active[self._weld] = holding
+        for model in self.taxels.values():
+            model.reset()
+        mujoco.mj_forward(self.model, self.data)
+        self._steps = 0
+        self._cache_step = -1
+
+    # -- hand -------------------------------------------------------------------------------
+    def hand_positions(self) -> np.ndarray:
+        q = self.data.qpos[self._qadr]
+        if self.config.sensors.encoder_quantise:
+            q = np.rint(q / allegro.ENCODER_RAD_PER_COUNT) * allegro.ENCODER_RAD_PER_COUNT
+        return np.array(q)
+
+    def hand_velocities(self) -> np.ndarray:
+        return np.array(self.data.qvel[self._dadr])
+
+    def hand_torques(self) -> np.ndarray:
+        """N*m the actuators applied in the last step."""
+        return np.array(self.data.actuator_force[self._act])
+
+    def set_hand_targets(self, positions: npt.ArrayLike) -> None:
+        """PD targets, rad (``hand_drive="pd"``)."""
+        self._require_drive("pd")
+        self.data.ctrl[self._act] = positions
+
+    def set_hand_torques(self, torques: npt.ArrayLike) -> None:
+        """Joint torques, N*m, clamped by the model to the published limits (``hand_drive="torque"``)."""
+        self._require_drive("torque")
+        self.data.ctrl[self._act] = torques
+
+    def _require_drive(self, drive: str) -> None:
+        if self.config.hand_drive != drive:
+            raise RuntimeError(f"the world's hand is driven by {self.config.hand_drive!r}, not {drive!r}")
+
+    # -- fingertips -------------------------------------------------------------------------
+    def fingertip_pose(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation (3, 3) of a fingertip frame."""
+        b = self._tip_body[finger]
+        return self.data.xpos[b].copy(), self.data.xmat[b].reshape(3, 3).copy()
+
+    def pad_centre(self, finger: str) -> np.ndarray:
+        """World position of the pad's palmar centre (the stage's (0, 0) for that finger)."""
+        return self.data.site(f"{finger}_pad_centre").xpos.copy()
+
+    def contacts(self, finger: str) -> list[Contact]:
+        """Object-fingertip contacts, in the fingertip frame."""
+        d = self.data
+        pos, rot = self.fingertip_pose(finger)
+        geoms = self._tip_geoms[finger]
+        out = []
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if self._object_geom not in (g1, g2):
+                continue
+            tip_geom = g2 if g1 == self._object_geom else g1
+            if tip_geom not in geoms:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, self._force6)
+            frame = c.frame.reshape(3, 3)
+            on_geom2 = frame.T @ self._force6[:3]
+            on_tip = on_geom2 if tip_geom == g2 else -on_geom2
+            out.append(Contact(geoms[tip_geom], rot.T @ (c.pos - pos), rot.T @ on_tip))
+        return out
+
+    def _readouts(self) -> dict[str, np.ndarray]:
+        """Taxel forces and wrenches, computed once per physics step however often read."""
+        if self._cache_step != self._steps:
+            cache: dict[str, np.ndarray] = {}
+            for f in FINGERTIPS:
+                pad = [c for c in self.contacts(f) if c.geom == "pad"]
+                points = np.array([c.position for c in pad]).reshape(-1, 3)
+                forces = np.array([c.force for c in pad]).reshape(-1, 3)
+                cache[f"{f}_taxel_forces"] = self.taxels[f].forces(points, forces)
+                cache[f"{f}_counts"] = self.taxels[f].counts(cache[f"{f}_taxel_forces"],
+                                                             self.config.control_period)
+            self._cache, self._cache_step = cache, self._steps
+        return self._cache
+
+    def taxel_forces(self, finger: str) -> np.ndarray:
+        """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects."""
+        return self._readouts()[f"{finger}_taxel_forces"].copy()
+
+    def taxel_counts(self, finger: str) -> np.ndarray:
+        """Raw counts (n, 3) as the uSkin board would report them."""
+        return self._readouts()[f"{finger}_counts"].copy()
+
+    def wrench(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
+        """(force (3,) N, torque (3,) N*m) from the fingertip's F/T sensor, in its frame."""
+        fa, ta = self._ft_adr[finger]
+        force = np.array(self.data.sensordata[fa:fa + 3])
+        torque = np.array(self.data.sensordata[ta:ta + 3])
+        s = self.config.sensors
+        if s.ft_noise:
+            force += self.rng.normal(0.0, s.ft_noise_force, 3)
+            torque += self.rng.normal(0.0, s.ft_noise_torque, 3)
+        return force, torque
+
+    # -- object and stage -------------------------------------------------------------------
+    def object_position(self) -> np.ndarray:
+        return self.data.xpos[self._object_body].copy()
+
+    def object_velocity(self) -> np.ndarray:
+        return np.array(self.data.qvel[self._object_dadr:self._object_dadr + 3])
+
+    def is_dropped(self) -> bool:
+        return bool(self.object_position()[2] < DROP_HEIGHT)
+
+    @property
+    def stage_holding(self) -> bool:
+        return bool(self.data.eq_active[self._weld])
+
+    def stage_holder_position(self) -> np.ndarray:
+        return self.data.mocap_pos[self._holder_mocap].copy()
+
+    def set_stage_holder(self, position: npt.ArrayLike) -> None:
+        """Move the holder (and a held object) to a world position, m."""
+        self.data.mocap_pos[self._holder_mocap] = position
+
+    def set_stage_holding(self, holding: bool) -> None:
+        if holding and not self.stage_holding:
+            # Re-grip where the object is now, so the weld does not yank it.
+            self.data.mocap_pos[self._holder_mocap] = self.object_position()
+            self.data.mocap_quat[self._holder_mocap] = self.data.xquat[self._object_body]
+        self.data.eq_active[self._weld] = holding
