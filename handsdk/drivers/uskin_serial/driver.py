@@ -1,0 +1,179 @@
+"""``UskinSerialTactileArray``: one uSkin module read from the lab's serial board.
+
+A :class:`UskinBoardLink` owns one port: a reader thread feeds its bytes to the
+:class:`~handsdk.drivers.uskin_serial.protocol.UskinParser` and keeps the newest frame of every
+(board, sensor). Several arrays on one board share one link (through the rig's resources, keyed by
+port). An unplugged cable does not stop the process: the port reopens with backoff
+(:class:`~handsdk.drivers._serial.ReconnectingPort`), the parser drops its partial frame, and
+``read()`` keeps returning the newest frame, whose ``age`` tells how stale it is.
+
+>>> import numpy as np
+>>> from handsdk.sim.emulators.uskin_serial import UskinBoardEmulator, rest_counts
+>>> board = UskinBoardEmulator({0: rest_counts()})
+>>> board.start()
+>>> with UskinSerialTactileArray("index", UskinSerialConfig(port=board.path)) as tip:
+...     tip.read().counts.shape
+(24, 3)
+>>> board.close()
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from typing import Any, ClassVar
+
+import numpy as np
+
+from handsdk.drivers._serial import ReconnectingPort
+from handsdk.drivers.uskin_serial.config import UskinSerialConfig
+from handsdk.drivers.uskin_serial.protocol import ParserStats, UskinFrame, UskinParser
+from handsdk.interfaces.device import Clock, MonotonicClock
+from handsdk.interfaces.errors import DeviceNotFoundError, DeviceTimeoutError
+from handsdk.interfaces.tactile import RawTactile, TactileArray
+from handsdk.layouts import load_layout
+
+logger = logging.getLogger(__name__)
+
+
+class UskinBoardLink:
+    """One serial port, its reader thread and the newest frame of each (board, sensor).
+
+    Reference-counted: :meth:`acquire` starts the thread on first use, :meth:`release` stops it
+    on last.
+    """
+
+    def __init__(self, config: UskinSerialConfig, clock: Clock | None = None) -> None:
+        self.clock: Clock = clock if clock is not None else MonotonicClock()
+        self.port = ReconnectingPort(config.port, config.baudrate, timeout=0.02,
+                                     backoff_initial=config.backoff_initial,
+                                     backoff_max=config.backoff_max)
+        self.parser = UskinParser()
+        self._latest: dict[tuple[int, int], tuple[float, UskinFrame]] = {}
+        self._new_frame = threading.Condition()
+        self._users = 0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    @property
+    def stats(self) -> ParserStats:
+        return self.parser.stats
+
+    def acquire(self) -> None:
+        if self._users == 0:
+            self.port.open()
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name=f"uskin-reader {self.port.url}",
+                                            daemon=True)
+            self._thread.start()
+        self._users += 1
+
+    def release(self) -> None:
+        self._users = max(0, self._users - 1)
+        if self._users == 0 and self._thread is not None:
+            self._stop.set()
+            self._thread.join(timeout=2.0)
+            self._thread = None
+            self.port.close()
+
+    def latest(self, board: int | None, sensor: int) -> tuple[float, UskinFrame] | None:
+        """(receive time, frame) of the newest frame from that sensor, or None."""
+        with self._new_frame:
+            if board is not None:
+                return self._latest.get((board, sensor))
+            found = [item for (b, s), item in self._latest.items() if s == sensor]
+            return max(found, key=lambda item: item[0]) if found else None
+
+    def wait_newer(self, board: int | None, sensor: int, than: float, timeout: float) -> bool:
+        """Block until a frame of that sensor received after ``than`` arrives; False on timeout."""
+        with self._new_frame:
+            return self._new_frame.wait_for(
+                lambda: (item := self.latest(board, sensor)) is not None and item[0] > than, timeout)
+
+    def _run(self) -> None:
+        failures = self.port.failures
+        while not self._stop.is_set():
+            data = self.port.read(8192)
+            if self.port.failures != failures:  # the port was lost: the partial frame is gone
+                failures = self.port.failures
+                self.parser.reset()
+            if not data:
+                continue
+            frames = self.parser.feed(data)
+            if frames:
+                now = self.clock.now()
+                with self._new_frame:
+                    for frame in frames:
+                        self._latest[(frame.board, frame.sensor)] = (now, frame)
+                    self._new_frame.notify_all()
+
+
+class UskinSerialTactileArray(TactileArray):
+    """A uSkin module on the lab's serial board (frame format: ``docs/protocols/uskin-serial.md``).
+
+    Args:
+        name: array name in the rig (``"index"``).
+        config: port, board and sensor id, layout.
+        link: a shared board link (several modules on one port); made here if None.
+    """
+
+    backend: ClassVar[str] = "uskin_serial"
+    Config = UskinSerialConfig
+
+    def __init__(self, name: str, config: UskinSerialConfig, clock: Clock | None = None,
+                 link: UskinBoardLink | None = None) -> None:
+        super().__init__(name, load_layout(config.layout), clock)
+        self.config = config
+        self._link = link if link is not None else UskinBoardLink(config, self.clock)
+        self._last_read = -np.inf
+        self._warned_shape = False
+
+    @classmethod
+    def from_config(cls, name: str, config: UskinSerialConfig, resources: Any) -> "UskinSerialTactileArray":
+        link = resources.get_or_create(f"uskin_serial:{config.port}",
+                                       lambda: UskinBoardLink(config, resources.clock))
+        return cls(name, config, resources.clock, link)
+
+    @property
+    def stats(self) -> ParserStats:
+        """Frames accepted and dropped on this module's port (shared by the board's modules)."""
+        return self._link.stats
+
+    @property
+    def reconnects(self) -> int:
+        """How many times the port was reopened after being lost."""
+        return self._link.port.reconnects
+
+    def _connect(self) -> None:
+        self._link.acquire()
+        cfg = self.config
+        if not self._link.wait_newer(cfg.board_id, cfg.sensor_id, -np.inf, cfg.connect_timeout):
+            self._link.release()
+            raise DeviceNotFoundError(
+                f"{self.label}: no frames from board {cfg.board_id if cfg.board_id is not None else 'any'} "
+                f"sensor {cfg.sensor_id} on {cfg.port} within {cfg.connect_timeout} s "
+                f"(dropped: {self.stats}). Check the port, baud rate and sensor id."
+            )
+
+    def _close(self) -> None:
+        self._link.release()
+
+    def _read(self) -> RawTactile:
+        item = self._link.latest(self.config.board_id, self.config.sensor_id)
+        if item is None:
+            raise DeviceTimeoutError(f"{self.label}: no frame received yet on {self.config.port}")
+        received, frame = item
+        counts = frame.counts
+        if counts.shape[0] != self.layout.n_taxels:
+            if not self._warned_shape:
+                logger.warning("%s: frames carry %d taxels, layout %s has %d", self.label,
+                               counts.shape[0], self.layout.name, self.layout.n_taxels)
+                self._warned_shape = True
+        self._last_read = received
+        return RawTactile(received, counts.astype(np.float64))
+
+    def _wait_next(self) -> None:
+        cfg = self.config
+        if not self._link.wait_newer(cfg.board_id, cfg.sensor_id, self._last_read, cfg.frame_timeout):
+            raise DeviceTimeoutError(f"{self.label}: no new frame within {cfg.frame_timeout} s on "
+                                     f"{cfg.port}; is the board streaming (cable, power)?")

@@ -1,0 +1,232 @@
+"""The lab's uSkin serial frame: layout as data, an encoder, and a resynchronising parser.
+
+The frame (``docs/protocols/uskin-serial.md`` is the full description)::
+
+    byte  0    1    2      3       4   5     6     7 .. 7+6N-1               7+6N  7+6N+1
+        +----+----+------+-------+---------+-----+--------------------------+-----------+
+        | AA | 55 | board| sensor|  seq    |  N  | x0 y0 z0 x1 y1 z1 ...    |  CRC-16   |
+        +----+----+------+-------+---------+-----+--------------------------+-----------+
+                  |<------------------- covered by the CRC --------------->|
+    seq: uint16 big-endian, +1 per frame of this (board, sensor), wraps at 65536
+    N:   taxel count, 1..64; readings: 3N uint16 big-endian, x y z per taxel in layout order
+    CRC: CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF), big-endian
+
+Readings are the chip's unsigned 16-bit raw values, as XELA's own stack reports them
+(reference/tactile.md 4.3-4.4: uint16 x, y, z per taxel; big-endian 16-bit fields in the raw CAN
+frames seen in omron-sinicx/xela_ros ``xela_sensor.py``). The sync word, the header and the CRC are
+this project's choice for the lab's board firmware, not a vendor format. The CRC is Python's
+``binascii.crc_hqx`` (CRC-CCITT, C implementation) started at 0xFFFF, so a frame costs one C call.
+
+The parser never raises on bad input: it counts what it drops (:class:`ParserStats`) and moves on.
+This module imports nothing from handsdk.
+"""
+
+from __future__ import annotations
+
+import binascii
+import struct
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+SYNC = b"\xaa\x55"
+HEADER = struct.Struct(">2sBBHB")  # sync, board, sensor, seq, n_taxels
+CRC = struct.Struct(">H")
+HEADER_SIZE = HEADER.size  # 7
+CRC_SIZE = CRC.size  # 2
+MAX_TAXELS = 64
+CRC_INIT = 0xFFFF
+SEQUENCE_MODULO = 1 << 16
+SMALL_RUN = 4  # frames; below this the parser decodes frame by frame
+
+
+def frame_size(n_taxels: int) -> int:
+    """Bytes in a frame of ``n_taxels`` taxels."""
+    return HEADER_SIZE + 6 * n_taxels + CRC_SIZE
+
+
+def crc16(data: bytes | memoryview) -> int:
+    """CRC-16/CCITT-FALSE of ``data`` (check value of b"123456789" is 0x29B1)."""
+    return binascii.crc_hqx(data, CRC_INIT)
+
+
+class UskinFrame(NamedTuple):
+    """One accepted frame.
+
+    Attributes:
+        board: board id (0..255).
+        sensor: sensor id on that board (0..255).
+        sequence: 0..65535.
+        counts: (n_taxels, 3) uint16, x y z per taxel.
+    """
+
+    board: int
+    sensor: int
+    sequence: int
+    counts: npt.NDArray[np.uint16]
+
+
+def encode_frame(board: int, sensor: int, sequence: int, counts: npt.ArrayLike) -> bytes:
+    """Pack one frame. ``counts`` (n_taxels, 3) is rounded and clipped to 0..65535."""
+    arr = np.clip(np.rint(np.asarray(counts, dtype=np.float64)), 0, 65535).astype(">u2")
+    if arr.ndim != 2 or arr.shape[1] != 3 or not 1 <= arr.shape[0] <= MAX_TAXELS:
+        raise ValueError(f"counts must be (1..{MAX_TAXELS}, 3), got {arr.shape}")
+    body = HEADER.pack(SYNC, board, sensor, sequence % SEQUENCE_MODULO, arr.shape[0]) + arr.tobytes()
+    return body + CRC.pack(crc16(memoryview(body)[2:]))
+
+
+@dataclass
+class ParserStats:
+    """What the parser accepted and dropped since it was made.
+
+    Attributes:
+        frames: frames accepted.
+        bad_checksum: frames whose CRC did not match.
+        truncated: frames cut short (another sync word inside the claimed body, or the stream
+            ended mid-frame: see :meth:`UskinParser.reset`).
+        bad_header: sync words followed by an impossible or unexpected taxel count.
+        garbage_bytes: bytes skipped while looking for a sync word.
+        gaps: frames missing according to sequence numbers (sum of the jumps).
+    """
+
+    frames: int = 0
+    bad_checksum: int = 0
+    truncated: int = 0
+    bad_header: int = 0
+    garbage_bytes: int = 0
+    gaps: int = 0
+
+    @property
+    def rejected(self) -> int:
+        return self.bad_checksum + self.truncated + self.bad_header
+
+
+@dataclass
+class UskinParser:
+    """Bytes in, frames out; resynchronises after garbage.
+
+    Args:
+        expected_taxels: if set, the only taxel counts accepted (a frame claiming another count is
+            treated as noise), which makes a false sync on random bytes rarer still.
+
+    >>> frame = encode_frame(1, 2, 7, [[32768, 32768, 30000]] * 24)
+    >>> parser = UskinParser()
+    >>> [(f.board, f.sensor, f.sequence, f.counts.shape) for f in parser.feed(b"\\x00junk" + frame)]
+    [(1, 2, 7, (24, 3))]
+    >>> parser.stats.garbage_bytes
+    5
+    """
+
+    expected_taxels: frozenset[int] | None = None
+    stats: ParserStats = field(default_factory=ParserStats)
+    _buffer: bytearray = field(default_factory=bytearray, repr=False)
+    _last_sequence: dict[tuple[int, int], int] = field(default_factory=dict, repr=False)
+
+    def reset(self) -> None:
+        """Forget buffered bytes (call when the port was lost); a partial frame counts as truncated.
+        Sequence tracking restarts too, so the gap across a replug is not counted as lost frames."""
+        if self._buffer.startswith(SYNC) or len(self._buffer) == 1 and self._buffer[0] == SYNC[0]:
+            self.stats.truncated += 1
+        else:
+            self.stats.garbage_bytes += len(self._buffer)
+        self._buffer.clear()
+        self._last_sequence.clear()
+
+    def feed(self, data: bytes) -> list[UskinFrame]:
+        """Append ``data`` and return every complete, valid frame now in the buffer, in order."""
+        buf = self._buffer
+        buf += data
+        out: list[UskinFrame] = []
+        stats = self.stats
+        view = memoryview(buf)
+        pos = 0
+        end = len(buf)
+        try:
+            while True:
+                start = buf.find(SYNC, pos)
+                if start < 0:
+                    # keep a trailing 0xAA: it may be the first half of the next sync word
+                    keep = 1 if end > pos and buf[end - 1] == SYNC[0] else 0
+                    stats.garbage_bytes += end - pos - keep
+                    pos = end - keep
+                    break
+                stats.garbage_bytes += start - pos
+                pos = start
+                if end - start < HEADER_SIZE:
+                    break
+                n_taxels = buf[start + 6]
+                if not 1 <= n_taxels <= MAX_TAXELS or (
+                    self.expected_taxels is not None and n_taxels not in self.expected_taxels
+                ):
+                    stats.bad_header += 1
+                    pos = start + 1
+                    continue
+                stop = start + HEADER_SIZE + 6 * n_taxels
+                if end - stop < CRC_SIZE:
+                    break
+                if binascii.crc_hqx(view[start + 2 : stop], CRC_INIT) != (buf[stop] << 8 | buf[stop + 1]):
+                    if buf.find(SYNC, start + 2, stop) >= 0:
+                        stats.truncated += 1
+                    else:
+                        stats.bad_checksum += 1
+                    pos = start + 1
+                    continue
+                pos = self._accept_run(buf, view, start, n_taxels, out)
+        finally:
+            view.release()
+        stats.frames += len(out)
+        del buf[:pos]
+        return out
+
+    def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
+                    out: list[UskinFrame]) -> int:
+        """Accept the valid frame at ``start`` and every valid frame of the same size that follows
+        it back to back, decoded with one numpy call for the run; returns the position after it.
+
+        This is the hot path: a clean stream is one run per ``feed``, so a frame costs one CRC call
+        and a few list operations (the loop in :meth:`feed` handles everything else).
+        """
+        size = frame_size(n_taxels)
+        n_frames = (len(buf) - start) // size
+        if n_frames < SMALL_RUN:  # a numpy pass costs more than it saves on a few frames
+            counts = np.frombuffer(bytes(view[start + HEADER_SIZE : start + size - CRC_SIZE]), ">u2")
+            frame = UskinFrame(buf[start + 2], buf[start + 3], buf[start + 4] << 8 | buf[start + 5],
+                               counts.reshape(n_taxels, 3))
+            self._count_gaps([frame])
+            out.append(frame)
+            return start + size
+        chunk = np.frombuffer(bytes(view[start : start + n_frames * size]), np.uint8).reshape(n_frames, size)
+        same = (chunk[:, 0] == SYNC[0]) & (chunk[:, 1] == SYNC[1]) & (chunk[:, 6] == n_taxels)
+        if not same.all():
+            n_frames = int(np.argmin(same))
+        stored = (chunk[:n_frames, -2].astype(np.int64) << 8 | chunk[:n_frames, -1]).tolist()
+        crc_end = size - CRC_SIZE
+        good = 0
+        for index in range(n_frames):  # the first frame is known good; stop at the first bad one
+            offset = start + index * size
+            if index and binascii.crc_hqx(view[offset + 2 : offset + crc_end], CRC_INIT) != stored[index]:
+                break
+            good += 1
+        rows = chunk[:good]
+        counts = rows[:, HEADER_SIZE:crc_end].copy().view(">u2").reshape(good, n_taxels, 3)
+        frames = list(map(UskinFrame._make, zip(rows[:, 2].tolist(), rows[:, 3].tolist(),
+                                                (rows[:, 4].astype(np.int64) << 8 | rows[:, 5]).tolist(),
+                                                counts)))
+        self._count_gaps(frames)
+        out.extend(frames)
+        return start + good * size
+
+    def _count_gaps(self, frames: list[UskinFrame]) -> None:
+        """Add the frames missing between consecutive sequence numbers of each (board, sensor)."""
+        last_sequence = self._last_sequence
+        gaps = 0
+        for board, sensor, sequence, _ in frames:
+            last = last_sequence.get((board, sensor))
+            if last is not None:
+                jump = (sequence - last) % SEQUENCE_MODULO
+                if jump > 1:  # a repeated sequence number (jump 0) is not a gap
+                    gaps += jump - 1
+            last_sequence[(board, sensor)] = sequence
+        self.stats.gaps += gaps
