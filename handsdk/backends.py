@@ -32,6 +32,9 @@ BUILTIN: dict[str, str] = {
     "tactile.mujoco": "handsdk.sim.backends:MujocoTactileArray",
     "force_torque.mujoco": "handsdk.sim.backends:MujocoForceTorque",
     "stage.mujoco": "handsdk.sim.backends:MujocoStage",
+    "tactile.uskin_serial": "handsdk.drivers.uskin_serial.driver:UskinSerialTactileArray",
+    "tactile.xela_ws": "handsdk.drivers.xela_ws.driver:XelaWsTactileArray",
+    "stage.xyz_serial": "handsdk.drivers.xyz_stage.driver:XyzSerialStage",
 }
 
 
