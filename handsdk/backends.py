@@ -35,6 +35,10 @@ BUILTIN: dict[str, str] = {
     "tactile.uskin_serial": "handsdk.drivers.uskin_serial.driver:UskinSerialTactileArray",
     "tactile.xela_ws": "handsdk.drivers.xela_ws.driver:XelaWsTactileArray",
     "stage.xyz_serial": "handsdk.drivers.xyz_stage.driver:XyzSerialStage",
+    "hand.replay": "handsdk.replay.backends:ReplayHand",
+    "tactile.replay": "handsdk.replay.backends:ReplayTactileArray",
+    "force_torque.replay": "handsdk.replay.backends:ReplayForceTorque",
+    "stage.replay": "handsdk.replay.backends:ReplayStage",
 }
 
 

@@ -61,7 +61,8 @@ class Stream:
     @property
     def layout(self) -> TactileLayout:
         """The tactile layout the rows follow (tactile streams only)."""
-        return layout_from_dict(json.loads(self.attrs["layout"]))
+        raw = self.attrs["layout"]
+        return layout_from_dict(json.loads(raw) if isinstance(raw, str) else raw)
 
     def row_at(self, t: float) -> int:
         """Index of the newest sample at or before ``t`` (the first one before any)."""

@@ -1,1 +1,18 @@
-"""handsdk.replay"""
+"""Replay backends: recorded episodes served through the device interfaces, on recorded time."""
+
+from handsdk.replay.backends import (
+    ActionComparison,
+    ReplayConfig,
+    ReplayForceTorque,
+    ReplayHand,
+    ReplayStage,
+    ReplayTactileArray,
+    replay_rig_config,
+)
+from handsdk.replay.source import ReplaySource
+from handsdk.replay.timebase import ReplayTimebase
+
+__all__ = [
+    "ActionComparison", "ReplayConfig", "ReplayForceTorque", "ReplayHand", "ReplaySource",
+    "ReplayStage", "ReplayTactileArray", "ReplayTimebase", "replay_rig_config",
+]

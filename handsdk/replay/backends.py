@@ -1,0 +1,221 @@
+"""Replay backends: a recorded episode served through the ordinary interfaces.
+
+Configured like any backend (``backend: replay`` plus the episode's path)::
+
+    {"backend": "replay", "hand": {"episode": "runs/episode_000000.h5"},
+     "tactile": {"index": {"episode": "runs/episode_000000.h5"}}, ...}
+
+Every device of the rig shares one :class:`~handsdk.replay.source.ReplaySource` and its
+:class:`~handsdk.replay.timebase.ReplayTimebase`, which becomes the rig's timebase: ``rig.tick()``
+steps through the recorded timestamps. Reads return what was recorded at the current step.
+Commands sent to a replay hand or stage move nothing; they are logged (``commands``) so they can
+be compared with the recorded actions (:meth:`ReplayHand.compare_with_recorded`).
+
+This module reads episodes only through :mod:`handsdk.data.episode`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any, ClassVar, Self
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import Field
+
+from handsdk.backends import RigResources
+from handsdk.config import DeviceConfig
+from handsdk.interfaces import (
+    ForceTorque,
+    Hand,
+    HandSpec,
+    HandState,
+    JointTarget,
+    RawTactile,
+    Stage,
+    StageSpec,
+    StageState,
+    TactileArray,
+    Wrench,
+)
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.specs import frozen_array
+from handsdk.replay.source import ReplaySource
+
+
+class ReplayConfig(DeviceConfig):
+    """Where a replay device takes its samples from."""
+
+    backend: str = "replay"
+    episode: str = Field(description="path of the recorded episode file (.h5 or .partial.h5)")
+    stream: str | None = Field(
+        None, description="stream to serve (e.g. 'tactile/index'); default: this device's role/name"
+    )
+
+
+def _stream_of(role: str, name: str, config: ReplayConfig) -> str:
+    if config.stream is not None:
+        return config.stream
+    return role if role in ("hand", "stage") else f"{role}/{name}"
+
+
+class _ReplayDevice:
+    """What every replay backend shares: its source and the stream it serves."""
+
+    Config: ClassVar[type[ReplayConfig]] = ReplayConfig
+    role: ClassVar[str]
+    backend: ClassVar[str] = "replay"
+    _source: ReplaySource
+    _stream_path: str
+
+    @classmethod
+    def from_config(cls, name: str, config: ReplayConfig, resources: RigResources) -> Self:
+        source = ReplaySource.shared(config.episode, resources)
+        return cls(name, source, _stream_of(cls.role, name, config))  # type: ignore[call-arg]
+
+    def _current(self) -> tuple[float, dict[str, Any]]:
+        return self._source.fields(self._source.stream(self._stream_path, f"{self.role} {self._stream_path}"))
+
+
+@dataclass(frozen=True)
+class ActionComparison:
+    """Commands sent to a replay hand against the actions recorded at the same steps.
+
+    Attributes:
+        steps: (n,) recorded step of each compared command.
+        error: (n, n_joints) rad, sent minus recorded.
+        max_abs_error: rad, over every joint and step (0 when nothing was compared).
+    """
+
+    steps: npt.NDArray[np.int64]
+    error: npt.NDArray[np.float64]
+
+    @property
+    def max_abs_error(self) -> float:
+        return float(np.max(np.abs(self.error))) if self.error.size else 0.0
+
+
+class ReplayHand(_ReplayDevice, Hand):
+    """A hand that reports the recorded joints and logs the targets it is sent.
+
+    ``commands`` holds ``(step, target)`` for every target that passed the safety layer; the
+    step is -1 for targets sent after the recording ended.
+    """
+
+    def __init__(self, name: str, source: ReplaySource, stream: str = "hand") -> None:
+        meta = source.episode.attrs.get("hand")
+        if not isinstance(meta, dict):
+            raise ConfigurationError(f"episode {source.episode.path.name} has no hand metadata")
+        spec = HandSpec(
+            name=str(meta["model"]),
+            joint_names=tuple(meta["joint_names"]),
+            lower=frozen_array(meta["lower"]),
+            upper=frozen_array(meta["upper"]),
+            torque_limits=frozen_array(meta["torque_limits"]),
+            max_step=float(meta["max_step"]),
+            active_joints=tuple(meta.get("active_joints", ())),
+        )
+        super().__init__(name, spec, clock=source.timebase)
+        self._source, self._stream_path = source, stream
+        source.stream(stream, self.label)  # fail at construction, not at the first read
+        self.commands: list[tuple[int, JointTarget]] = []
+
+    def _read(self) -> HandState:
+        t, f = self._current()
+        return HandState(t, self.name, f["positions"], f["velocities"], f.get("torques"))
+
+    def _send(self, target: JointTarget) -> JointTarget:
+        tb = self._source.timebase
+        self.commands.append((-1 if tb.is_finished else tb.step, target))
+        return target
+
+    def compare_with_recorded(self) -> ActionComparison:
+        """Each logged command against the recorded action of its step."""
+        steps = self._source.episode.steps
+        rows = [(k, t.positions - steps.action[k]) for k, t in self.commands
+                if k >= 0 and steps.has_action[k]]
+        n = self.spec.n_joints
+        return ActionComparison(
+            np.array([k for k, _ in rows], dtype=np.int64),
+            np.array([e for _, e in rows]).reshape(-1, n),
+        )
+
+
+class ReplayTactileArray(_ReplayDevice, TactileArray):
+    """A tactile array serving recorded counts and the forces computed when recording."""
+
+    def __init__(self, name: str, source: ReplaySource, stream: str | None = None) -> None:
+        path = stream or f"tactile/{name}"
+        recorded = source.stream(path, f"tactile {name!r} (replay)")
+        super().__init__(name, recorded.layout, clock=source.timebase)
+        self._source, self._stream_path = source, path
+
+    def _read(self) -> RawTactile:
+        t, f = self._current()
+        return RawTactile(t, f["counts"], f["forces"])
+
+
+class ReplayForceTorque(_ReplayDevice, ForceTorque):
+    """An F/T sensor serving the recorded wrenches (N, N*m in the sensor frame)."""
+
+    def __init__(self, name: str, source: ReplaySource, stream: str | None = None) -> None:
+        super().__init__(name, clock=source.timebase)
+        self._source, self._stream_path = source, stream or f"force_torque/{name}"
+        source.stream(self._stream_path, self.label)
+
+    def _read(self) -> Wrench:
+        t, f = self._current()
+        return Wrench(t, self.name, f["force"], f["torque"])
+
+
+class ReplayStage(_ReplayDevice, Stage):
+    """A stage reporting the recorded positions; moves are logged, and waiting lets recorded
+    time pass (as waiting in MuJoCo steps the world)."""
+
+    def __init__(self, name: str, source: ReplaySource, stream: str = "stage") -> None:
+        meta = source.episode.attrs.get("stage")
+        if isinstance(meta, str):
+            meta = json.loads(meta)
+        if not isinstance(meta, dict):
+            meta = {"lower": [-np.inf] * 3, "upper": [np.inf] * 3, "resolution": 1e-6, "max_speed": 0.01}
+        spec = StageSpec(frozen_array(meta["lower"]), frozen_array(meta["upper"]),
+                         float(meta["resolution"]), float(meta["max_speed"]))
+        super().__init__(name, spec, clock=source.timebase)
+        self._source, self._stream_path = source, stream
+        source.stream(stream, self.label)
+        self.commands: list[tuple[int, str, npt.NDArray[np.float64] | None]] = []
+
+    def _state_now(self) -> StageState:
+        t, f = self._current()
+        return StageState(t, self.name, f["position"], bool(f["is_idle"]), bool(f["is_homed"]))
+
+    def _home(self) -> None:
+        self.commands.append((self._source.timebase.step, "home", None))
+
+    def _move_to(self, position: npt.NDArray[np.float64]) -> None:
+        self.commands.append((self._source.timebase.step, "move_to", np.array(position)))
+
+    def _wait(self, seconds: float) -> None:
+        self._source.timebase.advance(seconds)
+
+
+def replay_rig_config(episode_path: str, name: str | None = None) -> dict[str, Any]:
+    """A rig configuration serving every stream of a recorded episode through replay backends."""
+    from handsdk.data.episode import Episode
+
+    episode = Episode.open(episode_path)
+    cfg: dict[str, Any] = {
+        "name": name or f"replay:{episode.path.name}",
+        "backend": "replay",
+        "control_period": float(episode.attrs.get("control_period", 0.01)),
+        "tactile": {},
+        "force_torque": {},
+    }
+    for path in episode.streams:
+        role, _, dev = path.partition("/")
+        if role in ("hand", "stage"):
+            cfg[role] = {"episode": str(episode_path)}
+        elif role in ("tactile", "force_torque"):
+            cfg[role][dev] = {"episode": str(episode_path)}
+    return cfg
