@@ -117,6 +117,10 @@ class World:
         self._cache: dict[str, np.ndarray] = {}
         self._steps = 0
         self._force6 = np.zeros(6)
+        self.stage_origin = np.array(self.model.body_pos[self._object_body])
+        self.stage_rotation = np.eye(3)
+        self.stage_speed = 0.02  # m/s, holder travel speed
+        self._stage_target: np.ndarray | None = None
         self.reset()
 
     # -- time -------------------------------------------------------------------------------
@@ -132,6 +136,8 @@ class World:
         return float(self.data.time)
 
     def step(self, n_physics_steps: int = 1) -> None:
+        if self._stage_target is not None:
+            self._move_holder(n_physics_steps * self.timestep)
         mujoco.mj_step(self.model, self.data, nstep=n_physics_steps)
         self._steps += n_physics_steps
 
@@ -163,6 +169,7 @@ class World:
         self.data.mocap_pos[self._holder_mocap] = pos
         self.data.mocap_quat[self._holder_mocap] = [1, 0, 0, 0]
         self.data.eq_active[self._weld] = holding
+        self._stage_target = None
         for model in self.taxels.values():
             model.reset()
         mujoco.mj_forward(self.model, self.data)
@@ -281,6 +288,49 @@ class World:
     def set_stage_holder(self, position: npt.ArrayLike) -> None:
         """Move the holder (and a held object) to a world position, m."""
         self.data.mocap_pos[self._holder_mocap] = position
+
+    def define_stage_frame(self, grasp_posture: npt.ArrayLike) -> None:
+        """Set the stage's (0, 0, 0) to the object centre of a pinch at ``grasp_posture``: the
+        midpoint of the index and thumb pad centres. Axes: z from the thumb pad to the index pad
+        (the grip axis), x along the index fingertip towards its tip (made square to z), y = z x x.
+        Seed 002 Fig. 5: "(X, Y) = (0, 0) is the center of the fingertip"."""
+        saved = self.data.qpos.copy()
+        self.data.qpos[self._qadr] = grasp_posture
+        mujoco.mj_kinematics(self.model, self.data)
+        index, thumb = self.pad_centre("index"), self.pad_centre("thumb")
+        along = self.fingertip_pose("index")[1][:, 2]
+        self.data.qpos[:] = saved
+        mujoco.mj_kinematics(self.model, self.data)
+        z = (index - thumb) / np.linalg.norm(index - thumb)
+        x = along - z * (along @ z)
+        x /= np.linalg.norm(x)
+        self.stage_origin = (index + thumb) / 2
+        self.stage_rotation = np.stack([x, np.cross(z, x), z], axis=1)
+
+    def stage_to_world(self, offset: npt.ArrayLike) -> np.ndarray:
+        return self.stage_origin + self.stage_rotation @ np.asarray(offset, dtype=float)
+
+    def world_to_stage(self, position: npt.ArrayLike) -> np.ndarray:
+        return self.stage_rotation.T @ (np.asarray(position, dtype=float) - self.stage_origin)
+
+    def move_stage(self, offset: npt.ArrayLike) -> None:
+        """Start moving the holder towards a stage-frame offset (m) at ``stage_speed``."""
+        self._stage_target = self.stage_to_world(offset)
+
+    @property
+    def stage_moving(self) -> bool:
+        return self._stage_target is not None
+
+    def _move_holder(self, dt: float) -> None:
+        pos = self.data.mocap_pos[self._holder_mocap]
+        delta = self._stage_target - pos
+        dist = float(np.linalg.norm(delta))
+        reach = self.stage_speed * dt
+        if dist <= reach:
+            pos[:] = self._stage_target
+            self._stage_target = None
+        else:
+            pos[:] = pos + delta * (reach / dist)
 
     def set_stage_holding(self, holding: bool) -> None:
         if holding and not self.stage_holding:
