@@ -1,0 +1,191 @@
+"""Torch datasets over recorded episodes, in the tensor contract of ``handsdk.models``.
+
+A per-step sample (seeds 000, 001) is a dict of float32 tensors normalised to [-1, 1]:
+``joints`` (8,), ``wrench`` (12,), ``tactile`` (2, 3, 6, 5) (index then thumb, channels x y z
+on the layout grid, zeros where no taxel sits), ``task`` (1,), and the same keys prefixed
+``next_`` for the following step. A sequence (seed 002) has the same keys with a leading time
+dimension ``(T, ...)``, plus ``mask`` (T,) (1 real, 0 padding) and ``trial`` () int64.
+
+>>> from handsdk.data.datasets import TransitionDataset                 # doctest: +SKIP
+>>> train = TransitionDataset(train_paths, preprocessing=Preprocessing(min_joint_distance=0.008))
+>>> val = TransitionDataset(val_paths, normalizer=train.normalizer)     # same statistics
+>>> card["normalisation"] = train.normalizer.to_dict()                  # ships with the model
+
+Everything is computed once, at construction, into contiguous tensors, so ``__getitem__`` is
+indexing (see ``benchmarks/bench_dataset.py``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal, Sequence
+
+import numpy as np
+import numpy.typing as npt
+import torch
+from torch.utils.data import Dataset
+
+from handsdk.data.episode import Episode
+from handsdk.data.features import StepArrays, step_arrays
+from handsdk.data.normalize import Normalizer
+from handsdk.data.preprocess import Preprocessing, select_steps
+
+Sample = dict[str, torch.Tensor]
+KEYS = ("joints", "wrench", "tactile", "task")
+
+
+def load_step_arrays(episodes: Sequence[str | Path | Episode]) -> list[StepArrays]:
+    """The raw per-step quantities of each episode (trial = position in ``episodes``)."""
+    out = []
+    for trial, ep in enumerate(episodes):
+        episode = ep if isinstance(ep, Episode) else Episode.open(ep)
+        out.append(step_arrays(episode, trial))
+    return out
+
+
+def fit_normalizer(arrays: Sequence[StepArrays]) -> Normalizer:
+    """Min/max over every step of every episode given (fit it on the training split only)."""
+    return Normalizer.fit({k: np.concatenate([a.as_dict()[k] for a in arrays]) for k in KEYS})
+
+
+def normalised_tensors(arrays: StepArrays, normalizer: Normalizer) -> dict[str, torch.Tensor]:
+    """(K, ...) float32 tensors of one episode, in the contract's shapes."""
+    tactile = arrays.layout.to_grid(normalizer.normalise("tactile", arrays.tactile))
+    out = {
+        "joints": normalizer.normalise("joints", arrays.joints),
+        "wrench": normalizer.normalise("wrench", arrays.wrench),
+        "tactile": tactile,
+        "task": arrays.task,
+    }
+    return {k: torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32)) for k, v in out.items()}
+
+
+class _EpisodeDataset(Dataset[Sample]):
+    def __init__(self, episodes: Sequence[str | Path | Episode], normalizer: Normalizer | None) -> None:
+        self.arrays = load_step_arrays(episodes)
+        if not self.arrays:
+            raise ValueError("a dataset needs at least one episode")
+        self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays)
+        self.per_episode = [normalised_tensors(a, self.normalizer) for a in self.arrays]
+
+    @property
+    def n_episodes(self) -> int:
+        return len(self.arrays)
+
+
+class TransitionDataset(_EpisodeDataset):
+    """(state at step k, state at the next step) pairs, preprocessed as the seeds did.
+
+    Args:
+        episodes: files or opened episodes; one trial each.
+        normalizer: statistics to use (a validation set takes the training set's); None: fit
+            min/max on these episodes.
+        preprocessing: low-force removal, Euclidean subsampling, random down-sampling.
+        pair_with: ``"next_step"``: ``next_`` is the recorded step after k (one control period
+            later, seeds 000/001); ``"next_kept"``: the next step kept by preprocessing (seed 004's
+            "compared to the last used state").
+    """
+
+    def __init__(
+        self,
+        episodes: Sequence[str | Path | Episode],
+        normalizer: Normalizer | None = None,
+        preprocessing: Preprocessing = Preprocessing(),
+        pair_with: Literal["next_step", "next_kept"] = "next_step",
+    ) -> None:
+        super().__init__(episodes, normalizer)
+        rng = np.random.default_rng(preprocessing.seed)
+        current: list[npt.NDArray[np.int64]] = []
+        following: list[npt.NDArray[np.int64]] = []
+        offset = 0
+        for arrays in self.arrays:
+            k = len(arrays)
+            if pair_with == "next_step":
+                kept = select_steps(arrays, np.arange(k - 1), preprocessing, self.normalizer, rng)
+                nxt = kept + 1
+            else:
+                kept_all = select_steps(arrays, np.arange(k), preprocessing, self.normalizer, rng)
+                kept, nxt = kept_all[:-1], kept_all[1:]
+            current.append(kept + offset)
+            following.append(nxt + offset)
+            offset += k
+        self.steps = torch.from_numpy(np.concatenate(current))
+        self.next_steps = torch.from_numpy(np.concatenate(following))
+        self.tensors = {key: torch.cat([e[key] for e in self.per_episode]) for key in KEYS}
+        self.trial = torch.cat([torch.full((len(a),), a.trial, dtype=torch.int64) for a in self.arrays])
+
+    def __len__(self) -> int:
+        return int(self.steps.shape[0])
+
+    def __getitem__(self, i: int) -> Sample:
+        k, n = int(self.steps[i]), int(self.next_steps[i])
+        out = {key: t[k] for key, t in self.tensors.items()}
+        out.update({f"next_{key}": t[n] for key, t in self.tensors.items()})
+        return out
+
+    def batch(self, indices: torch.Tensor | Sequence[int]) -> Sample:
+        """Many samples at once, stacked (``(B, ...)``): what a training loop should call."""
+        idx = torch.as_tensor(indices, dtype=torch.int64)
+        k, n = self.steps[idx], self.next_steps[idx]
+        out = {key: t[k] for key, t in self.tensors.items()}
+        out.update({f"next_{key}": t[n] for key, t in self.tensors.items()})
+        return out
+
+    def __getitems__(self, indices: Sequence[int]) -> list[Sample]:
+        b = self.batch(list(indices))
+        return [{key: v[j] for key, v in b.items()} for j in range(len(indices))]
+
+
+class SequenceDataset(_EpisodeDataset):
+    """Whole trials (or windows of them) as padded sequences, for recurrent models (seed 002).
+
+    Args:
+        episodes, normalizer: as for :class:`TransitionDataset`.
+        length: steps per sequence; None: whole episodes padded to the longest.
+        stride: steps between window starts (with ``length``); default ``length``.
+        every: keep every n-th step (temporal down-sampling; 1 keeps 100 Hz).
+    """
+
+    def __init__(
+        self,
+        episodes: Sequence[str | Path | Episode],
+        normalizer: Normalizer | None = None,
+        length: int | None = None,
+        stride: int | None = None,
+        every: int = 1,
+    ) -> None:
+        super().__init__(episodes, normalizer)
+        if every < 1 or (length is not None and length < 1):
+            raise ValueError("length and every must be positive")
+        self.sequences = [{k: v[::every] for k, v in e.items()} for e in self.per_episode]
+        usable = [int(s["joints"].shape[0]) - 1 for s in self.sequences]  # the last has no next
+        self.length = length if length is not None else max(usable)
+        step = stride if stride is not None else self.length
+        self.windows: list[tuple[int, int]] = []
+        for e, n in enumerate(usable):
+            starts = [0] if length is None else list(range(0, max(1, n - self.length + 1), step))
+            self.windows += [(e, s) for s in starts]
+
+    def __len__(self) -> int:
+        return len(self.windows)
+
+    def __getitem__(self, i: int) -> Sample:
+        e, start = self.windows[i]
+        seq = self.sequences[e]
+        n = min(self.length, int(seq["joints"].shape[0]) - 1 - start)
+        out: Sample = {}
+        for key, t in seq.items():
+            out[key] = _padded(t[start:start + n], self.length)
+            out[f"next_{key}"] = _padded(t[start + 1:start + 1 + n], self.length)
+        mask = torch.zeros(self.length)
+        mask[:n] = 1.0
+        out["mask"] = mask
+        out["trial"] = torch.tensor(self.arrays[e].trial, dtype=torch.int64)
+        return out
+
+
+def _padded(t: torch.Tensor, length: int) -> torch.Tensor:
+    if t.shape[0] == length:
+        return t
+    pad = torch.zeros((length - t.shape[0], *t.shape[1:]), dtype=t.dtype)
+    return torch.cat([t, pad])

@@ -1,0 +1,93 @@
+"""Per-step training quantities taken from an episode, in raw units (the issue 5/6 contract).
+
+========== ================ ==========================================================
+key        raw shape        from
+========== ================ ==========================================================
+joints     (8,) rad         hand positions, index j0-j3 then thumb j0-j3
+wrench     (12,) N, N*m     F/T ``index`` fx fy fz tx ty tz, then ``thumb``
+tactile    (2, 24, 3) N     tactile ``index`` then ``thumb`` forces, taxels in layout order
+task       (1,)             the episode's task parameter (twist -1, push +1)
+========== ================ ==========================================================
+
+Everything is what the controller saw at step k (the observation before action k).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from handsdk.data.episode import Episode
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.layout import TactileLayout
+
+FINGERTIPS = ("index", "thumb")
+JOINT_NAMES = tuple(f"{finger}_{j}" for finger in FINGERTIPS for j in range(4))
+
+
+@dataclass(frozen=True)
+class StepArrays:
+    """One episode's per-step quantities, raw units; every array has K rows.
+
+    Attributes:
+        joints: (K, 8) rad. wrench: (K, 12). tactile: (K, 2, n_taxels, 3) N. task: (K, 1).
+        layout: the tactile layout of both fingertips (for ``to_grid``).
+        trial: index of the episode in its dataset. path: its file.
+    """
+
+    joints: npt.NDArray[np.float64]
+    wrench: npt.NDArray[np.float64]
+    tactile: npt.NDArray[np.float64]
+    task: npt.NDArray[np.float64]
+    layout: TactileLayout
+    trial: int
+    path: str
+
+    def __len__(self) -> int:
+        return int(self.joints.shape[0])
+
+    def as_dict(self) -> dict[str, npt.NDArray[np.float64]]:
+        return {"joints": self.joints, "wrench": self.wrench, "tactile": self.tactile, "task": self.task}
+
+
+def step_arrays(
+    episode: Episode,
+    trial: int = 0,
+    fingertips: Sequence[str] = FINGERTIPS,
+    joint_names: Sequence[str] = JOINT_NAMES,
+) -> StepArrays:
+    """The contract's quantities at every step of ``episode``.
+
+    Raises:
+        ConfigurationError: the episode lacks a joint, F/T or tactile stream the contract needs.
+    """
+    names = list(episode.attrs.get("hand", {}).get("joint_names", []))
+    missing = [j for j in joint_names if j not in names]
+    if missing:
+        raise ConfigurationError(f"episode {episode.path.name} has no joints {missing}")
+    cols = [names.index(j) for j in joint_names]
+    try:
+        joints = episode.at_steps("hand", "positions")[:, cols]
+        wrench = np.concatenate(
+            [
+                np.concatenate([episode.at_steps(f"force_torque/{f}", "force"),
+                                episode.at_steps(f"force_torque/{f}", "torque")], axis=1)
+                for f in fingertips
+            ],
+            axis=1,
+        )
+        tactile = np.stack([episode.at_steps(f"tactile/{f}", "forces") for f in fingertips], axis=1)
+        layout = episode.stream(f"tactile/{fingertips[0]}").layout
+    except KeyError as err:
+        raise ConfigurationError(f"episode {episode.path.name} cannot give training data: {err}") from err
+    task = np.full((joints.shape[0], 1), episode.task_parameter)
+    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path))
+
+
+def resultant_force(arrays: StepArrays) -> npt.NDArray[np.float64]:
+    """(K,) N: the summed magnitude of the fingertip F/T forces (seed 000's "resultant force")."""
+    forces = arrays.wrench.reshape(len(arrays), -1, 6)[:, :, :3]
+    return np.linalg.norm(forces, axis=2).sum(axis=1)
