@@ -165,3 +165,53 @@ class ReconnectingPort:
                 self._port.reset_input_buffer()
             except (serial.SerialException, OSError) as err:
                 self._lost(err)
+
+
+class LinePort:
+    """Text lines over a :class:`ReconnectingPort` (Zaber ASCII, GRBL): write a line, read lines
+    until a deadline. Accepts CR, LF or CRLF endings; returns lines without them.
+
+    >>> lines = LinePort(ReconnectingPort("loop://", 115200, timeout=0.01))
+    >>> lines.port.open(); lines.write_line("ok")
+    >>> lines.read_line(timeout=0.5)
+    'ok'
+    """
+
+    def __init__(self, port: ReconnectingPort, encoding: str = "ascii") -> None:
+        self.port = port
+        self.encoding = encoding
+        self._buffer = bytearray()
+
+    def write_line(self, text: str, newline: str = "\n") -> None:
+        self.port.write((text + newline).encode(self.encoding))
+
+    def write_bytes(self, data: bytes) -> None:
+        self.port.write(data)
+
+    def clear(self) -> None:
+        """Drop buffered input."""
+        self._buffer.clear()
+        self.port.reset_input()
+
+    def read_line(self, timeout: float) -> str | None:
+        """The next non-empty line, or None if none completes within ``timeout`` s."""
+        deadline = self.port.clock.now() + timeout
+        while True:
+            line = self._pop_line()
+            if line is not None:
+                return line
+            if self.port.clock.now() > deadline:
+                return None
+            self._buffer += self.port.read(4096)
+
+    def _pop_line(self) -> str | None:
+        while True:
+            ends = [i for i in (self._buffer.find(b"\n"), self._buffer.find(b"\r")) if i >= 0]
+            if not ends:
+                return None
+            cut = min(ends)
+            raw = bytes(self._buffer[:cut])
+            del self._buffer[: cut + 1]
+            text = raw.decode(self.encoding, errors="replace").strip()
+            if text:
+                return text

@@ -1,0 +1,1 @@
+"""Serial XYZ stages: Zaber ASCII and GRBL protocols (``zaber``, ``grbl``), ``XyzSerialStage``."""
