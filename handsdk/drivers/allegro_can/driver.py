@@ -51,7 +51,6 @@ logger = logging.getLogger(__name__)
 _OPEN_HANDS: "weakref.WeakSet[AllegroCanHand]" = weakref.WeakSet()
 
 
-@atexit.register
 def _close_open_hands() -> None:
     """Interpreter exit (also after an unhandled Ctrl-C): servo off on every hand still open."""
     for hand in list(_OPEN_HANDS):
@@ -180,6 +179,10 @@ class AllegroCanHand(Hand):
             self._release_bus()
             raise
         _OPEN_HANDS.add(self)
+        # Re-registered at every connect so it runs before exit hooks registered earlier (atexit
+        # is last-in, first-out): the hand goes quiet before its bus owners clean up.
+        atexit.unregister(_close_open_hands)
+        atexit.register(_close_open_hands)
 
     def _handshake(self) -> None:
         """Drain, refuse a hand in use, servo off, read identity, configure the streams (§1.6)."""

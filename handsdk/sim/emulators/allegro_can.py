@@ -95,7 +95,8 @@ class EmulatorFaults:
         unknown_id_probability: chance each cycle also sends a frame with an undefined id.
         over_temperature: force the HAND_INFO high-temperature bit (§1.4 bit 1).
         internal_fault: force the internal-communication fault bit (§1.4 bit 2).
-        silent: send nothing at all, answer nothing (a hand that lost power or its cable).
+        silent: send nothing at all, answer nothing (a hand whose transmitter died); what
+            arrives is still obeyed.
     """
 
     drop_probability: float = 0.0
@@ -239,7 +240,7 @@ class AllegroCanEmulator:
 
     def _handle(self, rx: _can.Received) -> None:
         command_id, hand_id = protocol.split_id(rx.arbitration_id)
-        if hand_id != self.hand_id or self.faults.silent:
+        if hand_id != self.hand_id:
             return
         try:
             message = protocol.decode(rx, self.temperature_layout)
