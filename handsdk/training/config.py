@@ -1,0 +1,76 @@
+"""Training configuration and its presets.
+
+Two presets per architecture:
+
+- ``quick`` (the default): minutes on a CPU. Adam at 1e-3, early stopping on the validation
+  loss; recurrent networks train on random windows of 100 steps (1 s) cut from each trial,
+  feed-forward ones on a fixed number of minibatches per epoch. Good enough for a working
+  controller from the simulated demonstrations; not the papers' budget.
+- ``paper``: the seeds' published settings, for a GPU and a lot of patience. Seed 001 (Sec.
+  IV-B): Adam lr 1e-5, betas 0.9/0.999, eps 1e-8, minibatch 100, up to 35,000 epochs. Seed 002
+  (Sec. IV-B, Table I): lr 1e-5 (1e-4 for the PB network IV), batch 36 (18 for II, trained per
+  task), 25,000 / 27,000 / 28,000 / 28,000 epochs for I-IV, whole trials per sequence.
+
+>>> preset("quick", "seed002-III").window
+100
+>>> preset("paper", "seed001-I").epochs
+35000
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from handsdk.interfaces.errors import ConfigurationError
+
+PresetName = Literal["quick", "paper"]
+
+
+class TrainConfig(BaseModel):
+    """How to train one controller. Every field has the quick preset's value as default."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    epochs: int = Field(60, ge=1, description="upper bound on passes over the training data")
+    batch_size: int = Field(16, ge=1, description="items per minibatch (steps or windows)")
+    learning_rate: float = Field(1e-3, gt=0, description="Adam step size")
+    betas: tuple[float, float] = Field((0.9, 0.999), description="Adam decay rates (seeds: 0.9, 0.999)")
+    eps: float = Field(1e-8, gt=0, description="Adam epsilon (seeds: 1e-8)")
+    weight_decay: float = Field(0.0, ge=0, description="L2 penalty; the seeds use none")
+    grad_clip: float | None = Field(1.0, gt=0, description="max gradient norm; guards the LSTM against spikes")
+    patience: int | None = Field(15, ge=1, description="epochs without validation improvement before stopping")
+    min_delta: float = Field(0.0, ge=0, description="smallest validation loss decrease that counts")
+    window: int | None = Field(100, ge=2, description="recurrent nets: steps per training window; None = whole trials")
+    windows_per_item: int = Field(4, ge=1, description="recurrent nets: random windows cut from each trial per epoch")
+    steps_per_epoch: int | None = Field(None, ge=1, description="feed-forward nets: minibatches per epoch; None = all data")
+    seed: int = Field(0, description="seeds torch, the data order and the windows")
+    device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto = CUDA when available")
+    val_batch_size: int = Field(64, ge=1, description="items per validation batch")
+    checkpoint_every: int = Field(10, ge=1, description="epochs between 'last' checkpoints")
+
+
+def preset(name: str, architecture: str) -> TrainConfig:
+    """The ``quick`` or ``paper`` configuration for an architecture name (``seed002-III``...)."""
+    seed001 = architecture.startswith("seed001")
+    if name == "quick":
+        if seed001:
+            return TrainConfig(epochs=15, batch_size=100, patience=5, steps_per_epoch=100)
+        return TrainConfig()
+    if name == "paper":
+        if seed001:
+            return TrainConfig(
+                epochs=35000, batch_size=100, learning_rate=1e-5, grad_clip=None, patience=None
+            )
+        epochs = {"seed002-I": 25000, "seed002-II": 27000}.get(architecture, 28000)
+        return TrainConfig(
+            epochs=epochs,
+            batch_size=18 if architecture == "seed002-II" else 36,
+            learning_rate=1e-4 if architecture == "seed002-IV" else 1e-5,
+            grad_clip=None,
+            patience=None,
+            window=None,
+            windows_per_item=1,
+        )
+    raise ConfigurationError(f"unknown training preset {name!r}; known: quick, paper")
