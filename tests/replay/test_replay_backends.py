@@ -1,0 +1,122 @@
+"""Replay backends: recorded samples through the interfaces, on recorded time, kit-conformant."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from data_rigs import sine_policy
+from handsdk.backends import RigResources, backend_class
+from handsdk.data import Episode
+from handsdk.interfaces import ConfigurationError, JointTarget
+from handsdk.replay import (
+    ReplayConfig,
+    ReplayForceTorque,
+    ReplayHand,
+    ReplayStage,
+    ReplayTactileArray,
+    replay_rig_config,
+)
+from handsdk.rig import Rig
+from handsdk.testing.force_torque import check_force_torque
+
+
+def test_registered_under_replay() -> None:
+    assert backend_class("hand", "replay") is ReplayHand
+    assert backend_class("tactile", "replay") is ReplayTactileArray
+    assert backend_class("force_torque", "replay") is ReplayForceTorque
+    assert backend_class("stage", "replay") is ReplayStage
+
+
+def test_rig_serves_the_recording_on_recorded_time(episode: Path) -> None:
+    recorded = Episode.open(episode)
+    with Rig.from_config(replay_rig_config(str(episode))) as rig:
+        for k in range(len(recorded.steps)):
+            obs = rig.observe()
+            assert obs.time == recorded.steps.time[k]
+            np.testing.assert_array_equal(obs.hand.positions, recorded.at_steps("hand", "positions")[k])
+            np.testing.assert_array_equal(obs.tactile["thumb"].forces, recorded.at_steps("tactile/thumb", "forces")[k])
+            np.testing.assert_array_equal(obs.tactile["thumb"].counts, recorded.at_steps("tactile/thumb", "counts")[k])
+            np.testing.assert_array_equal(obs.wrenches["index"].force, recorded.at_steps("force_torque/index", "force")[k])
+            ft = recorded.stream("force_torque/index")
+            assert obs.wrenches["index"].timestamp == ft.time[recorded.steps.index[ft.path][k]]
+            rig.tick()
+        assert not rig.timebase.is_finished
+        rig.tick()
+        assert rig.timebase.is_finished
+
+
+def test_the_slow_stream_keeps_its_own_timestamps(episode: Path) -> None:
+    with Rig.from_config(replay_rig_config(str(episode))) as rig:
+        stamps = []
+        for _ in range(6):
+            stamps.append(rig.observe().wrenches["thumb"].timestamp)
+            rig.tick()
+    assert stamps == pytest.approx([0.0, 0.0, 0.02, 0.02, 0.04, 0.04])
+
+
+def test_commands_are_logged_and_compared_with_the_recorded_actions(episode: Path) -> None:
+    with Rig.from_config(replay_rig_config(str(episode))) as rig:
+        hand = rig.hand
+        assert isinstance(hand, ReplayHand)
+        policy = sine_policy()  # the controller that made the recording
+        for _ in range(70):  # past the end: time goes on, nothing more is compared
+            obs = rig.observe()
+            hand.command(policy(obs))
+            rig.tick()
+        same = hand.compare_with_recorded()
+        assert same.steps.tolist() == list(range(60)) and same.max_abs_error == 0.0
+        assert rig.timebase.is_finished and rig.time == pytest.approx(0.59 + 0.11)
+        hand.commands.clear()
+        hand.command(JointTarget(hand.read().positions + 0.01))
+        hand.commands[-1] = (3, hand.commands[-1][1])
+        assert hand.compare_with_recorded().max_abs_error > 0
+
+
+def test_stage_moves_are_logged_and_waiting_lets_recorded_time_pass(episode: Path) -> None:
+    with Rig.from_config(replay_rig_config(str(episode))) as rig:
+        stage = rig.stage
+        assert isinstance(stage, ReplayStage)
+        stage.move_to([0.001, 0.0, 0.0])
+        assert stage.commands[0][1] == "move_to"
+        np.testing.assert_allclose(stage.commands[0][2], [0.001, 0, 0])
+        stage.wait_idle(timeout=1.0)
+        t0 = rig.time
+        stage._wait(0.05)
+        assert rig.time == pytest.approx(t0 + 0.05)
+
+
+def test_missing_stream_is_a_clear_configuration_error(episode: Path) -> None:
+    cfg = replay_rig_config(str(episode))
+    cfg["tactile"]["middle"] = {"episode": str(episode)}
+    with pytest.raises(ConfigurationError, match="no stream 'tactile/middle'"):
+        Rig.from_config(cfg)
+
+
+def test_force_torque_kit_passes_on_replay(episode: Path) -> None:
+    resources = RigResources(config=None)
+    cfg = ReplayConfig(episode=str(episode))
+    make = lambda: ReplayForceTorque.from_config("index", cfg, resources)  # noqa: E731
+    names = check_force_torque(make, advance=lambda: resources.timebase.tick(0.01))  # type: ignore[union-attr]
+    assert "check_tare_removes_the_bias" in names
+
+
+KITS = [
+    ("handsdk.testing.hand", "check_hand", ReplayHand, "hand"),
+    ("handsdk.testing.tactile", "check_tactile_array", ReplayTactileArray, "index"),
+    ("handsdk.testing.stage", "check_stage", ReplayStage, "stage"),
+]
+
+
+@pytest.mark.parametrize(("module", "function", "cls", "name"), KITS)
+def test_other_kits_pass_on_replay(episode: Path, module: str, function: str, cls: type, name: str) -> None:
+    try:
+        check = getattr(importlib.import_module(module), function)
+    except (ImportError, AttributeError):
+        pytest.skip(f"{module}.{function} is not written yet")
+    resources = RigResources(config=None)
+    cfg = ReplayConfig(episode=str(episode))
+    check(lambda: cls.from_config(name, cfg, resources))
