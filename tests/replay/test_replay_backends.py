@@ -43,10 +43,9 @@ def test_rig_serves_the_recording_on_recorded_time(episode: Path) -> None:
             np.testing.assert_array_equal(obs.wrenches["index"].force, recorded.at_steps("force_torque/index", "force")[k])
             ft = recorded.stream("force_torque/index")
             assert obs.wrenches["index"].timestamp == ft.time[recorded.steps.index[ft.path][k]]
+            assert not rig.timebase.is_finished
             rig.tick()
-        assert not rig.timebase.is_finished
-        rig.tick()
-        assert rig.timebase.is_finished
+        assert rig.timebase.is_finished  # the tick after the last recorded step
 
 
 def test_the_slow_stream_keeps_its_own_timestamps(episode: Path) -> None:
