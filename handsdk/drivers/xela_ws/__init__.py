@@ -1,0 +1,1 @@
+"""XELA uSkin through xela_server's websocket: JSON parsing (``protocol``), ``XelaWsTactileArray``."""
