@@ -1,1 +1,1 @@
-"""handsdk.evaluation"""
+"""The papers' evaluation protocols in simulation: episodes, outcomes, sweeps."""

@@ -175,8 +175,9 @@ class MujocoStage(Stage):
         self.world.step_control()
 
     def release(self) -> None:
+        """Let go of the object and lower the holder away from it."""
         self._require_active()
-        self.world.set_stage_holding(False)
+        self.world.release_object()
 
     def grip(self) -> None:
         self._require_active()

@@ -78,6 +78,22 @@ class PinchSolver:
             parts.append(((ci + ct) / 2 - np.asarray(goal.centre)) * 100.0)
         return np.concatenate(parts)
 
+    def path_residual(self, q_start: np.ndarray, q_goal: np.ndarray, start: PinchGoal,
+                      goal: PinchGoal, vias: int = 3) -> np.ndarray:
+        """Pinch mismatch along the straight joint-space path from ``q_start`` to ``q_goal``,
+        assuming the contacts roll linearly from ``start``'s to ``goal``'s pad points."""
+        parts = []
+        for a in np.linspace(0, 1, vias + 2)[1:-1]:
+            q = q_start + a * (q_goal - q_start)
+            via = PinchGoal(
+                PadContact(*(np.array([start.index.height, start.index.angle]) * (1 - a)
+                             + np.array([goal.index.height, goal.index.angle]) * a)),
+                PadContact(*(np.array([start.thumb.height, start.thumb.angle]) * (1 - a)
+                             + np.array([goal.thumb.height, goal.thumb.angle]) * a)),
+                radius=goal.radius, squeeze=goal.squeeze)
+            parts.append(self.residual(q, via)[:3])
+        return np.concatenate(parts)
+
     def object_centre(self, q: np.ndarray, goal: PinchGoal) -> np.ndarray:
         """Where the object centre sits at posture ``q`` (midpoint of the two estimates)."""
         pi, ni = self.contact_frame(q, "index", goal.index)
@@ -86,10 +102,13 @@ class PinchSolver:
         return (pi + r * ni + pt + r * nt) / 2
 
     def solve(self, goal: PinchGoal, q0: npt.ArrayLike, iterations: int = 200,
-              regularise: float = 0.02) -> tuple[np.ndarray, float]:
+              regularise: float = 0.02, path_from: tuple[np.ndarray, PinchGoal] | None = None,
+              ) -> tuple[np.ndarray, float]:
         """Joint angles (16,) that meet ``goal`` starting from ``q0``; returns (q, residual norm).
 
-        Only index and thumb joints move; ``regularise`` pulls them gently towards ``q0``. The
+        Only index and thumb joints move; ``regularise`` pulls them gently towards ``q0``. With
+        ``path_from=(q_start, start_goal)`` the straight path from ``q_start`` must keep the pinch
+        too (so posture interpolation between the two rolls the object rather than dropping it). The
         joint limits are kept by solving for ``u`` with ``q = centre + half_range * sin(u)``, so
         the Gauss-Newton steps never stall on a clipped bound.
         """
@@ -102,7 +121,10 @@ class PinchSolver:
 
         def residual(u_: np.ndarray) -> np.ndarray:
             q[idx] = centre + half * np.sin(u_)
-            return np.concatenate([self.residual(q, goal), regularise * (q[idx] - q_ref)])
+            parts = [self.residual(q, goal), regularise * (q[idx] - q_ref)]
+            if path_from is not None:
+                parts.append(self.path_residual(path_from[0], q, path_from[1], goal))
+            return np.concatenate(parts)
 
         damping = 1e-4
         r = residual(u)

@@ -23,7 +23,7 @@ from handsdk.hands import allegro
 from handsdk.layouts import load_layout
 from handsdk.sim.config import SimConfig
 from handsdk.sim.entities.allegro_hand import PALM_QUAT, build_hand
-from handsdk.sim.entities.fingertip import build_fingertip, taxel_geometry
+from handsdk.sim.entities.fingertip import PAD_CENTRE, PAD_SEMI_AXES, build_fingertip, taxel_geometry
 from handsdk.sim.entities.ft_sensor import add_ft_sensor
 from handsdk.sim.entities.objects import build_object
 from handsdk.sim.entities.stage import STAGE_WELD, build_stage
@@ -49,6 +49,7 @@ def build_spec(config: SimConfig) -> mujoco.MjSpec:
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
     spec.worldbody.add_light(name="key", pos=[0.1, -0.3, 0.8], dir=[-0.1, 0.4, -1.0])
+    spec.worldbody.add_light(name="fill", pos=[0.5, 0.4, 0.4], dir=[-1.0, -0.6, -0.5], diffuse=[0.4, 0.4, 0.4])
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.5, 0.5, 0.01],
                             rgba=[0.85, 0.87, 0.9, 1.0])
     names = build_hand(spec, spec.worldbody, PALM_POS, PALM_QUAT, config.hand_drive)
@@ -235,6 +236,17 @@ class World:
             out.append(Contact(geoms[tip_geom], rot.T @ (c.pos - pos), rot.T @ on_tip))
         return out
 
+    def contact_location(self, finger: str) -> tuple[float, float] | None:
+        """Where the object touches a pad: (height m from the pad centre, positive towards the tip;
+        angle rad around it, 0 = palmar), force-weighted over the pad contacts; None if none."""
+        pad = [c for c in self.contacts(finger) if c.geom == "pad"]
+        if not pad:
+            return None
+        weights = np.array([max(np.linalg.norm(c.force), 1e-9) for c in pad])
+        p = np.average([c.position for c in pad], axis=0, weights=weights)
+        return (float(p[2] - PAD_CENTRE[2]),
+                float(np.arctan2(p[1] / PAD_SEMI_AXES[1], p[0] / PAD_SEMI_AXES[0])))
+
     def _readouts(self) -> dict[str, np.ndarray]:
         """Taxel forces and wrenches, computed once per physics step however often read."""
         if self._cache_step != self._steps:
@@ -331,6 +343,11 @@ class World:
             self._stage_target = None
         else:
             pos[:] = pos + delta * (reach / dist)
+
+    def release_object(self, retract: float = 0.04) -> None:
+        """Let go of the object and lower the holder ``retract`` m away from it."""
+        self.set_stage_holding(False)
+        self._stage_target = self.stage_holder_position() - np.array([0.0, 0.0, retract])
 
     def set_stage_holding(self, holding: bool) -> None:
         if holding and not self.stage_holding:

@@ -70,7 +70,7 @@ def _link(body: mujoco.MjsBody, name: str, half_z: float, mass: float, box_pos=N
         size=list(half),
         pos=list(box_pos if box_pos is not None else (0.0, 0.0, half_z)),
         mass=mass,
-        rgba=[0.15, 0.15, 0.17, 1.0],
+        rgba=[0.3, 0.3, 0.33, 1.0],
     )
 
 
@@ -79,7 +79,7 @@ def build_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, pos, quat, drive: st
     """Add the hand under ``parent``; returns the names of its joints, actuators and tip mounts."""
     palm = parent.add_body(name="palm", pos=list(pos), quat=list(quat))
     palm.add_geom(name="palm_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.0204, 0.0565, 0.0475],
-                  pos=[-0.0093, 0.0, -0.0475], mass=PALM_MASS, rgba=[0.15, 0.15, 0.17, 1.0])
+                  pos=[-0.0093, 0.0, -0.0475], mass=PALM_MASS, rgba=[0.3, 0.3, 0.33, 1.0])
     joints: list[str] = []
     mounts: dict[str, str] = {}
     for finger in allegro.FINGERS:

@@ -36,9 +36,12 @@ NAIL_HALF = (0.0015, 0.010, 0.014)
 NAIL_POS = (-0.0085, 0.0, 0.014)
 FINGERTIP_MASS = 0.0168  # kg, URDF tip link (ref §3 "Mass")
 
-# Skin: soft (about 2-3 mm of give under a few newtons), damped, grippy. Nail: hard, slippery.
-SKIN_SOLREF = (0.012, 1.0)
-SKIN_SOLIMP = (0.6, 0.95, 0.004, 0.5, 2.0)
+# Skin: soft, damped, grippy. MuJoCo's contact spring is mass-normalised, so for a foam object of
+# a few grams the time constant must be short to give skin-like stiffness: 2 ms (the shortest the
+# 1 ms step allows) gives about 1 kN/m on a 4 g object, i.e. ~1 mm of give per newton.
+# Nail: hard, slippery.
+SKIN_SOLREF = (0.002, 1.0)
+SKIN_SOLIMP = (0.85, 0.95, 0.003, 0.5, 2.0)
 SKIN_FRICTION = (1.2, 0.005, 0.0001)
 NAIL_FRICTION = (0.15, 0.001, 0.0001)
 

@@ -1,0 +1,23 @@
+"""``handsdk demo``: the interpolation twist in MuJoCo from centred and off-centre grasps."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("demo", help="run the interpolation twist in simulation; table + filmstrip")
+    p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
+    p.add_argument("--task", default="twist", choices=["twist", "push"])
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless by default
+    from handsdk.demo import run_demo
+
+    run_demo(args.out, task=args.task, seed=args.seed)
+    return 0

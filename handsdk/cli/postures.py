@@ -1,0 +1,30 @@
+"""``handsdk postures``: design start and goal postures for an object and write them as JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("postures", help="solve start/twist/push postures for an object (JSON)")
+    p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
+    p.add_argument("--size", type=float, default=0.040, help="m (default 0.040)")
+    p.add_argument("--out", type=Path, default=None, help="file to write (default: stdout)")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from handsdk.evaluation.posture_design import design
+    from handsdk.sim.config import ObjectConfig
+
+    postures = design(ObjectConfig(shape=args.shape, size=args.size))
+    text = json.dumps(postures.to_dict(), indent=1)
+    if args.out is None:
+        sys.stdout.write(text + "\n")
+    else:
+        args.out.write_text(text + "\n")
+        print(f"wrote {args.out}", file=sys.stderr)
+    return 0

@@ -1,0 +1,80 @@
+"""Outcomes as the papers define success, judged from the simulation's ground truth.
+
+Seed 001 Sec. V-A: success = the object was not dropped and the desired grasping posture was
+reached. Seed 002 Sec. V-A adds where the object must end: push, at the bottom of both
+fingertips; twist, at the side of the index fingertip and the middle of the thumb. We judge:
+
+* dropped: the object fell (below the drop height) or is no longer touched by both pads;
+* posture reached: every index and thumb joint within ``posture_tolerance`` of the goal;
+* contacts reached: each pad's final contact within ``contact_tolerance`` (m on the pad surface)
+  of where the task should leave it (the centred reference trial, stored with the postures).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from handsdk.hands import allegro
+from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
+from handsdk.sim.world import World
+from handsdk.skills.postures import Postures
+
+POSTURE_TOLERANCE = 0.15  # rad; the object between the pads keeps the PD off its target a little
+CONTACT_TOLERANCE = 0.005  # m on the pad surface (about one taxel pitch)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One episode's result (one record per episode)."""
+
+    task: float
+    offset: tuple[float, float, float]
+    success: bool
+    dropped: bool
+    posture_reached: bool
+    contacts_reached: bool
+    posture_error: float
+    contact_errors: tuple[float, float]
+    final_contacts: tuple[tuple[float, float] | None, tuple[float, float] | None]
+    steps: int
+    controller: str
+    reason: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self))
+
+
+def pad_distance(a: tuple[float, float], b: np.ndarray) -> float:
+    """Approximate distance on the pad surface between two (height, angle) points, m."""
+    return float(np.hypot(a[0] - b[0], (a[1] - b[1]) * PAD_SEMI_AXES[1]))
+
+
+def judge(world: World, postures: Postures, task: float, offset, steps: int, controller: str,
+          posture_tolerance: float = POSTURE_TOLERANCE,
+          contact_tolerance: float = CONTACT_TOLERANCE) -> Outcome:
+    goal = postures.goal(task)
+    active = np.array(allegro.INDEX + allegro.THUMB)
+    posture_error = float(np.max(np.abs(world.hand_positions()[active] - goal[active])))
+    contacts = (world.contact_location("index"), world.contact_location("thumb"))
+    expected = postures.final_contact(task)
+    dropped = world.is_dropped() or contacts[0] is None or contacts[1] is None
+    errors = tuple(pad_distance(c, e) if c is not None else float("inf") for c, e in zip(contacts, expected))
+    posture_ok = posture_error <= posture_tolerance
+    contacts_ok = all(e <= contact_tolerance for e in errors)
+    success = not dropped and posture_ok and contacts_ok
+    if dropped:
+        reason = "dropped"
+    elif not posture_ok:
+        reason = f"posture off by {posture_error:.2f} rad"
+    elif not contacts_ok:
+        reason = f"contacts off by {max(errors) * 1e3:.1f} mm"
+    else:
+        reason = "success"
+    return Outcome(task=task, offset=tuple(float(v) for v in offset), success=success, dropped=dropped,
+                   posture_reached=posture_ok, contacts_reached=contacts_ok, posture_error=posture_error,
+                   contact_errors=errors, final_contacts=contacts, steps=steps, controller=controller,
+                   reason=reason)  # type: ignore[arg-type]

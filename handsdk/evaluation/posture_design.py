@@ -1,0 +1,87 @@
+"""Design the start and goal postures for an object, and measure where each task leaves it.
+
+The seeds predefine start and goal postures per object by hand. We state them as pinch goals
+(where each pad touches the object, :class:`~handsdk.sim.grasp_postures.PinchGoal`) and solve the
+kinematics; each goal is solved so that the straight joint-space path from the start keeps the
+pinch, which is what makes posture interpolation roll the object instead of dropping it. A
+centred reference trial of each task then records the final contacts that outcomes are judged
+against. ``handsdk postures`` writes the result as the JSON data the skills load.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from handsdk.config import seed_rig_config
+from handsdk.hands import allegro
+from handsdk.rig import Rig
+from handsdk.sim.config import ObjectConfig, SimConfig
+from handsdk.sim.grasp_postures import PadContact, PinchGoal, PinchSolver
+from handsdk.skills.base import PUSH, TWIST
+from handsdk.skills.postures import Postures
+
+# A natural index-thumb pinch to start the solver from (index flexed at the MCP, thumb opposed).
+NATURAL = allegro.HOME.copy()
+NATURAL[list(allegro.INDEX + allegro.THUMB)] = [0.0, 1.3, 0.5, 0.0, 1.3, 0.0, 0.4, -0.1]
+
+
+@dataclass(frozen=True)
+class TaskDesign:
+    """Pinch goals of the seeds' motions for one object (heights m, angles rad on the pads).
+
+    start: object at the top (tip end) of both pads, index above it (seed 002 Fig. 4).
+    twist: rolled to the side of the index pad, thumb from below to its side (seed 001 Fig. 5 b-1).
+    push: rolled from the top of both pads to their bottom (seed 002 Sec. IV-A).
+    """
+
+    start: tuple[PadContact, PadContact] = (PadContact(0.007, 0.0), PadContact(0.005, 0.0))
+    twist: tuple[PadContact, PadContact] = (PadContact(0.002, 1.0), PadContact(0.0, 0.0))
+    push: tuple[PadContact, PadContact] = (PadContact(-0.002, 0.0), PadContact(-0.002, 0.0))
+    squeeze: float = 0.003
+    pregrasp_open: float = 0.25  # rad each on index j1 and thumb j2
+    duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
+
+
+def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: str = "") -> Postures:
+    """Solve start, twist and push postures (final contacts not yet measured)."""
+    from handsdk.sim.world import World
+
+    solver = PinchSolver(World(SimConfig.ideal(object=obj)).model)
+    radius = obj.size / 2
+    start_goal = PinchGoal(*design.start, radius=radius, squeeze=design.squeeze, index_normal=(0, 0, -1))
+    start, _ = solver.solve(start_goal, NATURAL, regularise=0.05)
+    goals = {}
+    for tau, contacts in ((TWIST, design.twist), (PUSH, design.push)):
+        goal = PinchGoal(*contacts, radius=radius, squeeze=design.squeeze)
+        goals[tau], _ = solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal))
+    pregrasp = start.copy()
+    pregrasp[1] -= design.pregrasp_open
+    pregrasp[14] -= design.pregrasp_open
+    pregrasp = np.clip(pregrasp, allegro.LOWER, allegro.UPPER)
+    return Postures(name=name or f"{obj.shape}_{round(obj.size * 1000)}", pregrasp=pregrasp, start=start,
+                    goals=goals, final_contacts={t: np.zeros((2, 2)) for t in goals},
+                    duration=design.duration,
+                    source="handsdk.evaluation.posture_design (pinch goals solved on the MuJoCo "
+                           "model; final contacts from the centred reference trial)")
+
+
+def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:
+    """Run the centred reference trial of each task and store where it left the contacts."""
+    from handsdk.evaluation.episode import run_episode, world_of
+    from handsdk.skills.interpolation import InterpolationSkill
+
+    finals = {}
+    with Rig.from_config(seed_rig_config(object=obj.model_dump())) as rig:
+        for tau in postures.goals:
+            outcome = run_episode(rig, InterpolationSkill(postures), postures, tau)
+            if outcome.dropped:
+                raise RuntimeError(f"the centred reference trial of task {tau} dropped the object")
+            world = world_of(rig)
+            finals[tau] = np.array([world.contact_location("index"), world.contact_location("thumb")])
+    return replace(postures, final_contacts=finals)
+
+
+def design(obj: ObjectConfig, task_design: TaskDesign = TaskDesign()) -> Postures:
+    return measure_final_contacts(solve_postures(obj, task_design), obj)

@@ -1,0 +1,77 @@
+"""Start and goal postures per object, as data (``<object>.json``).
+
+Each file holds the start posture (the grasp both tasks share, seed 002 Fig. 4), the goal posture
+of each task, the pre-grasp the fingers close from, and the final contact each task should
+reach on each pad (from the centred reference trial), with how they were made.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from handsdk.control.interpolation import blend
+from handsdk.interfaces.errors import ConfigurationError
+
+
+@dataclass(frozen=True)
+class Postures:
+    """Postures for one object. Joint arrays are (16,) rad in CAN order.
+
+    Attributes:
+        pregrasp: fingers open around the object.
+        start: the grasp both tasks start from.
+        goals: goal posture by task parameter (-1 twist, +1 push).
+        final_contacts: by task parameter, (index (height m, angle rad), thumb (...)) the pad
+            points the object should touch at the end.
+        duration: s, the interpolation's length.
+    """
+
+    name: str
+    pregrasp: np.ndarray
+    start: np.ndarray
+    goals: dict[float, np.ndarray]
+    final_contacts: dict[float, np.ndarray]
+    duration: float
+    source: str
+
+    def goal(self, task: float) -> np.ndarray:
+        return blend(self.goals, task)
+
+    def final_contact(self, task: float) -> np.ndarray:
+        """(2, 2): index (height, angle), thumb (height, angle) expected at the end."""
+        return blend({k: v.ravel() for k, v in self.final_contacts.items()}, task).reshape(2, 2)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name, "source": self.source, "duration_s": self.duration,
+            "pregrasp": self.pregrasp.tolist(), "start": self.start.tolist(),
+            "goals": {str(k): v.tolist() for k, v in self.goals.items()},
+            "final_contacts": {str(k): v.tolist() for k, v in self.final_contacts.items()},
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Postures":
+        return cls(
+            name=data["name"], source=data.get("source", ""), duration=float(data["duration_s"]),
+            pregrasp=np.array(data["pregrasp"]), start=np.array(data["start"]),
+            goals={float(k): np.array(v) for k, v in data["goals"].items()},
+            final_contacts={float(k): np.array(v) for k, v in data["final_contacts"].items()},
+        )
+
+
+def load_postures(name_or_path: str = "sphere_40") -> Postures:
+    """Shipped postures by name (``"sphere_40"``) or a JSON file by path."""
+    path = Path(name_or_path)
+    try:
+        if path.suffix == ".json":
+            text = path.read_text()
+        else:
+            text = resources.files(__name__).joinpath(f"{name_or_path}.json").read_text()
+    except (FileNotFoundError, OSError) as err:
+        raise ConfigurationError(f"no postures named {name_or_path!r}") from err
+    return Postures.from_dict(json.loads(text))
