@@ -162,7 +162,7 @@ def save_controller(
     weights, card_path = stem.with_suffix(".safetensors"), stem.with_suffix(".json")
     save_file(tensors, str(weights), metadata={_META_KEY: text})
     card_path.write_text(text + "\n")
-    logger.info("saved %s (%s) to %s", card.architecture, dtype, weights)
+    logger.debug("saved %s (%s) to %s", card.architecture, dtype, weights)
     return weights, card_path
 
 

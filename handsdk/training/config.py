@@ -36,6 +36,10 @@ class TrainConfig(BaseModel):
     epochs: int = Field(60, ge=1, description="upper bound on passes over the training data")
     batch_size: int = Field(16, ge=1, description="items per minibatch (steps or windows)")
     learning_rate: float = Field(1e-3, gt=0, description="Adam step size")
+    pb_learning_rate: float | None = Field(
+        1e-2, gt=0, description="Adam step size of parametric-bias values (None: learning_rate); PB"
+        " vectors see one trial's gradient each, so they need a larger step than shared weights"
+    )
     betas: tuple[float, float] = Field((0.9, 0.999), description="Adam decay rates (seeds: 0.9, 0.999)")
     eps: float = Field(1e-8, gt=0, description="Adam epsilon (seeds: 1e-8)")
     weight_decay: float = Field(0.0, ge=0, description="L2 penalty; the seeds use none")
@@ -61,13 +65,15 @@ def preset(name: str, architecture: str) -> TrainConfig:
     if name == "paper":
         if seed001:
             return TrainConfig(
-                epochs=35000, batch_size=100, learning_rate=1e-5, grad_clip=None, patience=None
+                epochs=35000, batch_size=100, learning_rate=1e-5, grad_clip=None, patience=None,
+                steps_per_epoch=None,
             )
         epochs = {"seed002-I": 25000, "seed002-II": 27000}.get(architecture, 28000)
         return TrainConfig(
             epochs=epochs,
             batch_size=18 if architecture == "seed002-II" else 36,
             learning_rate=1e-4 if architecture == "seed002-IV" else 1e-5,
+            pb_learning_rate=None,
             grad_clip=None,
             patience=None,
             window=None,

@@ -137,13 +137,15 @@ class _Run:
     def __init__(self, model: Controller, config: TrainConfig, device: torch.device) -> None:
         self.model, self.config, self.device = model.to(device), config, device
         self.generator = torch.Generator().manual_seed(config.seed)
+        pb = [p for n, p in model.named_parameters() if n == "pb"]
+        groups = [{"params": [p for n, p in model.named_parameters() if n != "pb"]}]
+        if pb:
+            groups.append({"params": pb, "lr": config.pb_learning_rate or config.learning_rate})
         self.optimiser = torch.optim.Adam(
-            model.parameters(), lr=config.learning_rate, betas=config.betas, eps=config.eps,
-            weight_decay=config.weight_decay,
+            groups, lr=config.learning_rate, betas=config.betas, eps=config.eps, weight_decay=config.weight_decay
         )
         self.steps = 0
-        n_pb = int(getattr(model, "pb", torch.zeros(0)).shape[0]) if hasattr(model, "pb") else 0
-        self.trial_task = torch.full((n_pb,), math.nan)
+        self.trial_task = torch.full((int(pb[0].shape[0]) if pb else 0,), math.nan)
 
     def loaders(self, train: Dataset[Item], val: Dataset[Item] | None) -> tuple[DataLoader, DataLoader | None]:
         cfg, sequences = self.config, is_sequence_item(train[0])

@@ -1,0 +1,133 @@
+"""``handsdk train``: train a controller from recorded episodes and write weights + card.
+
+Examples::
+
+    handsdk train --data out/collect/twist out/collect/push            # seed002-III, quick
+    handsdk train --data out/collect/twist --arch seed001-I --task twist
+    handsdk train --data out/collect --arch seed002-III --preset paper --device cuda
+    handsdk train --synthetic --arch seed002-IV --epochs 5             # smoke test, no data
+
+Writes ``<out>/<arch>.safetensors`` and ``<out>/<arch>.json`` (best weights) and checkpoints in
+``<out>/checkpoints/``. The progress bar shows on a terminal unless ``--quiet``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a learned controller (seed 001/002 networks)")
+    p.add_argument("--data", nargs="+", type=Path, default=[], help="episode folders or files")
+    p.add_argument("--synthetic", action="store_true", help="train on tiny synthetic data (smoke test)")
+    p.add_argument("--arch", default="seed002-III", help="architecture (default seed002-III); see --list")
+    p.add_argument("--list", action="store_true", help="list architectures and exit")
+    p.add_argument("--preset", default="quick", choices=["quick", "paper"], help="training preset")
+    p.add_argument("--task", action="append", default=None, help="use only episodes of this task (repeatable)")
+    p.add_argument("--val-fraction", type=float, default=0.4, help="trials per task held out (seed 002: 12/30)")
+    p.add_argument("--epochs", type=int, help="override the preset")
+    p.add_argument("--batch-size", type=int, help="override the preset")
+    p.add_argument("--lr", type=float, help="override the preset's learning rate")
+    p.add_argument("--patience", type=int, help="early-stopping patience in epochs (0: off)")
+    p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
+    p.add_argument("--every", type=int, default=1, help="recurrent: keep every n-th step (1: 100 Hz)")
+    p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
+    p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON", help="network kwarg, e.g. dropout=0.1")
+    p.add_argument("--device", default="auto", choices=["auto", "cpu", "cuda"])
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--dtype", default="float32", choices=["float32", "float16"], help="saved weights")
+    p.add_argument("--out", type=Path, default=Path("out/train"), help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def _model_args(pairs: list[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep:
+            raise SystemExit(f"--model-arg needs KEY=VALUE, got {pair!r}")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key] = value
+    return out
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    over: dict[str, Any] = {"seed": args.seed, "device": args.device}
+    if args.epochs is not None:
+        over["epochs"] = args.epochs
+    if args.batch_size is not None:
+        over["batch_size"] = args.batch_size
+    if args.lr is not None:
+        over["learning_rate"] = args.lr
+    if args.patience is not None:
+        over["patience"] = args.patience or None
+    if args.window is not None:
+        over["window"] = args.window or None
+    return over
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from handsdk.models.card import save_controller
+    from handsdk.models.registry import ARCHITECTURES, architecture, build
+    from handsdk.training.config import TrainConfig, preset
+    from handsdk.training.trainer import fit, seed_everything
+
+    if args.list:
+        for name, arch in ARCHITECTURES.items():
+            print(f"{name:12s} {arch.summary}")
+        return 0
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    recurrent = architecture(args.arch).cls.is_recurrent
+    train, val, data = _datasets(args, recurrent)
+    model_args = _model_args(args.model_arg)
+    if model_args.get("pb_mode") == "trial":
+        model_args.setdefault("n_pb", getattr(train, "n_episodes", len(train)))
+    config = TrainConfig(**{**preset(args.preset, args.arch).model_dump(), **_overrides(args)})
+    seed_everything(args.seed)
+    model = build(args.arch, **model_args)
+    result = fit(
+        model, train, val, config, architecture=args.arch, data=data,
+        out_dir=args.out / "checkpoints", quiet=args.quiet,
+    )
+    weights, card_path = save_controller(args.out / args.arch, result.model, result.card, dtype=args.dtype)
+    m = result.card.metrics
+    print(
+        f"{args.arch}: best val loss {m.val_loss:.5g} (train {m.train_loss:.5g}) at epoch {m.best_epoch} of"
+        f" {m.epochs_run}, {m.optimiser_steps} steps, {m.wall_time_s:.0f} s on {m.device}\n"
+        f"wrote {weights} and {card_path}"
+    )
+    return 0
+
+
+def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]:
+    from handsdk.training.episodes import episode_datasets, episode_objects, find_episodes, split_episodes
+    from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
+    from handsdk.training.trainer import summarise
+
+    if args.synthetic:
+        kind = SyntheticTrials if recurrent else SyntheticSteps
+        train, val = kind(12, 60, seed=args.seed), kind(6, 60, seed=args.seed + 1)
+        return train, val, summarise(train, val).model_copy(update={"source": "synthetic"})
+    if not args.data:
+        print("handsdk train: give --data FOLDER... (episodes from `handsdk collect`) or --synthetic", file=sys.stderr)
+        raise SystemExit(2)
+    paths = find_episodes(args.data, args.task)
+    train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
+    train, val = episode_datasets(
+        train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance
+    )
+    data = summarise(train, val).model_copy(
+        update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths)}
+    )
+    return train, val, data

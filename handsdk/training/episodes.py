@@ -1,0 +1,94 @@
+"""From recorded episodes to training and validation datasets (``handsdk.data`` underneath).
+
+Split by trial, never by step, each task in the same proportion (seed 002 Sec. IV-A: 18 of 30
+trials of each task for training); the validation set is normalised with the training set's
+statistics. Feed-forward networks get :class:`handsdk.data.datasets.TransitionDataset` (steps),
+recurrent ones :class:`handsdk.data.datasets.SequenceDataset` (whole trials, padded).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections import Counter
+from pathlib import Path
+from typing import Sequence
+
+import h5py
+from torch.utils.data import Dataset
+
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.training.batches import Item
+
+logger = logging.getLogger(__name__)
+
+
+def find_episodes(roots: Sequence[str | Path], tasks: Sequence[str] | None = None) -> list[Path]:
+    """Finished episode files under ``roots`` (folders or files), optionally of some tasks only.
+
+    Raises:
+        ConfigurationError: nothing found.
+    """
+    from handsdk.data.episode import episode_paths
+    from handsdk.data.preprocess import task_labels
+
+    paths = [p for root in roots for p in episode_paths(root, include_partial=False)]
+    if tasks:
+        paths = [p for p, t in zip(paths, task_labels(paths)) if t in tasks]
+    if not paths:
+        raise ConfigurationError(f"no finished episodes under {[str(r) for r in roots]} (tasks: {tasks or 'any'})")
+    return paths
+
+
+def split_episodes(paths: Sequence[Path], validation_fraction: float, seed: int) -> tuple[list[Path], list[Path]]:
+    """(train, validation) episode files, stratified by task."""
+    from handsdk.data.preprocess import split_by_trial, task_labels
+
+    return split_by_trial(list(paths), validation_fraction, seed, groups=task_labels(paths))
+
+
+def episode_objects(paths: Sequence[Path]) -> list[str]:
+    """``"<shape> <size mm>"`` of the objects in the episodes, with counts (for the card)."""
+    counts: Counter[str] = Counter()
+    for path in paths:
+        with h5py.File(path, "r", swmr=True, locking=False) as f:
+            raw = f.attrs.get("object", "")
+        raw = raw.decode() if isinstance(raw, bytes) else str(raw)
+        try:
+            obj = json.loads(raw) if raw else {}
+        except json.JSONDecodeError:
+            obj = {"shape": raw}
+        size = obj.get("size")
+        label = f"{obj.get('shape', '?')} {size * 1000:.0f} mm" if isinstance(size, (int, float)) else str(obj.get("shape", "?"))
+        counts[label] += 1
+    return [f"{k} x{v}" for k, v in sorted(counts.items())]
+
+
+def episode_datasets(
+    train_paths: Sequence[Path],
+    val_paths: Sequence[Path],
+    *,
+    recurrent: bool,
+    every: int = 1,
+    min_joint_distance: float | None = None,
+) -> tuple[Dataset[Item], Dataset[Item] | None]:
+    """Datasets for a network; the validation set reuses the training set's normaliser.
+
+    Args:
+        train_paths, val_paths: episode files (split by trial).
+        recurrent: whole trials (seed 002) instead of steps (seed 001).
+        every: keep every n-th step of a trial (recurrent only; 1 keeps 100 Hz).
+        min_joint_distance: Euclidean subsampling of near-duplicate steps (feed-forward only).
+    """
+    from handsdk.data.datasets import SequenceDataset, TransitionDataset
+    from handsdk.data.preprocess import Preprocessing
+
+    if recurrent:
+        train: Dataset[Item] = SequenceDataset(train_paths, every=every)
+        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every) if val_paths else None  # type: ignore[attr-defined]
+    else:
+        pre = Preprocessing(min_joint_distance=min_joint_distance)
+        train = TransitionDataset(train_paths, preprocessing=pre)
+        val = TransitionDataset(val_paths, normalizer=train.normalizer) if val_paths else None  # type: ignore[attr-defined]
+    logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)  # type: ignore[arg-type]
+    return train, val
