@@ -32,7 +32,11 @@ logger = logging.getLogger(__name__)
 
 
 class AxesModel:
-    """Three axes moving in straight lines at ``speed`` (m/s) inside ``[0, travel]`` (m)."""
+    """Three axes moving in straight lines at ``speed`` (m/s) inside ``[0, travel]`` (m).
+
+    Each axis keeps its own move (a Zaber device moves its axes independently); a coordinated move
+    (:meth:`move`) gives every axis the duration of the longest one, as a G-code line does.
+    """
 
     def __init__(self, travel: float = 0.05, speed: float = 0.05) -> None:
         self.travel = travel
@@ -40,30 +44,37 @@ class AxesModel:
         self.homed = False
         self._start = np.zeros(3)
         self._target = np.zeros(3)
-        self._t0 = 0.0
-        self._t1 = 0.0
+        self._t0 = np.zeros(3)
+        self._t1 = np.zeros(3)
 
     def position(self, now: float) -> FloatArray:
-        if now >= self._t1 or self._t1 <= self._t0:
-            return self._target.copy()
-        fraction = (now - self._t0) / (self._t1 - self._t0)
+        span = self._t1 - self._t0
+        fraction = np.where(span > 0, np.clip((now - self._t0) / np.where(span > 0, span, 1.0), 0.0, 1.0), 1.0)
         return self._start + fraction * (self._target - self._start)
 
-    def is_busy(self, now: float) -> bool:
-        return now < self._t1
+    def is_busy(self, now: float, axis: int | None = None) -> bool:
+        ends = self._t1 if axis is None else self._t1[axis : axis + 1]
+        return bool(np.any(now < ends))
 
     def in_travel(self, target: FloatArray) -> bool:
         return bool(np.all(target >= -1e-12) and np.all(target <= self.travel + 1e-12))
 
-    def move(self, target: FloatArray, now: float, speed: float | None = None) -> None:
+    def move(self, target: FloatArray, now: float) -> None:
+        """A coordinated move of all axes."""
         start = self.position(now)
-        distance = float(np.max(np.abs(target - start)))
+        duration = float(np.max(np.abs(target - start))) / self.speed
         self._start, self._target = start, np.array(target, dtype=np.float64)
-        self._t0, self._t1 = now, now + distance / (speed or self.speed)
+        self._t0[:], self._t1[:] = now, now + duration
+
+    def move_axis(self, axis: int, value: float, now: float) -> None:
+        """Move one axis; the others go on with their own moves."""
+        start = self.position(now)
+        self._start[axis], self._target[axis] = start[axis], value
+        self._t0[axis], self._t1[axis] = now, now + abs(value - start[axis]) / self.speed
 
     def stop(self, now: float) -> None:
-        self._target = self.position(now)
-        self._t1 = now
+        self._start = self._target = self.position(now)
+        self._t1[:] = now
 
 
 class _LineEmulator:
@@ -163,6 +174,7 @@ class ZaberEmulator(_LineEmulator):
         self.alerts = alerts
         self.addresses = [(1, 1), (1, 2), (1, 3)] if one_controller else [(1, 1), (2, 1), (3, 1)]
         self.warnings = ["--"] * 3  # injected per-axis flags (faults)
+        self.homed = [False] * 3
         self._reject_next = 0
         self._was_busy = [False] * 3
         self.device_reply_id: list[int | None] = [None] * 3
@@ -171,6 +183,11 @@ class ZaberEmulator(_LineEmulator):
         """Raise a warning flag (``FS`` stalled, ``FH`` e-stop...) on axis 0..2."""
         self.warnings[axis_index] = flag
 
+    def replug(self) -> None:
+        """Power cycle: the devices lose their reference position."""
+        super().replug()
+        self.homed = [False] * 3
+
     def reject_next(self, n: int = 1) -> None:
         """Answer the next ``n`` commands with ``RJ ... BADCOMMAND``."""
         self._reject_next += n
@@ -178,7 +195,7 @@ class ZaberEmulator(_LineEmulator):
     def _flag(self, index: int) -> str:
         if self.warnings[index] != "--":
             return self.warnings[index]
-        return "--" if self.axes.homed else "WR"
+        return "--" if self.homed[index] else "WR"
 
     def _on_line(self, line: str, now: float) -> None:
         try:
@@ -201,10 +218,8 @@ class ZaberEmulator(_LineEmulator):
         elif words[:2] == ["get", "pos"]:
             data = str(int(round(self.axes.position(now)[index] / self.microstep)))
         elif words[:1] == ["home"]:
-            target = self.axes.position(now)
-            target[index] = 0.0
-            self.axes.move(target, now)
-            self.axes.homed = True
+            self.axes.move_axis(index, 0.0, now)
+            self.homed[index] = True
         elif words[:2] in (["move", "abs"], ["move", "rel"]) and len(words) == 3:
             ok, data = self._move(index, words[1], words[2], now)
         elif words[:1] == ["stop"]:
@@ -215,7 +230,7 @@ class ZaberEmulator(_LineEmulator):
             data = " ".join(words[2:]) or "0"
         elif words:
             ok, data = False, "BADCOMMAND"
-        busy = self.axes.is_busy(now)
+        busy = self.axes.is_busy(now, index)
         self._was_busy[index] = busy
         reply = zaber.ZaberReply("reply", device, axis, command.message_id, ok, busy, self._flag(index), data)
         self._reply(reply.encode(checksum))
@@ -232,14 +247,14 @@ class ZaberEmulator(_LineEmulator):
             target[index] += steps * self.microstep
         if not self.axes.in_travel(target) or self.warnings[index].startswith("F"):
             return False, "BADDATA"
-        self.axes.move(target, now)
+        self.axes.move_axis(index, float(target[index]), now)
         return True, "0"
 
     def _tick(self, now: float) -> None:
         if not self.alerts:
             return
         for index, (device, axis) in enumerate(self.addresses):
-            if self._was_busy[index] and not self.axes.is_busy(now):
+            if self._was_busy[index] and not self.axes.is_busy(now, index):
                 self._was_busy[index] = False
                 self.device.write(zaber.ZaberReply("alert", device, axis, warning=self._flag(index)).encode())
 
