@@ -9,13 +9,17 @@ Every device of the rig shares one :class:`~handsdk.replay.source.ReplaySource` 
 :class:`~handsdk.replay.timebase.ReplayTimebase`, which becomes the rig's timebase: ``rig.tick()``
 steps through the recorded timestamps. Reads return what was recorded at the current step.
 Commands sent to a replay hand or stage move nothing; they are logged (``commands``) so they can
-be compared with the recorded actions (:meth:`ReplayHand.compare_with_recorded`).
+be compared with the recorded actions (:meth:`ReplayHand.compare_with_recorded`). With
+``follow_commands: true`` a replay hand or stage instead reports its last command once it has one
+(the hand at its target, the stage at its goal, homed and idle), over the recording's time: for
+running command-side code, and the motion checks of the conformance kit, against a recording.
 
 This module reads episodes only through :mod:`handsdk.data.episode`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from typing import Any, ClassVar, Self
@@ -52,6 +56,10 @@ class ReplayConfig(DeviceConfig):
     stream: str | None = Field(
         None, description="stream to serve (e.g. 'tactile/index'); default: this device's role/name"
     )
+    follow_commands: bool = Field(
+        False, description="hand and stage: report the last command instead of the recording once "
+        "one was sent (a recording cannot obey new commands; this stands in for a device that does)"
+    )
 
 
 def _stream_of(role: str, name: str, config: ReplayConfig) -> str:
@@ -68,11 +76,14 @@ class _ReplayDevice:
     backend: ClassVar[str] = "replay"
     _source: ReplaySource
     _stream_path: str
+    follow_commands: bool = False
 
     @classmethod
     def from_config(cls, name: str, config: ReplayConfig, resources: RigResources) -> Self:
         source = ReplaySource.shared(config.episode, resources)
-        return cls(name, source, _stream_of(cls.role, name, config))  # type: ignore[call-arg]
+        device = cls(name, source, _stream_of(cls.role, name, config))  # type: ignore[call-arg]
+        device.follow_commands = config.follow_commands
+        return device
 
     def _current(self) -> tuple[float, dict[str, Any]]:
         return self._source.fields(self._source.stream(self._stream_path, f"{self.role} {self._stream_path}"))
@@ -122,6 +133,9 @@ class ReplayHand(_ReplayDevice, Hand):
         self.commands: list[tuple[int, JointTarget]] = []
 
     def _read(self) -> HandState:
+        if self.follow_commands and self.last_sent is not None:
+            q = self.last_sent.positions
+            return HandState(self.clock.now(), self.name, q, np.zeros_like(q))
         t, f = self._current()
         return HandState(t, self.name, f["positions"], f["velocities"], f.get("torques"))
 
@@ -150,10 +164,18 @@ class ReplayTactileArray(_ReplayDevice, TactileArray):
         recorded = source.stream(path, f"tactile {name!r} (replay)")
         super().__init__(name, recorded.layout, clock=source.timebase)
         self._source, self._stream_path = source, path
+        self._recorded_calibration = True
+
+    def tare(self, n_samples: int = 20) -> npt.NDArray[np.float64]:
+        """A new baseline from the recorded counts; forces are then computed from counts with it
+        (before any tare, the forces served are those computed while recording)."""
+        baseline = super().tare(n_samples)
+        self._recorded_calibration = False
+        return baseline
 
     def _read(self) -> RawTactile:
         t, f = self._current()
-        return RawTactile(t, f["counts"], f["forces"])
+        return RawTactile(t, f["counts"], f["forces"] if self._recorded_calibration else None)
 
 
 class ReplayForceTorque(_ReplayDevice, ForceTorque):
@@ -185,16 +207,23 @@ class ReplayStage(_ReplayDevice, Stage):
         self._source, self._stream_path = source, stream
         source.stream(stream, self.label)
         self.commands: list[tuple[int, str, npt.NDArray[np.float64] | None]] = []
+        self._followed: StageState | None = None
 
     def _state_now(self) -> StageState:
+        if self.follow_commands and self._followed is not None:
+            return dataclasses.replace(self._followed, timestamp=self.clock.now())
         t, f = self._current()
         return StageState(t, self.name, f["position"], bool(f["is_idle"]), bool(f["is_homed"]))
 
     def _home(self) -> None:
         self.commands.append((self._source.timebase.step, "home", None))
+        home = np.clip(np.zeros(3), self.spec.lower, self.spec.upper)
+        self._followed = StageState(self.clock.now(), self.name, home, True, True)
 
     def _move_to(self, position: npt.NDArray[np.float64]) -> None:
         self.commands.append((self._source.timebase.step, "move_to", np.array(position)))
+        homed = self._followed.is_homed if self._followed is not None else self._state_now().is_homed
+        self._followed = StageState(self.clock.now(), self.name, np.array(position), True, homed)
 
     def _wait(self, seconds: float) -> None:
         self._source.timebase.advance(seconds)

@@ -103,19 +103,61 @@ def test_force_torque_kit_passes_on_replay(episode: Path) -> None:
     assert "check_tare_removes_the_bias" in names
 
 
-KITS = [
-    ("handsdk.testing.hand", "check_hand", ReplayHand, "hand"),
-    ("handsdk.testing.tactile", "check_tactile_array", ReplayTactileArray, "index"),
-    ("handsdk.testing.stage", "check_stage", ReplayStage, "stage"),
-]
-
-
-@pytest.mark.parametrize(("module", "function", "cls", "name"), KITS)
-def test_other_kits_pass_on_replay(episode: Path, module: str, function: str, cls: type, name: str) -> None:
-    try:
-        check = getattr(importlib.import_module(module), function)
-    except (ImportError, AttributeError):
-        pytest.skip(f"{module}.{function} is not written yet")
+def _replay(cls: type, name: str, episode: Path, follow: bool = False):  # type: ignore[no-untyped-def]
+    """A factory of fresh replay devices sharing one source, and the tick that advances it."""
     resources = RigResources(config=None)
-    cfg = ReplayConfig(episode=str(episode))
-    check(lambda: cls.from_config(name, cfg, resources))
+    cfg = ReplayConfig(episode=str(episode), follow_commands=follow)
+    make = lambda: cls.from_config(name, cfg, resources)  # noqa: E731
+    make()  # creates the source and its timebase
+    return make, lambda: resources.timebase.tick(0.01)  # type: ignore[union-attr]
+
+
+def test_tactile_kit_passes_on_replay(episode: Path) -> None:
+    from handsdk.testing.tactile import check_tactile_array
+
+    make, tick = _replay(ReplayTactileArray, "index", episode)
+    assert "check_tare_zeroes_an_unloaded_array" in check_tactile_array(make, advance=tick)
+
+
+def test_hand_kit_passes_on_replay(episode: Path) -> None:
+    from handsdk.testing.hand import check_hand
+
+    make, tick = _replay(ReplayHand, "hand", episode)
+    check_hand(make(), advance=tick, allow_motion=False).raise_if_failed()  # the recording as it is
+    make, tick = _replay(ReplayHand, "hand", episode, follow=True)
+    check_hand(make(), advance=tick).raise_if_failed()  # every check, commands followed
+
+
+def test_stage_kit_passes_on_replay_following_commands(episode: Path) -> None:
+    from handsdk.testing.stage import check_stage
+
+    make, tick = _replay(ReplayStage, "stage", episode, follow=True)
+    check_stage(make, advance=tick)
+    make, _ = _replay(ReplayStage, "stage", episode, follow=True)
+    check_stage(make)  # waiting through wait_idle(), which lets recorded time pass
+
+
+def test_tare_on_a_replayed_array_recomputes_forces_from_counts(episode: Path) -> None:
+    make, tick = _replay(ReplayTactileArray, "thumb", episode)
+    with make() as array:
+        recorded = array.read()
+        assert np.abs(recorded.forces).max() > 0
+        baseline = array.tare(n_samples=1)
+        np.testing.assert_array_equal(baseline, recorded.counts)
+        assert np.abs(array.read().forces).max() == 0.0
+        tick()
+        np.testing.assert_allclose(array.read().forces, (array.read().counts - baseline) / array.calibration.counts_per_newton)
+
+
+def test_force_torque_kit_passes_on_a_replayed_mujoco_recording(tmp_path: Path) -> None:
+    from handsdk.config import seed_rig_config
+    from handsdk.data import Recorder
+    from handsdk.interfaces.hand import hold_target
+
+    with Rig.from_config(seed_rig_config()) as rig, Recorder(rig, tmp_path, progress=False) as rec:
+        path = rec.run_episode(lambda obs: hold_target(obs.hand), 20, task="twist")
+    resources = RigResources(config=None)
+    cfg = ReplayConfig(episode=str(path))
+    for name in ("index", "thumb"):
+        check_force_torque(lambda: ReplayForceTorque.from_config(name, cfg, resources),  # noqa: B023
+                           advance=lambda: resources.timebase.tick(0.01))  # type: ignore[union-attr]
