@@ -8,28 +8,63 @@ reads (``rig.tick`` on a simulated or replayed rig; nothing on hardware, which s
     from handsdk.testing.force_torque import check_force_torque
     check_force_torque(lambda: rig.force_torque["index"], advance=rig.tick)    # doctest: +SKIP
 
-The checks only read and tare: nothing moves.
+The checks only read and tare: nothing moves. :func:`device_failure`,
+:func:`require_read_before_connect_raises` and :func:`require_close_twice_and_context_manager`
+hold the lifecycle promises every role shares, for the other roles' kits to reuse.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, TypeVar
 
 import numpy as np
 
-from handsdk.interfaces import ForceTorque, NotConnectedError, State, Wrench
+from handsdk.interfaces import Device, ForceTorque, NotConnectedError, State, Wrench
 from handsdk.interfaces.errors import HandsdkError
 
 Factory = Callable[[], ForceTorque]
 Advance = Callable[[], None]
+D = TypeVar("D", bound=Device)
 
 
 class ConformanceError(HandsdkError, AssertionError):
     """A backend broke a promise of its interface; the message names the check."""
 
 
-def _fail(check: str, device: ForceTorque, what: str) -> ConformanceError:
+def device_failure(check: str, device: Device, what: str) -> ConformanceError:
+    """The error of ``check`` on ``device``: ``"<check>: <role 'name' (backend)> <what>"``."""
     return ConformanceError(f"{check}: {device.label} {what}")
+
+
+_fail = device_failure
+
+
+def require_read_before_connect_raises(check: str, make: Callable[[], D], read: Callable[[D], object]) -> None:
+    """Any role: ``read(device)`` on a fresh, closed device raises :class:`NotConnectedError`."""
+    device = make()
+    if device.state is not State.CLOSED:
+        device.close()
+    try:
+        read(device)
+    except NotConnectedError:
+        return
+    except Exception as err:  # noqa: BLE001
+        raise device_failure(check, device, f"raised {type(err).__name__} instead of NotConnectedError") from err
+    raise device_failure(check, device, "returned a reading before connect()")
+
+
+def require_close_twice_and_context_manager(check: str, make: Callable[[], Device]) -> None:
+    """Any role: the context manager connects and closes; ``close()`` may be called again."""
+    device = make()
+    with device:
+        if device.state is State.CLOSED:
+            raise device_failure(check, device, "is not connected inside `with`")
+    if device.state is not State.CLOSED:
+        raise device_failure(check, device, "is still open after `with`")
+    try:
+        device.close()
+    except Exception as err:  # noqa: BLE001
+        raise device_failure(check, device, f"second close() raised {err!r}") from err
 
 
 def _read(check: str, ft: ForceTorque) -> Wrench:
@@ -41,17 +76,7 @@ def _read(check: str, ft: ForceTorque) -> Wrench:
 
 def check_read_before_connect_raises(make: Factory, advance: Advance | None = None) -> None:
     """``read()`` on an unconnected sensor raises :class:`NotConnectedError`."""
-    ft = make()
-    if ft.state is not State.CLOSED:
-        ft.close()
-    try:
-        ft.read()
-    except NotConnectedError:
-        return
-    except Exception as err:  # noqa: BLE001
-        raise _fail("check_read_before_connect_raises", ft,
-                    f"raised {type(err).__name__} instead of NotConnectedError") from err
-    raise _fail("check_read_before_connect_raises", ft, "returned a reading before connect()")
+    require_read_before_connect_raises("check_read_before_connect_raises", make, lambda ft: ft.read())
 
 
 def check_wrench_is_finite_3_plus_3(make: Factory, advance: Advance | None = None) -> None:
@@ -104,16 +129,7 @@ def check_tare_removes_the_bias(make: Factory, advance: Advance | None = None) -
 
 def check_close_twice_and_context_manager(make: Factory, advance: Advance | None = None) -> None:
     """The context manager connects and closes; ``close()`` may be called again."""
-    ft = make()
-    with ft:
-        if ft.state is State.CLOSED:
-            raise _fail("check_close_twice_and_context_manager", ft, "is not connected inside `with`")
-    if ft.state is not State.CLOSED:
-        raise _fail("check_close_twice_and_context_manager", ft, "is still open after `with`")
-    try:
-        ft.close()
-    except Exception as err:  # noqa: BLE001
-        raise _fail("check_close_twice_and_context_manager", ft, f"second close() raised {err!r}") from err
+    require_close_twice_and_context_manager("check_close_twice_and_context_manager", make)
 
 
 CHECKS = (
