@@ -202,7 +202,7 @@ class EpisodeRecording:
             samples[stream_path("force_torque", name)] = wrench
         stage = self._stage()
         if stage is not None:
-            samples["stage"] = stage.state()
+            samples["stage"] = stage.read()
         return samples
 
     def _stage(self) -> Stage | None:

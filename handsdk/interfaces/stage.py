@@ -32,17 +32,18 @@ class Stage(Device):
     def spec(self) -> StageSpec:
         return self._spec
 
-    def state(self) -> StageState:
+    def read(self) -> StageState:
+        """The stage's newest state (position, idle, homed), with its age."""
         self._require_connected()
         state = self._state_now()
         return dataclasses.replace(state, age=max(0.0, self.clock.now() - state.timestamp))
 
     def position(self) -> FloatArray:
         """(3,) m."""
-        return self.state().position
+        return self.read().position
 
     def is_idle(self) -> bool:
-        return self.state().is_idle
+        return self.read().is_idle
 
     def home(self, wait: bool = True, timeout: float = 60.0) -> None:
         self._require_active()

@@ -248,7 +248,8 @@ class World:
                 float(np.arctan2(p[1] / PAD_SEMI_AXES[1], p[0] / PAD_SEMI_AXES[0])))
 
     def _readouts(self) -> dict[str, np.ndarray]:
-        """Taxel forces and wrenches, computed once per physics step however often read."""
+        """Taxel forces, counts and wrenches, computed once per physics step however often read
+        (a sample read twice is the same sample, noise included)."""
         if self._cache_step != self._steps:
             cache: dict[str, np.ndarray] = {}
             for f in FINGERTIPS:
@@ -258,6 +259,7 @@ class World:
                 cache[f"{f}_taxel_forces"] = self.taxels[f].forces(points, forces)
                 cache[f"{f}_counts"] = self.taxels[f].counts(cache[f"{f}_taxel_forces"],
                                                              self.config.control_period)
+                cache[f"{f}_wrench"] = self._ft_reading(f)
             self._cache, self._cache_step = cache, self._steps
         return self._cache
 
@@ -270,7 +272,14 @@ class World:
         return self._readouts()[f"{finger}_counts"].copy()
 
     def wrench(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
-        """(force (3,) N, torque (3,) N*m) from the fingertip's F/T sensor, in its frame."""
+        """(force (3,) N, torque (3,) N*m) from the fingertip's F/T sensor, in its frame.
+
+        The sensor reports the force the distal link exerts on the fingertip, so it carries the
+        fingertip's weight and inertia as a real one does (tare it in a fixed orientation)."""
+        reading = self._readouts()[f"{finger}_wrench"]
+        return reading[:3].copy(), reading[3:].copy()
+
+    def _ft_reading(self, finger: str) -> np.ndarray:
         fa, ta = self._ft_adr[finger]
         force = np.array(self.data.sensordata[fa:fa + 3])
         torque = np.array(self.data.sensordata[ta:ta + 3])
@@ -278,7 +287,7 @@ class World:
         if s.ft_noise:
             force += self.rng.normal(0.0, s.ft_noise_force, 3)
             torque += self.rng.normal(0.0, s.ft_noise_torque, 3)
-        return force, torque
+        return np.concatenate([force, torque])
 
     # -- object and stage -------------------------------------------------------------------
     def object_position(self) -> np.ndarray:

@@ -112,7 +112,7 @@ def check_home_makes_it_homed_and_idle(make: Factory, advance: Advance | None = 
     """After ``home()`` the stage is idle, homed, and inside its soft limits."""
     with make() as stage:
         position = _homed("check_home_makes_it_homed_and_idle", stage, advance)
-        state = stage.state()
+        state = stage.read()
         if not (state.is_idle and state.is_homed):
             raise _fail("check_home_makes_it_homed_and_idle", stage,
                         f"is idle={state.is_idle} homed={state.is_homed} after homing")
@@ -181,7 +181,7 @@ def check_state_is_stamped(make: Factory, advance: Advance | None = None, n: int
     with make() as stage:
         last = -np.inf
         for _ in range(n):
-            state = stage.state()
+            state = stage.read()
             if state.source != stage.name:
                 raise _fail("check_state_is_stamped", stage, f"stamped source {state.source!r}")
             if state.position.shape != (3,) or not np.all(np.isfinite(state.position)):

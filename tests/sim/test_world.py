@@ -1,0 +1,97 @@
+import numpy as np
+import pytest
+
+from handsdk.sim.config import SimConfig
+from handsdk.sim.world import World
+from handsdk.skills.postures import load_postures
+
+POSTURES = load_postures("sphere_40")
+
+
+def pinched_world(config: SimConfig) -> World:
+    world = World(config)
+    world.define_stage_frame(POSTURES.start)
+    world.reset(POSTURES.start, object_position=world.stage_to_world([0, 0, 0]))
+    for _ in range(30):
+        world.set_hand_targets(POSTURES.start)
+        world.step_control()
+    return world
+
+
+def test_control_period_must_be_whole_physics_steps():
+    with pytest.raises(ValueError, match="whole number"):
+        SimConfig(timestep=0.003, control_period=0.01)
+
+
+def test_same_seed_same_run():
+    runs = []
+    for _ in range(2):
+        world = pinched_world(SimConfig(seed=5))
+        runs.append(np.concatenate([world.taxel_counts("index").ravel(), world.wrench("thumb")[0],
+                                    world.hand_positions()]))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    other = pinched_world(SimConfig(seed=6))
+    assert not np.array_equal(runs[0][:72], other.taxel_counts("index").ravel())
+
+
+def test_ideal_sensors_read_rest_counts_without_contact():
+    world = World(SimConfig.ideal())
+    counts = world.taxel_counts("index")
+    np.testing.assert_array_equal(counts, np.tile(world.layout.rest_counts, (24, 1)))
+
+
+def test_realistic_counts_are_whole_and_inside_16_bits():
+    world = pinched_world(SimConfig())
+    counts = world.taxel_counts("index")
+    assert np.all(counts == np.rint(counts))
+    assert counts.min() >= 0 and counts.max() <= 65535
+
+
+def test_a_pinch_presses_taxels_and_loads_both_ft_sensors():
+    from handsdk.sim.entities.fingertip import FINGERTIP_MASS
+
+    world = pinched_world(SimConfig.ideal())
+    for finger in ("index", "thumb"):
+        forces = world.taxel_forces(finger)
+        assert forces[:, 2].max() > 0.01, f"{finger} taxels feel nothing"
+        assert forces[:, 2].min() >= -1e-9, "normal readings must be pressing (positive)"
+        # The F/T sensor carries the fingertip: it reads the opposite of contact + weight.
+        _, rot = world.fingertip_pose(finger)
+        contact = sum(c.force for c in world.contacts(finger))
+        weight = rot.T @ np.array([0.0, 0.0, -9.81]) * FINGERTIP_MASS
+        force, _ = world.wrench(finger)
+        np.testing.assert_allclose(force, -(contact + weight), atol=0.02)
+        assert np.linalg.norm(contact) > 0.05
+
+
+def test_saturation_clips_to_the_chip_range():
+    world = World(SimConfig(tactile={"noise": False, "drift": False}))
+    model = world.taxels["index"]
+    counts = model.counts(np.full((24, 3), 1e3), dt=0.01)
+    assert counts.max() == 65535
+
+
+def test_drift_accumulates_only_when_switched_on():
+    drifting = World(SimConfig(tactile={"noise": False}))
+    steady = World(SimConfig(tactile={"noise": False, "drift": False}))
+    zero = np.zeros((24, 3))
+    for _ in range(200):
+        a = drifting.taxels["index"].counts(zero, 0.01)
+        b = steady.taxels["index"].counts(zero, 0.01)
+    assert np.abs(a - drifting.layout.rest_counts).max() > 2
+    np.testing.assert_array_equal(b, np.tile(steady.layout.rest_counts, (24, 1)))
+
+
+def test_encoders_are_quantised_to_the_published_resolution():
+    from handsdk.hands.allegro import ENCODER_RAD_PER_COUNT
+
+    world = pinched_world(SimConfig())
+    counts = world.hand_positions() / ENCODER_RAD_PER_COUNT
+    np.testing.assert_allclose(counts, np.rint(counts), atol=1e-6)
+
+
+@pytest.mark.parametrize("shape", ["sphere", "cylinder", "egg", "cube"])
+@pytest.mark.parametrize("size", [0.02, 0.06])
+def test_every_object_builds(shape, size):
+    world = World(SimConfig.ideal(object={"shape": shape, "size": size}))
+    assert world.model.body("object").mass[0] == pytest.approx(0.004)
