@@ -1,0 +1,100 @@
+"""The training loop on tiny synthetic data."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pytest
+import torch
+
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.models.card import load_controller
+from handsdk.models.registry import build
+from handsdk.training.config import TrainConfig
+from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
+from handsdk.training.trainer import fit, resolve_device, seed_everything
+
+torch.set_num_threads(1)
+SMALL = {"tactile_fc": (32, 20), "hidden": (32, 32), "lstm_size": 32}
+FAST = TrainConfig(epochs=6, batch_size=8, window=20, windows_per_item=2, patience=None, device="cpu",
+                   checkpoint_every=2)
+
+
+def train_small(name: str = "seed002-III", config: TrainConfig = FAST, seed: int = 0, **kw: object):  # type: ignore[no-untyped-def]
+    seed_everything(seed)
+    net = build(name, **{**SMALL, **kw})
+    return fit(net, SyntheticTrials(8, 30, seed=0), SyntheticTrials(4, 30, seed=1), config,
+               architecture=name, quiet=True)
+
+
+def test_loss_falls_and_the_card_says_so() -> None:
+    result = train_small()
+    history = result.card.metrics.history
+    assert len(history) == 6 and history[-1]["val_loss"] < history[0]["val_loss"]
+    m = result.card.metrics
+    assert m.best_epoch is not None and m.val_loss == min(h["val_loss"] for h in history)
+    assert m.device == "cpu" and m.optimiser_steps == 6 * 2  # 16 windows / 8 per batch
+    assert result.card.data.n_train == 8 and result.card.data.tasks == ["push", "twist"]
+    assert result.card.training["window"] == 20
+    assert result.card.normalisation.bounds("tactile") is not None  # taken from the dataset
+    assert not result.model.training
+
+
+def test_same_seed_same_weights_other_seed_other_weights() -> None:
+    a, b, c = train_small(seed=3), train_small(seed=3), train_small(seed=4)
+    for key, value in a.model.state_dict().items():
+        assert torch.equal(value, b.model.state_dict()[key])
+    assert not torch.equal(a.model.head.weight, c.model.head.weight)
+
+
+def test_early_stopping_and_checkpoints(tmp_path: Path) -> None:
+    config = FAST.model_copy(update={"epochs": 50, "learning_rate": 1e-9, "patience": 2, "min_delta": 1.0})
+    seed_everything(0)
+    result = fit(build("seed002-III", **SMALL), SyntheticTrials(4, 20), SyntheticTrials(2, 20, seed=1), config,
+                 architecture="seed002-III", out_dir=tmp_path, quiet=True)
+    assert result.card.metrics.epochs_run == 3 and result.card.metrics.stopped_early
+    assert set(result.paths) == {"best", "last"}
+    best, card = load_controller(result.paths["best"])
+    assert card.metrics.best_epoch == 1
+    for key, value in result.model.state_dict().items():  # the best weights are the ones returned
+        assert torch.equal(value, best.state_dict()[key])
+
+
+def test_feed_forward_nets_train_on_steps_or_on_trials() -> None:
+    seed_everything(0)
+    config = FAST.model_copy(update={"epochs": 2, "batch_size": 32, "steps_per_epoch": 3})
+    on_steps = fit(build("seed001-IV"), SyntheticSteps(4, 20), SyntheticSteps(2, 20, seed=1), config,
+                   architecture="seed001-IV", quiet=True)
+    assert on_steps.card.metrics.optimiser_steps == 6
+    on_trials = fit(build("seed001-I", tactile_fc=(32, 20)), SyntheticTrials(4, 20), None, config,
+                    architecture="seed001-I", quiet=True)
+    assert on_trials.card.data.n_train_steps == 80 and on_trials.card.metrics.val_loss is not None
+
+
+def test_parametric_bias_per_trial_learns_apart() -> None:
+    config = FAST.model_copy(update={"epochs": 4})
+    result = train_small("seed002-IV", config, pb_mode="trial", n_pb=8)
+    pb = result.model.pb.detach()
+    assert torch.all(pb != 0)  # every trial's PB moved from its initial 0
+    assert result.model.task_pb.abs().sum() > 0  # per-task values chosen for control
+
+
+def test_data_that_does_not_fit_is_refused() -> None:
+    with pytest.raises(ConfigurationError):
+        fit(build("seed002-III", **SMALL), SyntheticSteps(2, 5), None, FAST, architecture="seed002-III", quiet=True)
+    with pytest.raises(ConfigurationError):  # per-trial PB table too small for the trials
+        fit(build("seed002-IV", pb_mode="trial", n_pb=2, **SMALL), SyntheticTrials(4, 5), None, FAST,
+            architecture="seed002-IV", quiet=True)
+
+
+def test_device_resolution(caplog: pytest.LogCaptureFixture) -> None:
+    assert resolve_device("cpu").type == "cpu"
+    assert resolve_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(ConfigurationError):
+            resolve_device("cuda")
+    with caplog.at_level(logging.WARNING):
+        fit(build("seed001-IV"), [s for s in SyntheticSteps(1, 4)], None,  # type: ignore[arg-type]
+            FAST.model_copy(update={"epochs": 1}), architecture="seed001-IV", quiet=True)
+    assert "no normalisation" in caplog.text
