@@ -10,7 +10,7 @@ a move runs (``rig.tick``); without it moves wait with the stage's own ``wait_id
 
 >>> from handsdk.testing.fakes import FakeStage
 >>> len(check_stage(FakeStage))
-8
+9
 
 The checks home the stage and make moves of ``step`` (2 mm by default) inside its soft limits:
 clear the stage's travel before running them on hardware.
@@ -22,9 +22,14 @@ from typing import Callable
 
 import numpy as np
 
-from handsdk.interfaces import NotActiveError, SafetyLimitError, Stage, State
+from handsdk.interfaces import NotActiveError, SafetyLimitError, Stage
 from handsdk.interfaces.samples import FloatArray
-from handsdk.testing.force_torque import ConformanceError
+from handsdk.testing.force_torque import (
+    ConformanceError,
+    device_failure,
+    require_close_twice_and_context_manager,
+    require_read_before_connect_raises,
+)
 
 Factory = Callable[[], Stage]
 Advance = Callable[[], None]
@@ -34,8 +39,7 @@ __all__ = ["CHECKS", "ConformanceError", "check_stage"]
 STEP = 0.002  # m, the size of the kit's moves
 
 
-def _fail(check: str, stage: Stage, what: str) -> ConformanceError:
-    return ConformanceError(f"{check}: {stage.label} {what}")
+_fail = device_failure
 
 
 def _settle(check: str, stage: Stage, advance: Advance | None, max_ticks: int = 20000) -> None:
@@ -194,23 +198,19 @@ def check_state_is_stamped(make: Factory, advance: Advance | None = None, n: int
                 advance()
 
 
+def check_read_before_connect_raises(make: Factory, advance: Advance | None = None) -> None:
+    """``read()`` on an unconnected stage raises ``NotConnectedError``."""
+    require_read_before_connect_raises("check_read_before_connect_raises", make, lambda s: s.read())
+
+
 def check_close_twice_and_context_manager(make: Factory, advance: Advance | None = None) -> None:
-    """The context manager connects and closes (deactivating first); ``close()`` may be repeated."""
-    stage = make()
-    with stage:
-        stage.activate()
-        if stage._state is not State.ACTIVE:  # noqa: SLF001 -- Stage.state() is a reading, not the lifecycle
-            raise _fail("check_close_twice_and_context_manager", stage, "is not active after activate()")
-    if stage._state is not State.CLOSED:  # noqa: SLF001 -- Stage.state() is the reading, not the lifecycle
-        raise _fail("check_close_twice_and_context_manager", stage, "is still open after `with`")
-    try:
-        stage.close()
-    except Exception as err:  # noqa: BLE001
-        raise _fail("check_close_twice_and_context_manager", stage, f"second close() raised {err!r}") from err
+    """The context manager connects and closes; ``close()`` may be called again."""
+    require_close_twice_and_context_manager("check_close_twice_and_context_manager", make)
 
 
 CHECKS = (
     check_spec_is_sane,
+    check_read_before_connect_raises,
     check_move_before_activate_raises,
     check_home_makes_it_homed_and_idle,
     check_move_to_reaches_the_target,

@@ -23,8 +23,13 @@ from typing import Callable
 
 import numpy as np
 
-from handsdk.interfaces import NotConnectedError, State, TactileArray, TactileFrame
-from handsdk.testing.force_torque import ConformanceError
+from handsdk.interfaces import TactileArray, TactileFrame
+from handsdk.testing.force_torque import (
+    ConformanceError,
+    device_failure,
+    require_close_twice_and_context_manager,
+    require_read_before_connect_raises,
+)
 
 Factory = Callable[[], TactileArray]
 Advance = Callable[[], None]
@@ -32,8 +37,7 @@ Advance = Callable[[], None]
 __all__ = ["CHECKS", "ConformanceError", "check_tactile_array"]
 
 
-def _fail(check: str, array: TactileArray, what: str) -> ConformanceError:
-    return ConformanceError(f"{check}: {array.label} {what}")
+_fail = device_failure
 
 
 def _read(check: str, array: TactileArray) -> TactileFrame:
@@ -51,18 +55,8 @@ def _let_time_pass(advance: Advance | None) -> None:
 
 
 def check_read_before_connect_raises(make: Factory, advance: Advance | None = None) -> None:
-    """``read()`` on an unconnected array raises :class:`NotConnectedError`."""
-    array = make()
-    if array.state is not State.CLOSED:
-        array.close()
-    try:
-        array.read()
-    except NotConnectedError:
-        return
-    except Exception as err:  # noqa: BLE001
-        raise _fail("check_read_before_connect_raises", array,
-                    f"raised {type(err).__name__} instead of NotConnectedError") from err
-    raise _fail("check_read_before_connect_raises", array, "returned a frame before connect()")
+    """``read()`` on an unconnected array raises ``NotConnectedError``."""
+    require_read_before_connect_raises("check_read_before_connect_raises", make, lambda a: a.read())
 
 
 def check_layout_is_consistent(make: Factory, advance: Advance | None = None) -> None:
@@ -161,17 +155,7 @@ def check_tare_zeroes_an_unloaded_array(make: Factory, advance: Advance | None =
 
 def check_close_twice_and_context_manager(make: Factory, advance: Advance | None = None) -> None:
     """The context manager connects and closes; ``close()`` may be called again."""
-    array = make()
-    with array:
-        if array.state is State.CLOSED:
-            raise _fail("check_close_twice_and_context_manager", array, "is not connected inside `with`")
-    if array.state is not State.CLOSED:
-        raise _fail("check_close_twice_and_context_manager", array, "is still open after `with`")
-    try:
-        array.close()
-    except Exception as err:  # noqa: BLE001
-        raise _fail("check_close_twice_and_context_manager", array,
-                    f"second close() raised {err!r}") from err
+    require_close_twice_and_context_manager("check_close_twice_and_context_manager", make)
 
 
 CHECKS = (

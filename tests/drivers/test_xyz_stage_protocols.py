@@ -1,0 +1,126 @@
+"""Zaber ASCII and GRBL tables: golden lines from the public docs, round trips, fuzzing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from handsdk.drivers.xyz_stage import grbl, zaber
+from handsdk.interfaces import DeviceFaultError, ProtocolError
+
+
+# -- Zaber -----------------------------------------------------------------------------------
+def test_zaber_checksum_example_from_zproto():
+    assert zaber.checksum("01 tools echo") == 0x8F
+
+
+def test_zaber_reply_examples_from_the_docs():
+    reply = zaber.parse_reply("@01 0 OK IDLE -- 0")
+    assert (reply.kind, reply.device, reply.axis, reply.is_ok, reply.is_busy, reply.warning) == (
+        "reply", 1, 0, True, False, "--")
+    rejected = zaber.parse_reply("@01 1 12 RJ IDLE -- BADCOMMAND")
+    assert rejected.message_id == 12 and not rejected.is_ok and rejected.data == "BADCOMMAND"
+    with pytest.raises(zaber.ZaberRejectedError, match="BADCOMMAND") as info:
+        rejected.raise_for_fault("stage")
+    assert info.value.reason == "BADCOMMAND"
+    assert zaber.parse_reply("!01 1 IDLE --").kind == "alert"
+    assert zaber.parse_reply("#01 0 some text").data == "some text"
+
+
+def test_zaber_fault_flag_is_a_device_fault():
+    with pytest.raises(DeviceFaultError, match="FS .stalled and stopped"):
+        zaber.parse_reply("@02 1 OK IDLE FS 0").raise_for_fault("stage")
+
+
+def test_zaber_checksum_checked_on_replies():
+    line = zaber.ZaberReply("reply", 1, 1, 5, data="123").encode(with_checksum=True).decode()
+    assert zaber.parse_reply(line).value == 123
+    with pytest.raises(ProtocolError, match="checksum"):
+        zaber.parse_reply(line.replace("123", "124"))
+
+
+def test_zaber_command_round_trip():
+    command = zaber.ZaberCommand(1, 2, "move abs 1000", 7)
+    assert command.encode() == b"/1 2 7 move abs 1000\n"
+    assert zaber.ZaberCommand.parse(command.encode(with_checksum=True).decode()) == command
+    assert zaber.ZaberCommand.parse("/") == zaber.ZaberCommand(0, 0, "")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=80))
+def test_zaber_parser_any_text_parses_or_raises_protocol_error(text):
+    try:
+        zaber.parse_reply(text)
+    except ProtocolError:
+        pass
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(1, 99), st.integers(0, 9), st.integers(0, 99), st.booleans(), st.booleans(),
+       st.sampled_from(sorted(zaber.WARNING_FLAGS) + ["--"]), st.integers(-10**9, 10**9), st.booleans())
+def test_zaber_reply_round_trip(device, axis, ident, ok, busy, warning, value, checksum):
+    reply = zaber.ZaberReply("reply", device, axis, ident, ok, busy, warning, str(value))
+    assert zaber.parse_reply(reply.encode(checksum).decode()) == reply
+
+
+# -- GRBL ------------------------------------------------------------------------------------
+def test_grbl_status_examples_from_interface_md():
+    status = grbl.parse_status("<Idle|MPos:0.000,-10.000,5.000|FS:0,0|WCO:0.000,1.551,5.664>")
+    assert status.is_idle and status.machine_position.tolist() == [0.0, -10.0, 5.0]
+    wpos = grbl.parse_status("<Run|WPos:1.000,1.000,1.000|WCO:1.000,2.000,3.000>")
+    assert wpos.state == "Run" and wpos.machine_position.tolist() == [2.0, 3.0, 4.0]
+    assert grbl.parse_status("<Hold:1|MPos:0,0,0>").substate == 1
+
+
+def test_grbl_status_v09_form():
+    status = grbl.parse_status("<Idle,MPos:1.000,2.000,3.000,WPos:0.000,0.000,0.000>")
+    assert status.machine_position.tolist() == [1.0, 2.0, 3.0]
+
+
+def test_grbl_errors_and_alarms_are_typed():
+    error = grbl.error_for("error:9", "stage")
+    assert isinstance(error, grbl.GrblError) and error.code == 9 and "alarm" in str(error)
+    alarm = grbl.error_for("ALARM:2", "stage")
+    assert isinstance(alarm, grbl.GrblAlarmError) and isinstance(alarm, DeviceFaultError)
+    assert "soft limit" in str(alarm)
+    assert grbl.error_for("ok", "stage") is None
+    with pytest.raises(ProtocolError):
+        grbl.error_for("error:x", "stage")
+
+
+def test_grbl_tables_cover_the_documented_codes():
+    assert set(range(1, 18)) | set(range(20, 39)) == set(grbl.ERROR_CODES)
+    assert set(grbl.ALARM_CODES) == set(range(1, 10))
+
+
+def test_grbl_banner():
+    assert grbl.is_banner("Grbl 1.1h ['$' for help]")
+    assert not grbl.is_banner("ok")
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=80))
+def test_grbl_status_parser_any_text(text):
+    try:
+        status = grbl.parse_status(text)
+    except ProtocolError:
+        return
+    assert status.machine_position.shape == (3,) and np.all(np.isfinite(status.machine_position))
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.sampled_from(grbl.STATES), st.lists(st.floats(-1e4, 1e4), min_size=3, max_size=3))
+def test_grbl_status_round_trip(state, position):
+    status = grbl.parse_status(grbl.format_status(state, np.array(position)))
+    assert status.state == state and np.allclose(status.machine_position, position, atol=6e-4)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(max_size=30))
+def test_grbl_error_for_any_text(text):
+    try:
+        grbl.error_for(text, "stage")
+    except ProtocolError:
+        pass
