@@ -255,7 +255,8 @@ CHECKS: tuple[tuple[Callable[[_Context], None], str], ...] = (
 
 
 def check_hand(hand: Hand, advance: Advance | None = None, *, joints: Sequence[int] | None = None,
-               amplitude: float = 0.05, settle_steps: int = 50, position_margin: float = 0.05) -> HandReport:
+               amplitude: float = 0.05, settle_steps: int = 50, position_margin: float = 0.05,
+               allow_motion: bool = True) -> HandReport:
     """Run every Hand check and report (never raises for a failed check; see ``raise_if_failed``).
 
     Args:
@@ -266,6 +267,7 @@ def check_hand(hand: Hand, advance: Advance | None = None, *, joints: Sequence[i
         amplitude: rad of the small move (towards the middle of each joint's range).
         settle_steps: ``advance`` calls allowed for the move to be followed.
         position_margin: rad a measured position may sit outside the limits.
+        allow_motion: False runs only the checks that never activate the hand.
     """
     step = advance if advance is not None else (lambda: time.sleep(0.01))
     chosen = tuple(joints) if joints is not None else (hand.spec.active_joints or tuple(range(hand.spec.n_joints)))
@@ -281,6 +283,8 @@ def check_hand(hand: Hand, advance: Advance | None = None, *, joints: Sequence[i
         return HandReport(hand.label, (CheckResult("connect", False, f"connect() raised {err!r}"),))
     try:
         for check, needs in CHECKS:
+            if needs == "active" and not allow_motion:
+                continue
             if needs == "active" and hand.state is State.CONNECTED:
                 try:
                     hand.activate()

@@ -145,6 +145,7 @@ class AllegroCanHand(Hand):
         self._latest: HandState | None = None
         self._target = np.array(allegro.HOME)
         self._last_command = 0.0
+        self._restart_estimator = False
         self._torque_on = False
         self.diagnostics = Diagnostics()
         self._warned: dict[str, float] = {}
@@ -253,7 +254,8 @@ class AllegroCanHand(Hand):
             if self._latest is None:
                 raise DeviceTimeoutError(f"{self.label}: no joint state yet; cannot activate")
             self._target = np.array(self._latest.positions)
-            self._last_command = time.monotonic()
+            self._last_command = self.clock.now()
+            self._restart_estimator = True  # a reset posture must not read as a velocity
             self.diagnostics.is_holding = False
         self._transmit(protocol.servo_on(self.config.hand_id))
         with self._lock:
@@ -303,14 +305,15 @@ class AllegroCanHand(Hand):
     def _send(self, target: JointTarget) -> JointTarget:
         with self._lock:
             self._target = np.array(target.positions)
-            self._last_command = time.monotonic()
+            self._last_command = self.clock.now()
             self.diagnostics.is_holding = False
         return target
 
-    def wait_cycle(self, timeout: float = 1.0) -> bool:
-        """Block until the control thread completes its next cycle; False on timeout."""
+    def wait_cycle(self, timeout: float = 1.0, after: int | None = None) -> bool:
+        """Block until the control thread completes a cycle (the next one, or any after cycle
+        number ``after``) or faults; False on timeout."""
         with self._cycle:
-            start = self.diagnostics.cycles
+            start = self.diagnostics.cycles if after is None else after
             return self._cycle.wait_for(lambda: self.diagnostics.cycles > start or self._fault is not None,
                                         timeout=timeout)
 
@@ -395,7 +398,9 @@ class _Loop:
         self.counts = np.zeros(16, dtype=np.float64)
         self.mask = 0
         self.velocity = VelocityEstimator(16, cfg.velocity_cutoff_hz, cfg.period)
-        now = time.monotonic()
+        # Watchdogs run on the hand's clock (monotonic on hardware, simulated time in the loop),
+        # so a paused simulation is not mistaken for a silent hand.
+        now = hand.clock.now()
         self.last_complete = now
         self.next_poll = now + cfg.info_poll_s
         self.silent_fault = False
@@ -407,9 +412,8 @@ class _Loop:
     def step(self) -> None:
         hand, cfg = self.hand, self.hand.config
         bus = hand._require_bus()
-        deadline = min(self.last_complete + cfg.missed_cycles_fault * self.period, self.next_poll)
-        rx = _can.receive_until(bus, deadline)
-        now = time.monotonic()
+        rx = _can.receive_until(bus, time.monotonic() + self.period)
+        now = hand.clock.now()
         if rx is not None:
             finger = self.pose_ids.get(rx.arbitration_id)
             if finger is not None and not rx.is_remote:
@@ -446,12 +450,15 @@ class _Loop:
         self.last_complete = now
         self.silent_fault = False
         q = self.counts * protocol.RAD_PER_COUNT
-        qdot = self.velocity.update(q, now)
-        stamp = hand.clock.now()
         with hand._lock:
             torque_on = hand._torque_on and hand._fault is None
             target = hand._target
             stale = now - hand._last_command > cfg.command_timeout_s
+            if hand._restart_estimator:
+                hand._restart_estimator = False
+                self.velocity.reset()
+        qdot = self.velocity.update(q, now)
+        stamp = now
         pwm = np.zeros(16, dtype=np.int16)
         if torque_on:
             if stale and not hand.diagnostics.is_holding:

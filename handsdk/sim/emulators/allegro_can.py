@@ -345,3 +345,108 @@ class AllegroCanEmulator:
                 if message is not None:
                     self._handle(_can.from_message(message))
         return time.perf_counter() - start
+
+
+# -- software in the loop -------------------------------------------------------------------------
+class _CycleCounter(Protocol):
+    """The driver side as the lockstep sees it: how many cycles it finished, and a way to wait."""
+
+    def wait_cycle(self, timeout: float = 1.0, after: int | None = None) -> bool: ...
+
+    @property
+    def diagnostics(self) -> "_HasCycles": ...
+
+
+class _HasCycles(Protocol):
+    cycles: int
+
+
+class LockstepTimebase:
+    """A rig timebase for software in the loop: the emulator's physics is the clock.
+
+    ``tick(period)`` runs as many of the emulator's position cycles as fit in ``period`` (the
+    remainder carries over, so 10 ms ticks over 3 ms cycles average out), and after each cycle
+    waits until the driver has received it and answered, so the run is deterministic however
+    slow the computer is.
+    """
+
+    def __init__(self, emulator: AllegroCanEmulator, hand: _CycleCounter, timeout: float = 2.0) -> None:
+        self.emulator, self.hand, self.timeout = emulator, hand, timeout
+        self._debt = 0.0
+
+    def now(self) -> float:
+        now = getattr(self.emulator.plant, "now", None)
+        return float(now()) if callable(now) else self.emulator.cycles * (self.emulator.position_period_ms or 3) / 1000.0
+
+    def tick(self, period: float) -> None:
+        cycle = (self.emulator.position_period_ms or 3) / 1000.0
+        self._debt += period
+        while self._debt >= cycle / 2:
+            self._debt -= cycle
+            self.emulator.service()
+            before = self.hand.diagnostics.cycles
+            self.emulator.tick()
+            if self.emulator.position_period_ms and not self.hand.wait_cycle(self.timeout, after=before):
+                raise TimeoutError(f"the driver did not answer an emulator cycle within {self.timeout} s")
+        self.emulator.service()
+
+
+class SoftwareInTheLoop:
+    """A rig whose hand is the real CAN driver, talking to this emulator over a virtual bus,
+    backed by the same MuJoCo world as the rig's other devices. Build with
+    :func:`software_in_the_loop`; close it (or use ``with``) to close rig and emulator."""
+
+    def __init__(self, rig: object, emulator: AllegroCanEmulator) -> None:
+        self.rig = rig
+        self.emulator = emulator
+
+    def close(self) -> None:
+        try:
+            self.rig.close()  # type: ignore[attr-defined]
+        finally:
+            self.emulator.close()
+
+    def __enter__(self) -> "SoftwareInTheLoop":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def software_in_the_loop(rig_config: dict[str, object], channel: str = "allegro-sil") -> SoftwareInTheLoop:
+    """Build and connect a software-in-the-loop rig.
+
+    Args:
+        rig_config: a rig configuration (e.g. ``seed_rig_config()``); its ``hand`` section is
+            replaced by the CAN driver on the virtual bus and ``sim.hand_drive`` set to torque.
+        channel: the virtual CAN channel (unique per process if several run at once).
+
+    The rig is connected, not active; ``rig.tick()`` runs the emulator in lockstep with the
+    driver (:class:`LockstepTimebase`).
+    """
+    from handsdk.backends import RigResources, backend_class
+    from handsdk.config import parse_rig_config
+    from handsdk.rig import Rig
+    from handsdk.sim.backends import shared_world
+
+    data = dict(rig_config)
+    data["sim"] = {**dict(data.get("sim") or {}), "hand_drive": "torque"}  # type: ignore[arg-type]
+    data["hand"] = {"backend": "allegro_can", "interface": "virtual", "channel": channel,
+                    "foreign_listen_s": 0.0}
+    config = parse_rig_config(data)
+    resources = RigResources(config=config)
+    world = shared_world(resources)  # first, so every device (the driver too) runs on its clock
+    emulator = AllegroCanEmulator(channel=channel, plant=world, seed=config.sim.seed)
+    devices = {(role, name): backend_class(role, cfg.backend).from_config(name or role, cfg, resources)  # type: ignore[attr-defined]
+               for role, name, cfg in config.devices()}
+    resources.timebase = LockstepTimebase(emulator, devices[("hand", "")])  # type: ignore[arg-type]
+    rig = Rig(config, devices, resources)
+    emulator.start()  # real time while the driver handshakes, then lockstep
+    try:
+        rig.connect()
+    except BaseException:
+        emulator.close()
+        raise
+    finally:
+        emulator.stop()
+    return SoftwareInTheLoop(rig, emulator)
