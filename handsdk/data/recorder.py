@@ -242,8 +242,15 @@ class EpisodeRecording:
                              leave=False)
         return writer
 
+    def open(self) -> None:
+        """Create the file now, from one observation of the rig (``with`` does this), so that the
+        first recorded step does not pay for it inside a real-time loop."""
+        if self._writer is None:
+            self._writer = self._open(self._samples(self._recorder.rig.observe()))
+
     # -- ending -----------------------------------------------------------------------------
     def __enter__(self) -> Self:
+        self.open()
         return self
 
     def __exit__(

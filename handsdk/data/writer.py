@@ -85,15 +85,19 @@ class _Buffer:
             return
         start, stop = self.written, self.written + self.pending
         for name in self.names:
-            ds = self.datasets[name]
-            ds.resize(stop, axis=0)
-            ds[start:stop] = np.stack(self.rows[name])
+            _append_rows(self.datasets[name], start, np.stack(self.rows[name]))
             self.rows[name].clear()
         self.written, self.pending = stop, 0
 
-    def flush(self) -> None:
-        for ds in self.datasets.values():
-            ds.flush()
+
+def _append_rows(ds: h5py.Dataset, start: int, rows: npt.NDArray[Any]) -> None:
+    """Grow ``ds`` and write ``rows`` at ``start`` through the low-level API (the high-level
+    slice assignment costs several times more per call, and a flush makes ~30 of them)."""
+    rows = np.ascontiguousarray(rows, dtype=ds.dtype)
+    ds.id.set_extent((start + rows.shape[0], *rows.shape[1:]))
+    file_space = ds.id.get_space()
+    file_space.select_hyperslab((start,) + (0,) * (rows.ndim - 1), rows.shape)
+    ds.id.write(h5py.h5s.create_simple(rows.shape), file_space, rows)
 
 
 class EpisodeWriter:
@@ -194,7 +198,7 @@ class EpisodeWriter:
             self._last_flush_time = time_s
         if (
             self._wall() - self._last_flush_wall >= self.flush_every_s
-            or time_s - self._last_flush_time >= self.flush_every_s
+            or time_s - self._last_flush_time >= self.flush_every_s - 1e-9
         ):
             self.flush()
         return k
@@ -215,10 +219,8 @@ class EpisodeWriter:
         try:
             for buf in self._streams.values():
                 buf.write()
-                buf.flush()
             self._steps.write()
-            self._steps.flush()
-            self._file.flush()
+            self._file.flush()  # in SWMR mode this flushes every dataset, streams before steps
         except (OSError, RuntimeError, ValueError) as err:
             self._broken = StorageError(
                 f"writing episode {self.path} failed after {self._steps.written} steps: {err}. "
