@@ -96,3 +96,10 @@ def test_memory_is_bounded_by_the_flush_interval(tmp_path: Path) -> None:
                 rig.tick()
                 assert ep._writer is not None and ep._writer._steps.pending <= 10
     assert len(Episode.open(tmp_path / "episode_000000.h5").steps) == 500
+
+
+def test_progress_is_shown_when_asked(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with fake_rig() as rig, Recorder(rig, tmp_path, progress=True) as rec:
+        rec.run_episode(sine_policy(), 12)
+    err = capsys.readouterr().err
+    assert "episode_000000.h5" in err and "12/12" in err

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import h5py
@@ -108,3 +109,35 @@ def test_full_disk_keeps_what_was_flushed(tmp_path: Path, monkeypatch: pytest.Mo
                     rig.tick()
     episode = Episode.open(tmp_path / "episode_000000.partial.h5")
     assert len(episode.steps) == 55  # five flushes of 0.1 s spans (11 steps) before the disk filled
+
+
+def test_sigkill_of_handsdk_record_on_the_mujoco_rig(tmp_path: Path) -> None:
+    """The real command on the real sim rig, read by a second process while it writes, then killed."""
+    out = tmp_path / "runs"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "handsdk.cli", "record", "--rig", "seed", "--seconds", "600", "--out", str(out),
+         "--controller", "sine", "--quiet"],
+        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )
+    partial = out / "episode_000000.partial.h5"
+    seen = 0
+    try:
+        for _ in range(3000):  # poll the file (SWMR lets us read while it is written), at most ~60 s
+            if partial.exists():
+                try:
+                    with h5py.File(partial, "r", swmr=True) as f:
+                        seen = f["steps/time"].shape[0]
+                except OSError:
+                    pass  # created but not yet in SWMR mode
+            if seen >= 300 or child.poll() is not None:
+                break
+            time.sleep(0.02)
+        assert child.poll() is None, child.stderr.read().decode() if child.stderr else ""
+        os.kill(child.pid, signal.SIGKILL)
+    finally:
+        child.wait(timeout=30)
+    assert seen >= 300
+    episode = Episode.open(partial)
+    assert len(episode.steps) >= seen and episode.attrs["rig_name"] == "seed_allegro_uskin"
+    assert episode.stream("tactile/index").fields["counts"].shape[1:] == (24, 3)
+    np.testing.assert_allclose(np.diff(episode.steps.time), 0.01, atol=1e-9)
