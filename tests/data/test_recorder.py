@@ -102,4 +102,4 @@ def test_progress_is_shown_when_asked(tmp_path: Path, capsys: pytest.CaptureFixt
     with fake_rig() as rig, Recorder(rig, tmp_path, progress=True) as rec:
         rec.run_episode(sine_policy(), 12)
     err = capsys.readouterr().err
-    assert "episode_000000.h5" in err and "12/12" in err
+    assert "episode_000000.h5" in err and "0/12" in err and "step/s" in err
