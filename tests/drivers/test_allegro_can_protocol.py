@@ -159,3 +159,9 @@ def test_fuzz_decode_never_raises_anything_but_protocol_error(can_id: int, data:
         p.decode(p.RawFrame(can_id, b"" if remote else data, remote), layout)
     except ProtocolError:
         pass
+
+
+@given(st.lists(int16, min_size=16, max_size=16))
+def test_fast_torque_payloads_match_the_table(pwm: list[int]) -> None:
+    fast = p.hand_torque_payloads(pwm)
+    assert fast == tuple(p.set_torque(f, pwm[4 * f:4 * f + 4]).data for f in range(4))

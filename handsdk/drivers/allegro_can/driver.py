@@ -375,6 +375,15 @@ class AllegroCanHand(Hand):
                 raise
             logger.warning("%s: could not send %#x: %s", self.label, frame.arbitration_id, err)
 
+    def _transmit_torques(self, ids: list[int], payloads: tuple[bytes, ...]) -> None:
+        """The loop's four SET_TORQUE frames, back to back (raises ``can.CanError``)."""
+        bus = self._bus
+        if bus is None:
+            return
+        with self._send_lock:
+            for arbitration_id, data in zip(ids, payloads):
+                bus.send(can.Message(arbitration_id=arbitration_id, is_extended_id=False, data=data))
+
     def _require_bus(self) -> can.BusABC:
         if self._bus is None:
             raise DeviceNotFoundError(f"{self.label}: the bus is closed")
@@ -407,7 +416,10 @@ class _Loop:
         self.cpu0 = time.thread_time()
         self.wall0 = time.perf_counter()
         self.frame_type = protocol.BY_COMMAND
-        self.pose_ids = {protocol.can_id(0x20 + f, cfg.hand_id): f for f in range(4)}
+        first_pose = protocol.BY_NAME["FINGER_POSE"].command_id
+        first_torque = protocol.BY_NAME["SET_TORQUE"].command_id
+        self.pose_ids = {protocol.can_id(first_pose + f, cfg.hand_id): f for f in range(4)}
+        self.torque_ids = [protocol.can_id(first_torque + f, cfg.hand_id) for f in range(4)]
 
     def step(self) -> None:
         hand, cfg = self.hand, self.hand.config
@@ -466,9 +478,9 @@ class _Loop:
                                    hand.label, cfg.command_timeout_s)
             feedforward = hand._gravity.duty(q) if hand._gravity is not None else None
             duty = hand._law.torque(target, q, qdot, feedforward)
-            pwm = np.clip(protocol.duty_to_pwm(duty), -hand._pwm_limit, hand._pwm_limit).astype(np.int16)
-            for finger in range(protocol.N_FINGERS):
-                hand._transmit(protocol.set_torque(finger, pwm[4 * finger:4 * finger + 4], cfg.hand_id))
+            # §1.5: clamp per joint, in PWM counts, after scaling by 1200.
+            pwm = np.clip(np.rint(duty * protocol.PWM_PER_DUTY), -hand._pwm_limit, hand._pwm_limit).astype(np.int16)
+            hand._transmit_torques(self.torque_ids, protocol.hand_torque_payloads(pwm.tolist()))
         torques = protocol.pwm_to_duty(pwm) * allegro.DUTY_TO_NEWTON_METRE
         state = HandState(stamp, hand.name, q, qdot, torques)
         with hand._cycle:

@@ -335,6 +335,19 @@ def request(name: str, index: int = 0, hand_id: int = 0) -> RawFrame:
     return RawFrame(_frame_id(name, index, hand_id), b"", is_remote=True)
 
 
+_HAND_TORQUES = struct.Struct("<16h")
+
+
+def hand_torque_payloads(pwm: Sequence[int]) -> tuple[bytes, bytes, bytes, bytes]:
+    """The control loop's fast path: the four SET_TORQUE payloads for 16 PWM values in CAN
+    joint order (finger f gets joints 4f..4f+3, same bytes as :func:`set_torque`)."""
+    try:
+        data = _HAND_TORQUES.pack(*pwm)
+    except struct.error as err:
+        raise ProtocolError(f"cannot encode SET_TORQUE from {tuple(pwm)}: {err}") from err
+    return data[0:8], data[8:16], data[16:24], data[24:32]
+
+
 # -- hand -> host (the firmware emulator sends these) --------------------------------------------
 def finger_positions(finger: int, counts: Sequence[int], hand_id: int = 0) -> RawFrame:
     """FINGER_POSE for one finger: 4 x int16 LE encoder counts, same byte map as SET_TORQUE."""

@@ -23,6 +23,7 @@ SerialNumber(text='EMU00001')
 
 from __future__ import annotations
 
+import collections
 import logging
 import threading
 import time
@@ -172,6 +173,7 @@ class AllegroCanEmulator:
         self.pwm = np.zeros(16, dtype=np.int16)
         self.torque_frames = 0  # SET_TORQUE frames received, for tests and the benchmark
         self.cycles = 0
+        self.tick_times: collections.deque[float] = collections.deque(maxlen=1 << 16)  # perf_counter s
         self._elapsed_ms = 0
         self._late: list[tuple[float, protocol.RawFrame]] = []
         self._stop = threading.Event()
@@ -324,6 +326,7 @@ class AllegroCanEmulator:
             while (remaining := next_tick - time.monotonic()) > 0 and not self._stop.is_set():
                 self.service(timeout=min(remaining, 0.001) if self._late else remaining)
             try:
+                self.tick_times.append(time.perf_counter())
                 self.tick()
             except can.CanError as err:
                 logger.warning("emulator send failed: %s", err)
