@@ -2,7 +2,9 @@
 
 The file is HDF5 in single-writer/multiple-reader (SWMR) mode: every dataset is created up front,
 rows are buffered in memory and appended once per ``flush_every_s`` (of wall time or of episode
-time, whichever comes first), and each flush leaves the file consistent on disk. A process killed
+time, whichever comes first), and each flush leaves the file consistent on disk. A flush is
+spread over the next few steps (one stream per step, then the steps table and the file flush),
+so no single control step pays for all of it. A process killed
 with SIGKILL therefore leaves ``episode_NNNNNN.partial.h5`` readable up to its last flush (open it
 with ``h5py.File(path, "r", swmr=True)``). A finished episode is closed, its final metadata written,
 and renamed to ``episode_NNNNNN.h5`` atomically, so finished episodes are never touched again.
@@ -80,14 +82,16 @@ class _Buffer:
         self.pending += 1
         return self.written + self.pending - 1
 
-    def write(self) -> None:
-        if self.pending == 0:
+    def write(self, count: int | None = None) -> None:
+        """Write the oldest ``count`` buffered rows (all by default)."""
+        n = self.pending if count is None else min(count, self.pending)
+        if n == 0:
             return
-        start, stop = self.written, self.written + self.pending
         for name in self.names:
-            _append_rows(self.datasets[name], start, np.stack(self.rows[name]))
-            self.rows[name].clear()
-        self.written, self.pending = stop, 0
+            _append_rows(self.datasets[name], self.written, np.stack(self.rows[name][:n]))
+            del self.rows[name][:n]
+        self.written += n
+        self.pending -= n
 
 
 def _append_rows(ds: h5py.Dataset, start: int, rows: npt.NDArray[Any]) -> None:
@@ -144,6 +148,7 @@ class EpisodeWriter:
             ) from err
         self._last_flush_wall = self._wall()
         self._last_flush_time: float | None = None
+        self._queue: list[tuple[_Buffer, int]] = []  # a flush in progress: (buffer, rows to write)
         logger.info("recording episode to %s", self.path)
 
     def _create(
@@ -196,19 +201,33 @@ class EpisodeWriter:
         k = self._steps.append(row)
         if self._last_flush_time is None:
             self._last_flush_time = time_s
-        if (
+        if self._queue:
+            self._flush_next()
+        elif (
             self._wall() - self._last_flush_wall >= self.flush_every_s
             or time_s - self._last_flush_time >= self.flush_every_s - 1e-9
         ):
-            self.flush()
+            # Spread the flush over the next few steps, one buffer per step, so that no single
+            # control step pays for all of it; the rows pending now are what this flush writes.
+            self._queue = [(b, b.pending) for b in self._streams.values()] + [(self._steps, self._steps.pending)]
+            self._last_flush_wall = self._wall()
+            self._last_flush_time = None
+            self._flush_next()
         return k
 
     @property
     def n_steps(self) -> int:
         return self._steps.written + self._steps.pending
 
+    def _flush_next(self) -> None:
+        buf, count = self._queue.pop(0)
+        self._io(lambda: buf.write(count))
+        if not self._queue:
+            self._io(self._file.flush)
+            self.n_flushes += 1
+
     def flush(self) -> None:
-        """Write buffered rows and make them durable in the file.
+        """Write every buffered row now and make it durable in the file.
 
         Streams are written before steps, so a step never points at a row that is not on disk.
 
@@ -216,11 +235,22 @@ class EpisodeWriter:
             StorageError: the write failed (disk full ...); earlier flushes stay readable.
         """
         self._check()
-        try:
+        self._queue = []
+
+        def write_all() -> None:
             for buf in self._streams.values():
                 buf.write()
             self._steps.write()
-            self._file.flush()  # in SWMR mode this flushes every dataset, streams before steps
+            self._file.flush()  # in SWMR mode this flushes every dataset
+
+        self._io(write_all)
+        self.n_flushes += 1
+        self._last_flush_wall = self._wall()
+        self._last_flush_time = None
+
+    def _io(self, action: Callable[[], None]) -> None:
+        try:
+            action()
         except (OSError, RuntimeError, ValueError) as err:
             self._broken = StorageError(
                 f"writing episode {self.path} failed after {self._steps.written} steps: {err}. "
@@ -229,9 +259,6 @@ class EpisodeWriter:
             )
             self._close_quietly()
             raise self._broken from err
-        self.n_flushes += 1
-        self._last_flush_wall = self._wall()
-        self._last_flush_time = None
 
     # -- ending -----------------------------------------------------------------------------
     def finish(self, attrs: Mapping[str, Any], status: str = STATUS_COMPLETE) -> Path:

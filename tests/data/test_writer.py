@@ -102,13 +102,16 @@ def test_full_disk_keeps_what_was_flushed(tmp_path: Path, monkeypatch: pytest.Mo
             with rec.episode() as ep:
                 for k in range(100):
                     if k == 55:
+                        assert ep._writer is not None
+                        flushed = ep._writer._steps.written
+
                         def full(self: object) -> None:
                             raise OSError(errno.ENOSPC, "No space left on device")
                         monkeypatch.setattr(writer_module._Buffer, "write", full)
                     ep.record(rig.observe(), None)
                     rig.tick()
     episode = Episode.open(tmp_path / "episode_000000.partial.h5")
-    assert len(episode.steps) == 55  # five flushes of 0.1 s spans (11 steps) before the disk filled
+    assert len(episode.steps) == flushed > 30  # every flush before the disk filled
 
 
 def test_sigkill_of_handsdk_record_on_the_mujoco_rig(tmp_path: Path) -> None:
