@@ -203,36 +203,52 @@ class ZaberEmulator(_LineEmulator):
         except ProtocolError:
             return  # a bad checksum or garbage: a real device stays silent
         checksum = ":" in line
-        targets = [i for i, (d, a) in enumerate(self.addresses)
-                   if command.device in (0, d) and command.axis in (0, a)]
-        for index in targets:
-            self._answer(index, command, now, checksum)
+        devices = sorted({d for d, _ in self.addresses if command.device in (0, d)})
+        for device in devices:
+            axes = [i for i, (d, a) in enumerate(self.addresses)
+                    if d == device and command.axis in (0, a)]
+            if command.axis == 0:  # device scope: one reply for all its axes
+                self._answer(device, 0, axes, command, now, checksum)
+            else:
+                for index in axes:
+                    self._answer(device, command.axis, [index], command, now, checksum)
 
-    def _answer(self, index: int, command: zaber.ZaberCommand, now: float, checksum: bool) -> None:
-        device, axis = self.addresses[index]
-        words = command.text.split()
-        ok, data = True, "0"
-        if self._reject_next:
-            self._reject_next -= 1
-            ok, data = False, "BADCOMMAND"
-        elif words[:2] == ["get", "pos"]:
-            data = str(int(round(self.axes.position(now)[index] / self.microstep)))
-        elif words[:1] == ["home"]:
+    def _act(self, index: int, words: list[str], now: float) -> tuple[bool, str]:
+        """Do one command on one axis; (accepted, data)."""
+        if words[:2] == ["get", "pos"]:
+            return True, str(int(round(self.axes.position(now)[index] / self.microstep)))
+        if words[:1] == ["home"]:
             self.axes.move_axis(index, 0.0, now)
             self.homed[index] = True
         elif words[:2] in (["move", "abs"], ["move", "rel"]) and len(words) == 3:
-            ok, data = self._move(index, words[1], words[2], now)
+            return self._move(index, words[1], words[2], now)
         elif words[:1] == ["stop"]:
             self.axes.stop(now)
         elif words[:2] == ["warnings", "clear"]:
             self.warnings[index] = "--"
         elif words[:2] == ["tools", "echo"]:
-            data = " ".join(words[2:]) or "0"
+            return True, " ".join(words[2:]) or "0"
         elif words:
-            ok, data = False, "BADCOMMAND"
-        busy = self.axes.is_busy(now, index)
-        self._was_busy[index] = busy
-        reply = zaber.ZaberReply("reply", device, axis, command.message_id, ok, busy, self._flag(index), data)
+            return False, "BADCOMMAND"
+        return True, "0"
+
+    def _answer(self, device: int, axis: int, indices: list[int], command: zaber.ZaberCommand, now: float,
+                checksum: bool) -> None:
+        words = command.text.split()
+        if self._reject_next:
+            self._reject_next -= 1
+            results = [(False, "BADCOMMAND")]
+        else:
+            results = [self._act(index, words, now) for index in indices]
+        ok = all(r[0] for r in results)
+        data = next((d for good, d in results if not good), None) or " ".join(d for _, d in results)
+        if words[:2] != ["get", "pos"] and ok:
+            data = results[0][1]
+        busy = any(self.axes.is_busy(now, index) for index in indices)
+        for index in indices:
+            self._was_busy[index] = self.axes.is_busy(now, index)
+        flag = next((f for f in (self._flag(i) for i in indices) if f != "--"), "--")
+        reply = zaber.ZaberReply("reply", device, axis, command.message_id, ok, busy, flag, data)
         self._reply(reply.encode(checksum))
 
     def _move(self, index: int, mode: str, value: str, now: float) -> tuple[bool, str]:

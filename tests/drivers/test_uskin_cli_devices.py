@@ -1,0 +1,47 @@
+"""``handsdk devices`` probes the uSkin, Zaber and GRBL emulators and names each."""
+
+from __future__ import annotations
+
+import pytest
+
+from handsdk.cli import main
+from handsdk.cli.devices import identify
+from handsdk.sim.emulators._pty import PtyDevice
+from handsdk.sim.emulators.uskin_serial import UskinBoardEmulator, rest_counts
+from handsdk.sim.emulators.xyz_stage import GrblEmulator, ZaberEmulator
+
+
+@pytest.fixture
+def emulators():
+    board = UskinBoardEmulator({0: rest_counts(), 1: rest_counts(16)}, board_id=2, rate_hz=500)
+    zaber = ZaberEmulator()
+    grbl = GrblEmulator()
+    silent = PtyDevice("ttySILENT0")
+    for emulator in (board, zaber, grbl):
+        emulator.start()
+    yield board, zaber, grbl, silent
+    for emulator in (board, zaber, grbl, silent):
+        emulator.close()
+
+
+def test_identifies_each_device(emulators):
+    board, zaber, grbl, silent = emulators
+    assert identify(board.path, 0.3) == ("uSkin serial board: board 2 sensor 0 (24 taxels), "
+                                         "board 2 sensor 1 (16 taxels)")
+    assert identify(zaber.path, 0.3) == "Zaber ASCII: device 1, device 2, device 3"
+    assert identify(grbl.path, 0.3).startswith("GRBL: Grbl 1.1h")
+    assert identify(silent.path, 0.1).startswith("nothing recognised")
+    assert identify("/nonexistent/tty", 0.1).startswith("cannot open")
+
+
+def test_command_prints_one_line_per_port(emulators, capsys):
+    board, zaber, _, _ = emulators
+    assert main(["devices", "--no-list", "--timeout", "0.3", "--port", board.path, "--port", zaber.path]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2 and "uSkin serial board" in out[0] and "Zaber ASCII" in out[1]
+
+
+def test_no_probe_sends_nothing(emulators, capsys):
+    _, zaber, _, _ = emulators
+    main(["devices", "--no-list", "--no-probe", "--port", zaber.path])
+    assert "->" not in capsys.readouterr().out and zaber.lines_received == 0
