@@ -49,7 +49,7 @@ def add_can_arguments(parser: argparse.ArgumentParser, default_interface: str) -
     parser.add_argument("--channel", default="can0", help="can0 (SocketCAN), PCAN_USBBUS1 (PCAN) ...")
     parser.add_argument("--side", choices=("right", "left"), default="right")
     parser.add_argument("--hand-id", type=int, default=0, help="2-bit CAN hand id (default 0)")
-    parser.add_argument("--temperature-layout", choices=("int32", "per_joint"), default="int32",
+    parser.add_argument("--temperature-layout", choices=("int32", "per_joint"), default="per_joint",
                         help="TEMPERATURE payload: int32 (LNX4/ROS4 firmware) or per_joint (ROS2)")
 
 

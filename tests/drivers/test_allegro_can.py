@@ -355,3 +355,37 @@ def test_registered_and_configurable() -> None:
     assert isinstance(cfg.device_config("hand"), AllegroCanConfig)
     with pytest.raises(ConfigurationError, match="hand_id"):
         parse_rig_config({"hand": {"backend": "allegro_can", "hand_id": 7}})
+
+
+def test_default_temperature_layout_reads_an_int32_firmware() -> None:
+    emulator, hand = make_pair(temperature_period_ms=9, emulator_kwargs={"temperature_layout": "int32"})
+    with hand:
+        assert wait_until(lambda: len(hand.diagnostics.temperatures_c) == 4)
+        assert all(max(v) == 30 for v in hand.diagnostics.temperatures_c.values())
+        assert hand.fault is None
+    emulator.close()
+
+
+def test_mismatched_temperature_layout_is_not_a_fire() -> None:
+    emulator, hand = make_pair(temperature_period_ms=9, temperature_layout="int32",
+                               emulator_kwargs={"temperature_layout": "per_joint"})
+    with hand:
+        hand.activate()
+        assert wait_until(lambda: hand.diagnostics.protocol_errors >= 4)
+        assert hand.fault is None and not hand.diagnostics.temperatures_c
+    emulator.close()
+
+
+class _NoSerialEmulator(AllegroCanEmulator):
+    def _answer(self, request: p.Request) -> None:
+        if request.frame != "SERIAL":
+            super()._answer(request)
+
+
+def test_a_hand_that_does_not_answer_serial_still_connects() -> None:
+    channel = fresh_channel()
+    emulator = _NoSerialEmulator(channel=channel, plant=StaticPlant()).start()
+    cfg = AllegroCanConfig(interface="virtual", channel=channel, foreign_listen_s=0.0, connect_timeout_s=0.1)
+    with AllegroCanHand("hand", cfg) as hand:
+        assert hand.diagnostics.serial == "" and hand.diagnostics.info is not None
+    emulator.close()

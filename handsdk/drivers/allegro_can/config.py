@@ -39,8 +39,10 @@ class AllegroCanConfig(DeviceConfig):
     temperature_period_ms: int = Field(500, ge=0, le=65535, description="ms between temperature "
                                        "streams; ROS2 uses 500 (§1.6); 0 = off")
     temperature_layout: Literal["int32", "per_joint"] = Field(
-        "int32", description="TEMPERATURE payload: int32 per sensor (LNX4/ROS4) or 4 x uint8 per "
-        "joint (ROS2); the public drivers disagree (§1.3)")
+        "per_joint", description="TEMPERATURE payload: int32 per sensor (LNX4/ROS4) or 4 x uint8 "
+        "per joint (ROS2); the public drivers disagree (§1.3). per_joint is the default because it "
+        "also reads an int32 sender right (below 256 C its upper bytes are 0 and we use the max), "
+        "while int32 misreads a per_joint sender")
     max_temperature_c: float = Field(70.0, gt=0, description="deg C; a reported temperature above "
                                      "this faults the hand (our margin; the firmware's own "
                                      "high-temperature bit faults it too)")
@@ -61,8 +63,9 @@ class AllegroCanConfig(DeviceConfig):
     max_step: float = Field(0.05, gt=0, description="rad, largest target change per command")
     command_timeout_s: float = Field(0.5, gt=0, description="s without a new command before the "
                                      "loop reports it is holding the last target")
-    missed_cycles_fault: int = Field(10, ge=2, description="position periods without a complete "
-                                     "set of frames before torques go to zero and the hand faults")
+    missed_cycles_fault: int = Field(20, ge=2, description="position periods without a complete "
+                                     "set of frames before torques go to zero and the hand faults "
+                                     "(20 x 3 ms = 60 ms: above a loaded host's scheduling gaps)")
     connect_timeout_s: float = Field(0.5, gt=0, description="s to wait for HAND_INFO and SERIAL")
     foreign_listen_s: float = Field(0.05, ge=0, description="s to listen at connect for torque "
                                     "frames from another host to this hand id")

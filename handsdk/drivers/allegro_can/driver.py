@@ -200,11 +200,15 @@ class AllegroCanHand(Hand):
         if info.hardware_version >> 8 != 4:
             logger.warning("%s reports hardware version %#06x, not a V4 (§1.4); continuing",
                            self.label, info.hardware_version)
-        serial = self._ask("SERIAL")
-        assert isinstance(serial, protocol.SerialNumber)
-        self.diagnostics.info, self.diagnostics.serial = info, serial.full
-        logger.info("%s: serial %s, firmware %#06x, board %d C", self.label, serial.full,
-                    info.firmware_version, info.temperature_c)
+        try:
+            serial = self._ask("SERIAL")
+            assert isinstance(serial, protocol.SerialNumber)
+            self.diagnostics.serial = serial.full
+        except DeviceNotFoundError:  # identity is nice to have; HAND_INFO already proved the hand
+            logger.warning("%s answers HAND_INFO but not SERIAL; continuing", self.label)
+        self.diagnostics.info = info
+        logger.info("%s: serial %s, firmware %#06x, board %d C", self.label, self.diagnostics.serial
+                    or "unknown", info.firmware_version, info.temperature_c)
         self._transmit(protocol.set_period(cfg.position_period_ms, 0, cfg.temperature_period_ms,
                                            cfg.hand_id))
 
@@ -515,6 +519,12 @@ class _Loop:
             elif message.status.has_internal_fault:
                 hand._fault_now("the hand reports an internal-communication fault (HAND_INFO, §1.4)")
         elif isinstance(message, protocol.Temperature):
+            if not all(-40 <= c <= 250 for c in message.celsius):  # a layout mismatch, not a fire
+                hand.diagnostics.protocol_errors += 1
+                hand._warn_limited("temp", "%s: implausible TEMPERATURE %s; is temperature_layout "
+                                   "(%s) right for this firmware?", hand.label, message.celsius,
+                                   cfg.temperature_layout)
+                return
             hand.diagnostics.temperatures_c[message.index] = message.celsius
             if max(message.celsius) > cfg.max_temperature_c:
                 hand._fault_now(f"temperature {max(message.celsius)} C at sensor {message.index} "
