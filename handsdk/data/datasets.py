@@ -4,12 +4,11 @@ A per-step sample (seeds 000, 001) is a dict of float32 tensors normalised to [-
 ``joints`` (8,), ``wrench`` (12,), ``tactile`` (2, 3, 6, 5) (index then thumb, channels x y z
 on the layout grid, zeros where no taxel sits), ``task`` (1,), and the same keys prefixed
 ``next_`` for the following step. A sequence (seed 002) has the same keys with a leading time
-dimension ``(T, ...)``, plus ``mask`` (T,) (1 real, 0 padding) and ``trial`` () int64.
+dimension ``(T, ...)``, plus ``mask`` (T,) (1 real, 0 padding) and ``trial`` () int64::
 
->>> from handsdk.data.datasets import TransitionDataset                 # doctest: +SKIP
->>> train = TransitionDataset(train_paths, preprocessing=Preprocessing(min_joint_distance=0.008))
->>> val = TransitionDataset(val_paths, normalizer=train.normalizer)     # same statistics
->>> card["normalisation"] = train.normalizer.to_dict()                  # ships with the model
+    train = TransitionDataset(train_paths, preprocessing=Preprocessing(min_joint_distance=0.008))
+    val = TransitionDataset(val_paths, normalizer=train.normalizer)     # same statistics
+    card["normalisation"] = train.normalizer.to_dict()                  # ships with the model
 
 Everything is computed once, at construction, into contiguous tensors, so ``__getitem__`` is
 indexing (see ``benchmarks/bench_dataset.py``).

@@ -1,6 +1,7 @@
 """Reading episodes back: finished ones and the readable part of a killed recording.
 
->>> # Episode.open("runs/episode_000000.h5").steps.time.shape   # doctest: +SKIP
+>>> Episode.open("runs/episode_000000.h5").steps.action.shape   # doctest: +SKIP
+(400, 16)
 
 Without handsdk, a finished episode is ``h5py.File(path, "r")``; a partial one (the writer died)
 needs ``h5py.File(path, "r", swmr=True)``, because the writer's "open" flag is still set.
