@@ -39,6 +39,7 @@ BUILTIN: dict[str, str] = {
     "tactile.replay": "handsdk.replay.backends:ReplayTactileArray",
     "force_torque.replay": "handsdk.replay.backends:ReplayForceTorque",
     "stage.replay": "handsdk.replay.backends:ReplayStage",
+    "camera.replay": "handsdk.replay.backends:ReplayTactileCamera",
     "hand.allegro_can": "handsdk.drivers.allegro_can:AllegroCanHand",
 }
 

@@ -38,7 +38,15 @@ from handsdk.data.schema import (
     to_json,
 )
 from handsdk.data.writer import EpisodeWriter, StorageError, StreamLayout
-from handsdk.interfaces import Hand, JointTarget, Observation, Stage, StageState, TactileArray
+from handsdk.interfaces import (
+    Hand,
+    JointTarget,
+    Observation,
+    Stage,
+    StageState,
+    TactileArray,
+    TactileCamera,
+)
 
 if TYPE_CHECKING:
     from handsdk.rig import Rig
@@ -56,6 +64,8 @@ class Recorder:
         root: the folder; episodes are numbered after the ones already there.
         flush_every_s: the most a crash can lose, s (of wall time or of episode time).
         record_stage: also store the stage's state at every step when the rig has a stage.
+        record_cameras: also store each tactile camera's newest image at every step (each new
+            frame once, at the camera's own rate).
         progress: show a tqdm bar per episode; None: only when stderr is a terminal.
 
     Raises:
@@ -69,12 +79,14 @@ class Recorder:
         *,
         flush_every_s: float = 1.0,
         record_stage: bool = True,
+        record_cameras: bool = True,
         progress: bool | None = None,
     ) -> None:
         self.rig = rig
         self.root = Path(root)
         self.flush_every_s = flush_every_s
         self.record_stage = record_stage
+        self.record_cameras = record_cameras
         self.progress = sys.stderr.isatty() if progress is None else progress
         self.finished: list[Path] = []
         self._current: EpisodeRecording | None = None
@@ -203,6 +215,9 @@ class EpisodeRecording:
         stage = self._stage()
         if stage is not None:
             samples["stage"] = stage.read()
+        if self._recorder.record_cameras:
+            for name, camera in self._recorder.rig.cameras.items():
+                samples[stream_path("camera", name)] = camera.read()
         return samples
 
     def _stage(self) -> Stage | None:
@@ -225,6 +240,8 @@ class EpisodeRecording:
                 attrs.update(role=dev.role, name=dev.name, backend=dev.backend)
                 if isinstance(dev, TactileArray):
                     attrs["layout"] = to_json(layout_to_dict(dev.layout))
+                if isinstance(dev, TactileCamera):
+                    attrs["camera"] = to_json(_camera_meta(dev))
             elif isinstance(sample, StageState):
                 attrs.update(role="stage")
             layouts[path] = StreamLayout(
@@ -283,6 +300,17 @@ class EpisodeRecording:
             final["error"] = error
         self.path = self._writer.finish(final, status)
         self._recorder.finished.append(self.path)
+
+
+def _camera_meta(camera: TactileCamera) -> dict[str, Any]:
+    spec = camera.spec
+    return {
+        "stream_mode": camera.stream_mode.name,
+        "stream_modes": [{"name": m.name, "width": m.width, "height": m.height, "fps": m.fps}
+                         for m in spec.stream_modes],
+        "led_max": spec.led_max,
+        "led_intensity": list(camera.led_intensity),
+    }
 
 
 def _rig_attrs(rig: "Rig", hand: Hand, devices: Mapping[str, Any]) -> dict[str, Any]:

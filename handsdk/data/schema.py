@@ -7,6 +7,7 @@ One HDF5 file per episode (``docs/data.md`` says why HDF5)::
     /streams/tactile/index  time · counts (N, 24, 3) counts · forces (N, 24, 3) N   attrs: layout
     /streams/force_torque/index   time · force (N, 3) N · torque (N, 3) N*m
     /streams/stage          time · position (N, 3) m · is_idle (N,) · is_homed (N,)
+    /streams/camera/<name>  time · image (N, H, W, 3) uint8 RGB   attrs: stream_mode, camera spec
     /steps                  time (K,) s · action (K, 16) rad · has_action (K,)
                             · index/<stream> (K,) int: row of each stream observed at step k
 
@@ -29,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.interfaces.layout import TactileLayout
-from handsdk.interfaces.samples import HandState, StageState, TactileFrame, Wrench
+from handsdk.interfaces.samples import CameraImage, HandState, StageState, TactileFrame, Wrench
 
 FORMAT = "handsdk.episode"
 FORMAT_VERSION = 1
@@ -55,6 +56,7 @@ UNITS: dict[str, str] = {
     "action": "rad",
     "action_time": "s",
     "has_action": "bool",
+    "image": "rgb8",
 }
 
 Fields = dict[str, npt.NDArray[Any]]
@@ -82,6 +84,8 @@ def sample_fields(sample: object) -> Fields:
             "is_idle": np.asarray(sample.is_idle),
             "is_homed": np.asarray(sample.is_homed),
         }
+    if isinstance(sample, CameraImage):
+        return {"image": sample.image}
     raise TypeError(f"cannot record a {type(sample).__name__}")
 
 

@@ -72,11 +72,20 @@ class _Buffer:
             )
             ds.attrs["unit"] = UNITS.get(name.split("/")[-1], "")
             self.datasets[name] = ds
+        self.shapes = {name: np.shape(proto) for name, proto in protos.items()}
         self.rows: dict[str, list[npt.NDArray[Any]]] = {name: [] for name in self.names}
         self.written = 0
         self.pending = 0
 
     def append(self, values: Mapping[str, npt.ArrayLike]) -> int:
+        for name in self.names:
+            row = np.asarray(values[name])
+            if row.shape != self.shapes[name]:
+                raise ValueError(
+                    f"{self.group.name}/{name}: a row of shape {row.shape} in a stream of "
+                    f"{self.shapes[name]} (did a device change its shape, e.g. a camera's stream "
+                    f"mode, mid-episode? start a new episode instead)"
+                )
         for name in self.names:
             self.rows[name].append(np.asarray(values[name]))
         self.pending += 1

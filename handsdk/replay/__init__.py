@@ -7,6 +7,7 @@ from handsdk.replay.backends import (
     ReplayHand,
     ReplayStage,
     ReplayTactileArray,
+    ReplayTactileCamera,
     replay_rig_config,
 )
 from handsdk.replay.source import ReplaySource
@@ -14,5 +15,5 @@ from handsdk.replay.timebase import ReplayTimebase
 
 __all__ = [
     "ActionComparison", "ReplayConfig", "ReplayForceTorque", "ReplayHand", "ReplaySource",
-    "ReplayStage", "ReplayTactileArray", "ReplayTimebase", "replay_rig_config",
+    "ReplayStage", "ReplayTactileArray", "ReplayTactileCamera", "ReplayTimebase", "replay_rig_config",
 ]

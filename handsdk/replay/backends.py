@@ -40,9 +40,13 @@ from handsdk.interfaces import (
     Stage,
     StageSpec,
     StageState,
+    StreamMode,
     TactileArray,
+    TactileCamera,
     Wrench,
 )
+from handsdk.interfaces.samples import CameraImage
+from handsdk.interfaces.specs import CameraSpec
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.specs import frozen_array
 from handsdk.replay.source import ReplaySource
@@ -229,6 +233,38 @@ class ReplayStage(_ReplayDevice, Stage):
         self._source.timebase.advance(seconds)
 
 
+class ReplayTactileCamera(_ReplayDevice, TactileCamera):
+    """A tactile camera serving the recorded images at their own rate.
+
+    The recorded stream mode is the only one it can serve; asking for another, or for new LED
+    intensities, is logged in ``commands`` and changes nothing in the images.
+    """
+
+    def __init__(self, name: str, source: ReplaySource, stream: str | None = None) -> None:
+        path = stream or f"camera/{name}"
+        recorded = source.stream(path, f"camera {name!r} (replay)")
+        meta = recorded.attrs.get("camera")
+        meta = json.loads(meta) if isinstance(meta, str) else meta
+        if not isinstance(meta, dict):
+            raise ConfigurationError(f"camera stream {path!r} has no camera metadata")
+        modes = tuple(StreamMode(m["name"], m["width"], m["height"], m["fps"]) for m in meta["stream_modes"])
+        spec = CameraSpec(modes, led_max=int(meta["led_max"]), default_mode=str(meta["stream_mode"]))
+        super().__init__(name, spec, clock=source.timebase)
+        self._source, self._stream_path = source, path
+        self._led = tuple(meta.get("led_intensity", self._led))  # type: ignore[assignment]
+        self.commands: list[tuple[int, str, object]] = []
+
+    def _read(self) -> CameraImage:
+        t, f = self._current()
+        return CameraImage(t, self.name, f["image"], self.spec.default_mode)
+
+    def _set_stream_mode(self, mode: StreamMode) -> None:
+        self.commands.append((self._source.timebase.step, "set_stream_mode", mode.name))
+
+    def _set_led_intensity(self, rgb: tuple[int, int, int]) -> None:
+        self.commands.append((self._source.timebase.step, "set_led_intensity", rgb))
+
+
 def replay_rig_config(episode_path: str, name: str | None = None) -> dict[str, Any]:
     """A rig configuration serving every stream of a recorded episode through replay backends."""
     from handsdk.data.episode import Episode
@@ -240,11 +276,12 @@ def replay_rig_config(episode_path: str, name: str | None = None) -> dict[str, A
         "control_period": float(episode.attrs.get("control_period", 0.01)),
         "tactile": {},
         "force_torque": {},
+        "camera": {},
     }
     for path in episode.streams:
         role, _, dev = path.partition("/")
         if role in ("hand", "stage"):
             cfg[role] = {"episode": str(episode_path)}
-        elif role in ("tactile", "force_torque"):
+        elif role in ("tactile", "force_torque", "camera"):
             cfg[role][dev] = {"episode": str(episode_path)}
     return cfg

@@ -10,7 +10,8 @@ from handsdk.backends import RigResources
 from handsdk.config import RigConfig
 from handsdk.data import Recorder
 from handsdk.hands.allegro import HOME
-from handsdk.interfaces import JointTarget, Observation, RawTactile, Wrench
+from handsdk.interfaces import CameraImage, CameraSpec, JointTarget, Observation, RawTactile, StreamMode, TactileCamera, Wrench
+from handsdk.interfaces.camera import DIGIT_STREAMS
 from handsdk.rig import Rig
 from handsdk.testing.fakes import FakeForceTorque, FakeHand, FakeStage, FakeTactileArray
 
@@ -49,7 +50,28 @@ class SlowForceTorque(FakeForceTorque):
         return Wrench(t_sample, self.name, f, f * 0.01)
 
 
-def fake_rig(with_stage: bool = True) -> Rig:
+class FakeDigit(TactileCamera):
+    """A tactile camera at 30 fps (QVGA_30) whose image brightness follows time."""
+
+    backend = "fake"
+
+    def __init__(self, name: str = "digit", **kwargs: object) -> None:
+        super().__init__(name, CameraSpec(DIGIT_STREAMS, default_mode="QVGA_30"), **kwargs)  # type: ignore[arg-type]
+
+    def _read(self) -> CameraImage:
+        t = np.floor(self.clock.now() * 30 + 1e-9) / 30
+        mode = self.stream_mode
+        image = np.full((mode.height, mode.width, 3), int(t * 100) % 256, np.uint8)
+        return CameraImage(t, self.name, image, mode.name)
+
+    def _set_stream_mode(self, mode: StreamMode) -> None:
+        pass
+
+    def _set_led_intensity(self, rgb: tuple[int, int, int]) -> None:
+        pass
+
+
+def fake_rig(with_stage: bool = True, with_camera: bool = False) -> Rig:
     clock = StepClock()
     devices = {
         ("hand", ""): FakeHand(clock=clock),
@@ -60,6 +82,8 @@ def fake_rig(with_stage: bool = True) -> Rig:
     }
     if with_stage:
         devices[("stage", "")] = FakeStage(clock=clock)
+    if with_camera:
+        devices[("camera", "digit")] = FakeDigit(clock=clock)
     config = RigConfig(name="fake_rig", backend="fake")
     return Rig(config, devices, RigResources(config=config, clock=clock, timebase=clock))
 

@@ -161,3 +161,36 @@ def test_force_torque_kit_passes_on_a_replayed_mujoco_recording(tmp_path: Path) 
     for name in ("index", "thumb"):
         check_force_torque(lambda: ReplayForceTorque.from_config(name, cfg, resources),  # noqa: B023
                            advance=lambda: resources.timebase.tick(0.01))  # type: ignore[union-attr]
+
+
+def test_a_tactile_camera_is_recorded_at_its_own_rate_and_replayed(tmp_path: Path) -> None:
+    from data_rigs import fake_rig
+
+    from handsdk.data import Recorder
+    from handsdk.replay import ReplayTactileCamera
+
+    with fake_rig(with_camera=True) as rig, Recorder(rig, tmp_path, progress=False) as rec:
+        path = rec.run_episode(sine_policy(), 30)
+        rig.cameras["digit"].set_stream_mode("QVGA_60")
+        with pytest.raises(Exception, match="did a device change its shape"):
+            with rec.episode() as ep:
+                ep.record(rig.observe(), None)
+                rig.cameras["digit"].set_stream_mode("VGA_30")
+                for _ in range(5):  # until the camera has a new frame
+                    rig.tick()
+                    ep.record(rig.observe(), None)
+    recorded = Episode.open(path)
+    frames = recorded.stream("camera/digit")
+    assert len(frames) == 9 and frames.fields["image"].shape[1:] == (240, 320, 3)  # 30 fps in 0.3 s
+    assert frames.rate_hz == pytest.approx(30.0)
+    with Rig.from_config(replay_rig_config(str(path))) as replay:
+        camera = replay.cameras["digit"]
+        assert isinstance(camera, ReplayTactileCamera) and camera.stream_mode.name == "QVGA_30"
+        for k in range(len(recorded.steps)):
+            image = camera.read()
+            row = recorded.steps.index["camera/digit"][k]
+            assert image.timestamp == frames.time[row]
+            np.testing.assert_array_equal(image.image, frames.fields["image"][row])
+            replay.tick()
+        camera.set_led_intensity((1, 2, 3))
+        assert camera.commands[-1][1:] == ("set_led_intensity", (1, 2, 3))
