@@ -141,3 +141,14 @@ def test_normalizer_is_the_inverse_of_denormalise() -> None:
     n = Normalizer.fit({"wrench": np.random.default_rng(0).normal(size=(50, 12))})
     x = np.linspace(-3, 3, 12)
     np.testing.assert_allclose(n.denormalise("wrench", n.normalise("wrench", x)), x)
+
+
+def test_statistics_are_read_by_the_models_normalisation(recorded: Path) -> None:
+    from handsdk.models.normalisation import Normalisation
+
+    ds = TransitionDataset(episode_paths(recorded))
+    card = Normalisation.model_validate(json.loads(json.dumps(ds.normalizer.to_dict())))
+    raw = ds.arrays[0]
+    for key, values in (("joints", raw.joints[5]), ("wrench", raw.wrench[5]), ("tactile", raw.tactile[5])):
+        np.testing.assert_allclose(card.normalise(key, values), ds.normalizer.normalise(key, values))
+    assert normalizer_from_dict(card.model_dump()) == ds.normalizer
