@@ -45,3 +45,15 @@ def test_no_probe_sends_nothing(emulators, capsys):
     _, zaber, _, _ = emulators
     main(["devices", "--no-list", "--no-probe", "--port", zaber.path])
     assert "->" not in capsys.readouterr().out and zaber.lines_received == 0
+
+
+def test_check_and_emulate_commands(emulators, capsys):
+    board, zaber, _, _ = emulators
+    assert main(["check", "uskin", "--port", board.path]) == 0
+    assert main(["check", "stage", "--protocol", "zaber", "--port", zaber.path]) == 2  # no --allow-motion
+    assert main(["check", "stage", "--protocol", "zaber", "--port", zaber.path, "--allow-motion"]) == 0
+    assert main(["check", "uskin", "--port", board.path, "--sensor-id", "1", "--layout", "xela_uspa44_16"]) == 0
+    out = capsys.readouterr().out
+    assert "ok  check_tare_zeroes_an_unloaded_array" in out and "ok  check_move_by_is_relative" in out
+    assert main(["emulate", "zaber", "--duration", "0.05"]) == 0
+    assert "emulating zaber at " in capsys.readouterr().out

@@ -122,3 +122,20 @@ def test_unknown_layout_is_a_configuration_error(board):
 def test_conformance_kit(board):
     board.start()
     assert len(check_tactile_array(lambda: UskinSerialTactileArray("index", _config(board)))) == 8
+
+
+def test_emulator_backed_by_the_mujoco_world_passes_the_kit():
+    world_module = pytest.importorskip("handsdk.sim.world")
+    from handsdk.sim.config import SimConfig
+
+    world = world_module.World(SimConfig())
+    emulator = UskinBoardEmulator({0: lambda: world.taxel_counts("index")}, rate_hz=500)
+    emulator.start()
+    try:
+        make = lambda: UskinSerialTactileArray("index", _config(emulator))  # noqa: E731
+        check_tactile_array(make)
+        with make() as tip:  # the wire carries the world's counts, quantised to uint16
+            assert np.allclose(tip.read().counts, np.clip(np.rint(world.taxel_counts("index")), 0, 65535),
+                               atol=200.0)
+    finally:
+        emulator.close()
