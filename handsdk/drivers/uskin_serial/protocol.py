@@ -203,10 +203,12 @@ class UskinParser:
             n_frames = int(np.argmin(same))
         stored = (chunk[:n_frames, -2].astype(np.int64) << 8 | chunk[:n_frames, -1]).tolist()
         crc_end = size - CRC_SIZE
-        good = 0
-        for index in range(n_frames):  # the first frame is known good; stop at the first bad one
-            offset = start + index * size
-            if index and binascii.crc_hqx(view[offset + 2 : offset + crc_end], CRC_INIT) != stored[index]:
+        crc = binascii.crc_hqx
+        computed = [crc(view[offset + 2 : offset + crc_end], CRC_INIT)
+                    for offset in range(start + size, start + n_frames * size, size)]
+        good = 1  # the first frame is known good; the run stops at the first bad one
+        for ours, theirs in zip(computed, stored[1:]):
+            if ours != theirs:
                 break
             good += 1
         rows = chunk[:good]
