@@ -207,18 +207,27 @@ def _stream_paths(f: h5py.File) -> list[str]:
 def _read_stream(group: h5py.Group, path: str) -> Stream:
     n = group["time"].shape[0]
     fields = {k: group[k][:n] for k in group if k != "time" and isinstance(group[k], h5py.Dataset)}
-    # A killed writer may leave fields of different lengths: keep the rows every field has.
+    # A killed writer may leave fields of different lengths: keep the rows every field has; a
+    # write that failed mid-flush may leave a tail of unwritten (zero) rows: timestamps that go
+    # back mark where it starts.
     n = min([n, *(v.shape[0] for v in fields.values())])
+    n = _valid_prefix(group["time"][:n])
     return Stream(
         path, group["time"][:n], {k: v[:n] for k, v in fields.items()}, {k: _decode(v) for k, v in group.attrs.items()}
     )
+
+
+def _valid_prefix(times: npt.NDArray[np.float64]) -> int:
+    """Rows before the first timestamp that goes back (all of them normally)."""
+    back = np.nonzero(np.diff(times) < 0)[0]
+    return int(back[0]) + 1 if back.size else int(times.shape[0])
 
 
 def _read_steps(group: h5py.Group, streams: dict[str, Stream]) -> Steps:
     index = {p: group[f"index/{p}"][:] for p in streams if f"index/{p}" in group}
     lengths = [group[k].shape[0] for k in ("time", "action", "action_time", "has_action")]
     lengths += [v.shape[0] for v in index.values()]
-    n = min(lengths)
+    n = _valid_prefix(group["time"][: min(lengths)])
     # Keep only steps whose rows are on disk (streams are flushed before steps, so normally all).
     for p, rows in index.items():
         bad = np.nonzero(rows[:n] >= len(streams[p]))[0]

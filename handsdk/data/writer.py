@@ -15,8 +15,10 @@ This module knows nothing about rigs; :mod:`handsdk.data.recorder` feeds it.
 
 from __future__ import annotations
 
+import errno
 import logging
 import os
+import resource
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +41,8 @@ from handsdk.data.schema import (
 from handsdk.interfaces.errors import HandsdkError
 
 logger = logging.getLogger(__name__)
+
+SPACE_MARGIN = 1 << 20  # bytes kept free beyond a flush's data and new chunks (HDF5 metadata)
 
 
 class StorageError(HandsdkError, OSError):
@@ -73,6 +77,8 @@ class _Buffer:
             ds.attrs["unit"] = UNITS.get(name.split("/")[-1], "")
             self.datasets[name] = ds
         self.shapes = {name: np.shape(proto) for name, proto in protos.items()}
+        self.row_bytes = sum(ds.dtype.itemsize * int(np.prod(ds.shape[1:])) for ds in self.datasets.values())
+        self.chunk_bytes = chunk_rows * self.row_bytes  # the most a flush allocates anew per dataset
         self.rows: dict[str, list[npt.NDArray[Any]]] = {name: [] for name in self.names}
         self.written = 0
         self.pending = 0
@@ -90,6 +96,9 @@ class _Buffer:
             self.rows[name].append(np.asarray(values[name]))
         self.pending += 1
         return self.written + self.pending - 1
+
+    def pending_bytes(self) -> int:
+        return self.pending * self.row_bytes
 
     def write(self, count: int | None = None) -> None:
         """Write the oldest ``count`` buffered rows (all by default)."""
@@ -218,7 +227,9 @@ class EpisodeWriter:
         ):
             # Spread the flush over the next few steps, one buffer per step, so that no single
             # control step pays for all of it; the rows pending now are what this flush writes.
-            self._queue = [(b, b.pending) for b in self._streams.values()] + [(self._steps, self._steps.pending)]
+            buffers = [*self._streams.values(), self._steps]
+            self._io(lambda: self._check_space(buffers))
+            self._queue = [(b, b.pending) for b in buffers]
             self._last_flush_wall = self._wall()
             self._last_flush_time = None
             self._flush_next()
@@ -247,6 +258,7 @@ class EpisodeWriter:
         self._queue = []
 
         def write_all() -> None:
+            self._check_space([*self._streams.values(), self._steps])
             for buf in self._streams.values():
                 buf.write()
             self._steps.write()
@@ -303,11 +315,26 @@ class EpisodeWriter:
 
     def _close_quietly(self) -> None:
         f = getattr(self, "_file", None)
-        if f is not None:
-            try:
-                f.close()
-            except Exception:  # noqa: BLE001 -- the write error is what matters; log this one
-                logger.exception("closing %s after an error failed", self.path)
+        if f is None:
+            return
+        self._file = None
+        try:
+            f.close()
+        except Exception as err:  # noqa: BLE001 -- the first error is what matters; log this one
+            logger.warning("closing %s after an error failed too: %s", self.path, err)
+
+    def _check_space(self, buffers: list[_Buffer]) -> None:
+        """Refuse a flush the disk (or the process's file-size limit) has no room for, before
+        HDF5 starts it: a write that fails inside HDF5 leaves handles it cannot close."""
+        need = SPACE_MARGIN + sum(b.chunk_bytes + b.pending_bytes() for b in buffers)
+        stat = os.statvfs(self.path.parent)
+        free = stat.f_bavail * stat.f_frsize
+        limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+        if limit != resource.RLIM_INFINITY:
+            free = min(free, limit - self.path.stat().st_size)
+        if free < need:
+            raise OSError(errno.ENOSPC, f"{max(free, 0) / 1e6:.1f} MB free for the episode file, a "
+                                        f"flush needs up to {need / 1e6:.1f} MB")
 
 
 def _rate(times: npt.NDArray[np.float64]) -> float:

@@ -144,3 +144,34 @@ def test_sigkill_of_handsdk_record_on_the_mujoco_rig(tmp_path: Path) -> None:
     assert len(episode.steps) >= seen and episode.attrs["rig_name"] == "seed_allegro_uskin"
     assert episode.stream("tactile/index").fields["counts"].shape[1:] == (24, 3)
     np.testing.assert_allclose(np.diff(episode.steps.time), 0.01, atol=1e-9)
+
+
+FULL_CHILD = textwrap.dedent(
+    """
+    import resource, signal, sys
+    sys.path[:0] = [{here!r}, {root!r}]
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)   # a write past the limit fails with EFBIG
+    from data_rigs import fake_rig, sine_policy
+    from handsdk.data import Recorder, StorageError
+    with fake_rig() as rig, Recorder(rig, sys.argv[1], progress=False, flush_every_s=0.2) as rec:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (2_000_000, 2_000_000))
+        try:
+            rec.run_episode(sine_policy(), 100_000)
+        except StorageError as err:
+            print("StorageError:", str(err).splitlines()[0], flush=True)
+    """
+)
+
+
+def test_a_real_failed_write_gives_a_clear_error_and_the_file_stays_readable(tmp_path: Path) -> None:
+    """The file-size limit makes the OS refuse writes as a full disk would (without root)."""
+    script = tmp_path / "child.py"
+    script.write_text(FULL_CHILD.format(here=str(HERE), root=str(ROOT)))
+    result = subprocess.run([sys.executable, str(script), str(tmp_path / "runs")], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "StorageError: writing episode" in result.stdout and "MB free for the episode file" in result.stdout
+    episode = Episode.open(tmp_path / "runs" / "episode_000000.partial.h5")
+    assert len(episode.steps) > 100
+    assert np.all(np.diff(episode.steps.time) > 0)
+    assert np.all(np.diff(episode.stream("tactile/index").time) > 0)
