@@ -139,3 +139,17 @@ def test_emulator_backed_by_the_mujoco_world_passes_the_kit():
                                atol=200.0)
     finally:
         emulator.close()
+
+
+def test_a_stalled_board_times_out_then_recovers(board):
+    from handsdk.interfaces import DeviceTimeoutError
+
+    board.start()
+    with UskinSerialTactileArray("index", _config(board, frame_timeout=0.05)) as tip:
+        tip.tare(n_samples=2)
+        board.stall(0.5)
+        time.sleep(0.05)  # let frames in flight arrive
+        with pytest.raises(DeviceTimeoutError, match="no new frame"):
+            tip.tare(n_samples=50)
+        stale = tip.read()
+        assert wait_until(lambda: tip.read().timestamp > stale.timestamp)

@@ -37,7 +37,7 @@ def zaber_stage(emulator: ZaberEmulator, **kw) -> XyzSerialStage:
 
 def grbl_stage(emulator: GrblEmulator, **kw) -> XyzSerialStage:
     return XyzSerialStage("stage", XyzSerialStageConfig(protocol="grbl", port=emulator.path,
-                                                        reply_timeout=0.3, grbl_boot_timeout=0.2, **kw))
+                                                        reply_timeout=0.3, grbl_boot_timeout=0.5, **kw))
 
 
 # -- Zaber -----------------------------------------------------------------------------------
@@ -240,3 +240,45 @@ def test_config_validation():
         XyzSerialStageConfig(protocol="zaber", port="x", resolution=1e-3)  # coarser than 0.1 mm
     with pytest.raises(ValueError):
         XyzSerialStageConfig(protocol="sigma", port="x")
+
+
+def test_grbl_reset_when_the_port_opens(grbl_emulator):
+    with grbl_stage(grbl_emulator) as stage:
+        assert grbl_emulator.resets_on_open == 1  # the driver waited for the reboot's welcome line
+        stage.activate()
+        stage.home()
+        stage.move_to([0.002, 0.0, 0.0])
+    with grbl_stage(grbl_emulator) as stage:  # reopening reboots: position and homing lost again
+        assert grbl_emulator.resets_on_open == 2
+        assert not stage.read().is_homed
+        stage.activate()
+        with pytest.raises(grbl.GrblAlarmError):
+            stage.move_to([0.002, 0.0, 0.0])
+
+
+def test_grbl_without_reset_on_open_gets_a_soft_reset():
+    emulator = GrblEmulator(reset_on_open=False)
+    emulator.start()
+    try:
+        with grbl_stage(emulator) as stage:
+            assert emulator.resets_on_open == 0
+            stage.activate()
+            stage.home()
+            assert stage.read().is_homed
+    finally:
+        emulator.close()
+
+
+def test_grbl_emulator_overruns_a_host_that_does_not_wait():
+    import serial
+
+    emulator = GrblEmulator(reset_on_open=False, homing_enabled=False)
+    emulator.start()
+    port = serial.serial_for_url(emulator.path, baudrate=115200, timeout=0.5)
+    try:
+        port.write(b"G91 G0 X0.1\n" * 40)  # 480 bytes at once, no waiting for ok (grbl/grbl #978)
+        port.read(2000)
+    finally:
+        port.close()
+        emulator.close()
+    assert emulator.overruns > 0

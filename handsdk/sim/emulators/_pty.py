@@ -6,6 +6,10 @@ The device side (the emulator) holds the pty's master; the host side (the driver
 cable does (EIO); :meth:`replug` makes a new pty and points the same path at it, as udev keeps a
 ``/dev/serial/by-id`` name across a replug.
 
+:meth:`host_opened` tells when the host (re)opened the port: pyserial sets the line's speed on every
+open, and the device end resets it to a sentinel each time it looks. An emulator of a board that
+resets on open (an Arduino's DTR) reboots then; a pty has no DTR line to watch.
+
 Writes never block: when the host does not read, bytes are dropped (and counted), like a USB device
 whose host stopped polling. Linux and macOS only (``os.openpty``).
 
@@ -21,6 +25,9 @@ import shutil
 import tempfile
 import termios
 import tty
+
+# A line speed no host asks for: when the slave's speed is not this, a host has configured it.
+_SENTINEL_SPEED = termios.B50
 
 
 class PtyDevice:
@@ -51,12 +58,28 @@ class PtyDevice:
         tty.setraw(slave)  # no echo, no line editing: bytes pass unchanged both ways
         attrs = termios.tcgetattr(slave)
         attrs[3] &= ~termios.ECHO
+        attrs[4] = attrs[5] = _SENTINEL_SPEED
         termios.tcsetattr(slave, termios.TCSANOW, attrs)
         os.set_blocking(master, False)
         self._master, self._slave = master, slave
         tmp = self.path + ".new"
         os.symlink(os.ttyname(slave), tmp)
         os.replace(tmp, self.path)
+
+    def host_opened(self) -> bool:
+        """True once after each time the host opened (configured) the port."""
+        slave = self._slave
+        if slave is None:
+            return False
+        try:
+            attrs = termios.tcgetattr(slave)
+            if attrs[4] == _SENTINEL_SPEED:
+                return False
+            attrs[4] = attrs[5] = _SENTINEL_SPEED
+            termios.tcsetattr(slave, termios.TCSANOW, attrs)
+        except termios.error:
+            return False
+        return True
 
     def unplug(self) -> None:
         """Close the pty: the host's reads fail until :meth:`replug`."""

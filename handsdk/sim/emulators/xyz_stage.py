@@ -287,13 +287,21 @@ class GrblEmulator(_LineEmulator):
         home_time: s a homing cycle takes (``ok`` comes after it, no status reports meanwhile).
         line_time: s Grbl takes per line, so a host that does not wait for ``ok`` overruns the
             buffer (counted in :attr:`overruns`).
+        reset_on_open: reboot (after ``boot_delay`` s) each time the host opens the port, as an
+            Arduino does when DTR pulses (gnea/grbl #160): motion stops and the position is lost.
+            False: a board whose reset is wired off; the host then needs a soft reset (0x18).
     """
 
     line_ending = b"\r\n"
 
     def __init__(self, travel: float = 0.05, speed: float = 0.05, homing_enabled: bool = True,
-                 home_time: float = 0.05, line_time: float = 0.002, name: str = "ttyGRBL0") -> None:
+                 home_time: float = 0.05, line_time: float = 0.002, reset_on_open: bool = True,
+                 boot_delay: float = 0.05, name: str = "ttyGRBL0") -> None:
         super().__init__(name, travel, speed)
+        self.reset_on_open = reset_on_open
+        self.boot_delay = boot_delay
+        self.resets_on_open = 0
+        self._boot_at: float | None = None
         self.homing_enabled = homing_enabled
         self.home_time = home_time
         self.line_time = line_time
@@ -337,6 +345,8 @@ class GrblEmulator(_LineEmulator):
         self.device.write(text.encode("ascii") + self.line_ending)
 
     def _on_bytes(self, data: bytes) -> None:
+        if self._boot_at is not None:
+            return  # rebooting: bytes are lost
         for byte in data:
             char = bytes([byte])
             if char == grbl.STATUS_QUERY:
@@ -360,6 +370,18 @@ class GrblEmulator(_LineEmulator):
         return "Run" if self.axes.is_busy(time.monotonic()) else "Idle"
 
     def _tick(self, now: float) -> None:
+        if self.device.host_opened() and self.reset_on_open:
+            self.axes.stop(now)
+            self._rx.clear()
+            self._boot_at = now + self.boot_delay  # the bootloader runs first, then the banner
+            self.state = "Sleep"
+        if self._boot_at is not None:
+            if now < self._boot_at:
+                self._rx.clear()  # nothing is read while the board reboots
+                return
+            self._boot_at = None
+            self.resets_on_open += 1
+            self.boot()
         if self._homing_until is not None and now >= self._homing_until:
             self._homing_until = None
             self.axes.homed = True
