@@ -76,6 +76,8 @@ class Rig:
         self._devices = dict(devices)
         self.timebase: Timebase = resources.timebase or RealTimeTimebase()
         self.period = config.control_period
+        self._by_role = {role: {name: dev for (r, name), dev in self._devices.items() if r == role}
+                         for role in ("tactile", "force_torque", "camera")}
 
     @classmethod
     def from_config(cls, config: RigConfig | Mapping[str, Any] | str | Path) -> "Rig":
@@ -92,7 +94,7 @@ class Rig:
         return iter(self._devices.values())
 
     def _named(self, role: str) -> dict[str, Any]:
-        return {name: dev for (r, name), dev in self._devices.items() if r == role}
+        return dict(self._by_role[role])
 
     @property
     def hand(self) -> Hand:
@@ -134,8 +136,8 @@ class Rig:
         return Observation(
             time=self.time,
             hand=self.hand.read(),
-            tactile={name: arr.read() for name, arr in self.tactile.items()},
-            wrenches={name: ft.read() for name, ft in self.force_torque.items()},
+            tactile={name: arr.read() for name, arr in self._by_role["tactile"].items()},
+            wrenches={name: ft.read() for name, ft in self._by_role["force_torque"].items()},
         )
 
     # -- lifecycle --------------------------------------------------------------------------

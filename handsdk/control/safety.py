@@ -60,10 +60,13 @@ class TargetGuard:
             The target that may be sent.
         """
         positions = self.check(target)
-        limited = np.clip(positions, self.spec.lower, self.spec.upper)
-        ref = np.clip(np.asarray(reference, dtype=np.float64), self.spec.lower, self.spec.upper)
+        lower, upper = self.spec.lower, self.spec.upper
+        # np.minimum/np.maximum rather than np.clip: the same result, a fraction of the call
+        # overhead on 16 values, and this runs on every command.
+        ref = np.minimum(np.maximum(np.asarray(reference, dtype=np.float64), lower), upper)
         step = self.spec.max_step
-        limited = np.clip(limited, ref - step, ref + step)
+        limited = np.minimum(np.maximum(positions, np.maximum(lower, ref - step)),
+                             np.minimum(upper, ref + step))
         if not np.array_equal(limited, positions):
             logger.debug("target clamped by %.4f rad at most", float(np.max(np.abs(limited - positions))))
         return JointTarget(limited, timestamp=target.timestamp)

@@ -7,13 +7,12 @@ the Digit issue; this defines the contract they implement.
 
 from __future__ import annotations
 
-import dataclasses
 from abc import abstractmethod
 from typing import ClassVar
 
 from handsdk.interfaces.device import Clock, Device
 from handsdk.interfaces.errors import SafetyLimitError
-from handsdk.interfaces.samples import CameraImage
+from handsdk.interfaces.samples import CameraImage, stamped
 from handsdk.interfaces.specs import CameraSpec, StreamMode
 
 DIGIT_STREAMS = (
@@ -64,7 +63,7 @@ class TactileCamera(Device):
     def read(self) -> CameraImage:
         self._require_connected()
         image = self._read()
-        return dataclasses.replace(image, age=max(0.0, self.clock.now() - image.timestamp))
+        return stamped(image, self.clock.now())
 
     @abstractmethod
     def _read(self) -> CameraImage: ...

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from abc import abstractmethod
 from typing import ClassVar
 
@@ -10,7 +9,7 @@ import numpy as np
 
 from handsdk.interfaces.device import Device
 from handsdk.interfaces.errors import ProtocolError
-from handsdk.interfaces.samples import Wrench
+from handsdk.interfaces.samples import Wrench, stamped
 
 
 class ForceTorque(Device):
@@ -25,12 +24,10 @@ class ForceTorque(Device):
         wrench = self._read()
         if wrench.force.shape != (3,) or wrench.torque.shape != (3,):
             raise ProtocolError(f"{self.label} returned a wrench of the wrong shape")
-        force, torque = wrench.force, wrench.torque
         if self._bias is not None:
-            force, torque = force - self._bias[:3], torque - self._bias[3:]
-        return dataclasses.replace(
-            wrench, force=force, torque=torque, age=max(0.0, self.clock.now() - wrench.timestamp)
-        )
+            wrench = Wrench(wrench.timestamp, wrench.source, wrench.force - self._bias[:3],
+                            wrench.torque - self._bias[3:], wrench.frame)
+        return stamped(wrench, self.clock.now())
 
     def tare(self, n_samples: int = 20) -> np.ndarray:
         """Average ``n_samples`` unloaded readings as the bias; returns it as (6,)."""

@@ -7,7 +7,6 @@ backend can send an unchecked target.
 
 from __future__ import annotations
 
-import dataclasses
 from abc import abstractmethod
 from typing import ClassVar
 
@@ -16,7 +15,7 @@ import numpy as np
 from handsdk.control.safety import TargetGuard
 from handsdk.interfaces.device import Clock, Device
 from handsdk.interfaces.errors import ProtocolError
-from handsdk.interfaces.samples import HandState, JointTarget
+from handsdk.interfaces.samples import HandState, JointTarget, stamped
 from handsdk.interfaces.specs import HandSpec
 
 
@@ -58,7 +57,7 @@ class Hand(Device):
                 f"{self.label} returned positions {state.positions.shape}, "
                 f"velocities {state.velocities.shape}; expected ({n},)"
             )
-        return dataclasses.replace(state, age=max(0.0, self.clock.now() - state.timestamp))
+        return stamped(state, self.clock.now())
 
     def command(self, target: JointTarget) -> JointTarget:
         """Send a target through the safety layer.

@@ -12,18 +12,29 @@ on it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Mapping, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 FloatArray = npt.NDArray[np.float64]
+SampleT = TypeVar("SampleT")
 
 
 def _frozen(array: npt.ArrayLike, dtype: type = np.float64) -> FloatArray:
     out = np.array(array, dtype=dtype, copy=True)
     out.setflags(write=False)
     return out
+
+
+def stamped(sample: "SampleT", now: float) -> "SampleT":
+    """Set ``age`` on a sample the caller has just received from its backend and still owns.
+
+    Samples are frozen for everyone downstream; the interface stamps the age once, in place,
+    instead of copying the sample (and its arrays) again on the hot path of every read.
+    """
+    object.__setattr__(sample, "age", max(0.0, now - sample.timestamp))  # type: ignore[attr-defined]
+    return sample
 
 
 @dataclass(frozen=True, slots=True)

@@ -6,7 +6,6 @@ the travel raises :class:`SafetyLimitError` and nothing moves.
 
 from __future__ import annotations
 
-import dataclasses
 from abc import abstractmethod
 from typing import ClassVar
 
@@ -15,7 +14,7 @@ import numpy.typing as npt
 
 from handsdk.interfaces.device import Clock, Device
 from handsdk.interfaces.errors import DeviceTimeoutError, SafetyLimitError
-from handsdk.interfaces.samples import FloatArray, StageState
+from handsdk.interfaces.samples import FloatArray, StageState, stamped
 from handsdk.interfaces.specs import StageSpec
 
 
@@ -36,7 +35,7 @@ class Stage(Device):
         """The stage's newest state (position, idle, homed), with its age."""
         self._require_connected()
         state = self._state_now()
-        return dataclasses.replace(state, age=max(0.0, self.clock.now() - state.timestamp))
+        return stamped(state, self.clock.now())
 
     def position(self) -> FloatArray:
         """(3,) m."""

@@ -53,7 +53,8 @@ class TactileCalibration:
 
     def to_newtons(self, counts: FloatArray) -> FloatArray:
         forces = (counts - self.baseline) / self.counts_per_newton
-        forces[self.dead] = 0.0
+        if self.dead.any():
+            forces[self.dead] = 0.0
         return forces
 
 

@@ -50,6 +50,9 @@ class SimConfig(_Strict):
     hand_drive: Literal["pd", "torque"] = Field(
         "pd", description="pd: the published PD law runs in the model at every physics step; "
         "torque: joints take torques from outside (the CAN emulator runs the driver's PD)")
+    noslip_iterations: int = Field(5, ge=0, le=50, description="MuJoCo's no-slip solver passes: "
+                                   "without them soft friction lets a pinched object creep out "
+                                   "(2 mm in 10 s); 5 makes it negligible for ~10% more time")
     gravity_compensation: bool = Field(True, description="cancel link weights, as BHand's "
                                        "GRAVITY_COMP mode does on the real hand")
     object: ObjectConfig = Field(default_factory=ObjectConfig)

@@ -1,12 +1,14 @@
-"""Simulated taxels: contact forces on the pad -> per-taxel tri-axial readings in sensor counts.
+"""Simulated taxels: binned contact forces on the pad -> per-taxel tri-axial sensor counts.
 
-A magnetic taxel (uSkin) reads the deformation of the skin above it, so a contact is felt by the
-taxels around it, falling off with distance. We spread each contact force over the taxels with a
-Gaussian kernel (``sigma`` m), normalised so that a contact on a taxel hands its full force to
-the grid around it, and express it in each taxel's frame (x along the finger, y around it, z the
-outward normal, pressing positive). Then the sensor's imperfections, each switchable
-(:class:`~handsdk.sim.config.TactileEffects`): white noise, a random-walk drift per taxel and axis,
-quantisation to whole counts and saturation at the 16-bit range.
+MuJoCo's ``touch_grid`` sensor (one per fingertip, :func:`handsdk.sim.entities.fingertip.add_taxel_sensor`)
+hands us, inside ``mj_step``, each contact force binned by direction onto the layout's grid:
+normal, shear across the grid and shear along it, in newtons. A magnetic taxel (uSkin) reads the
+deformation of the skin above it, so a contact is felt by its neighbours too: we spread each
+cell's force over the taxels with a Gaussian kernel (``spread`` cells), conserving force, and
+express it in each taxel's frame (x along the finger towards the tip, y around it, z the outward
+normal, pressing positive). Then the chip's imperfections, each switchable
+(:class:`~handsdk.sim.config.TactileEffects`): white noise, a random-walk drift per taxel and
+axis, quantisation to whole counts and saturation at the 16-bit range.
 """
 
 from __future__ import annotations
@@ -15,62 +17,80 @@ import numpy as np
 
 from handsdk.interfaces.layout import TactileLayout
 from handsdk.sim.config import TactileEffects
-from handsdk.sim.entities.fingertip import TaxelGeometry
+
+
+def crosstalk(layout: TactileLayout, spread: float) -> np.ndarray:
+    """(n_taxels, rows*cols): how much of a force in each grid cell each taxel feels. Columns
+    sum to 1 (a force is felt in full, shared by the taxels around it)."""
+    rows, cols = layout.grid_shape
+    cells = np.array([(r, c) for r in range(rows) for c in range(cols)], dtype=float)
+    d2 = ((layout.cells[:, None, :] - cells[None, :, :]) ** 2).sum(axis=-1)
+    kernel = np.exp(-d2 / (2 * spread**2))
+    return kernel / kernel.sum(axis=0, keepdims=True)
 
 
 class TaxelModel:
-    """Per-fingertip taxel readout with its own drift state.
+    """Taxel readout of ``n_arrays`` fingertips sharing one layout, each with its own drift.
 
     Args:
-        geometry: taxel positions and frames in the fingertip frame.
-        layout: the layout (rest counts, sensitivity, saturation).
+        layout: the layout (grid, rest counts, sensitivity, saturation).
         effects: which imperfections to apply.
         rng: the world's random generator (seeded).
-        sigma: m, how far a contact spreads (about half the taxel pitch: one skin thickness).
+        n_arrays: how many fingertips.
+        spread: grid cells, standard deviation of the skin's crosstalk (0.6: a contact on one
+            taxel is also felt, at about a quarter, by its four neighbours).
     """
 
-    def __init__(self, geometry: TaxelGeometry, layout: TactileLayout, effects: TactileEffects,
-                 rng: np.random.Generator, sigma: float = 0.0025) -> None:
-        self.geometry = geometry
+    def __init__(self, layout: TactileLayout, effects: TactileEffects, rng: np.random.Generator,
+                 n_arrays: int = 1, spread: float = 0.6) -> None:
         self.layout = layout
         self.effects = effects
         self.rng = rng
-        self.sigma = sigma
-        pitch_area = float(np.prod(layout.pitch))
-        self._norm = pitch_area / (2 * np.pi * sigma**2)
-        self._drift = np.zeros((layout.n_taxels, 3))
+        self.n_arrays = n_arrays
+        # One linear map from the flattened grid (3 channels x cells) to the flattened taxel
+        # forces (taxels x 3): crosstalk, the channel-to-axis permutation and the sign in one
+        # matmul. taxel x (towards the tip) = -(grid rows, towards the base); y (around) =
+        # grid columns; z = normal.
+        k = crosstalk(layout, spread)  # (n, cells)
+        n, cells = k.shape
+        linear = np.zeros((n, 3, 3, cells))
+        linear[:, 0, 2] = -k
+        linear[:, 1, 1] = k
+        linear[:, 2, 0] = k
+        self._linear = linear.reshape(n * 3, 3 * cells).T.copy()
+        self._drift = np.zeros((n_arrays, layout.n_taxels, 3))
 
     def reset(self) -> None:
         self._drift[:] = 0.0
 
-    def forces(self, points: np.ndarray, forces: np.ndarray) -> np.ndarray:
-        """Ideal taxel forces (n_taxels, 3) N in taxel frames.
+    def forces(self, binned: np.ndarray) -> np.ndarray:
+        """Ideal taxel forces (n_arrays, n_taxels, 3) N in taxel frames.
 
         Args:
-            points: (k, 3) contact positions, fingertip frame, m.
-            forces: (k, 3) force the object exerts on the pad at each contact, fingertip frame, N.
+            binned: (n_arrays, 3, rows, cols) touch-grid output: normal, shear along the
+                grid's columns (around the finger), shear along its rows (towards the base).
         """
-        n = self.layout.n_taxels
-        if len(points) == 0:
-            return np.zeros((n, 3))
-        d2 = ((self.geometry.positions[:, None, :] - points[None, :, :]) ** 2).sum(axis=-1)
-        weights = np.exp(-d2 / (2 * self.sigma**2)) * self._norm  # (n, k)
-        spread = weights @ forces  # (n, 3) fingertip frame
-        local = np.einsum("nij,nj->ni", self.geometry.frames, spread)
-        local[:, 2] = -local[:, 2]  # pressing (force into the pad) reads positive z
-        return local
+        flat = binned.reshape(self.n_arrays, -1) @ self._linear
+        return flat.reshape(self.n_arrays, self.layout.n_taxels, 3)
 
     def counts(self, taxel_forces: np.ndarray, dt: float) -> np.ndarray:
-        """Raw counts (n_taxels, 3) from ideal taxel forces, with the configured effects."""
+        """Raw counts, same shape as ``taxel_forces``, with the configured effects."""
         fx = self.effects
-        counts = self.layout.rest_counts + taxel_forces * self.layout.counts_per_newton
-        if fx.drift and fx.drift_counts_per_s > 0:
-            self._drift += self.rng.normal(0.0, fx.drift_counts_per_s * np.sqrt(dt), self._drift.shape)
-            counts = counts + self._drift
-        if fx.noise and fx.noise_counts > 0:
-            counts = counts + self.rng.normal(0.0, fx.noise_counts, counts.shape)
+        counts = taxel_forces * self.layout.counts_per_newton
+        counts += self.layout.rest_counts
+        drift = fx.drift and fx.drift_counts_per_s > 0
+        noise = fx.noise and fx.noise_counts > 0
+        if drift or noise:
+            draws = self.rng.standard_normal((2,) + counts.shape)  # one call for both effects
+            if drift:
+                self._drift += draws[0] * (fx.drift_counts_per_s * np.sqrt(dt))
+                counts += self._drift
+            if noise:
+                counts += draws[1] * fx.noise_counts
         if fx.quantise:
-            counts = np.rint(counts)
+            np.rint(counts, out=counts)
         if fx.saturate:
-            counts = np.clip(counts, *self.layout.saturation_counts)
+            low, high = self.layout.saturation_counts
+            np.maximum(counts, low, out=counts)
+            np.minimum(counts, high, out=counts)
         return counts

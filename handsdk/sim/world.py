@@ -23,7 +23,7 @@ from handsdk.hands import allegro
 from handsdk.layouts import load_layout
 from handsdk.sim.config import SimConfig
 from handsdk.sim.entities.allegro_hand import PALM_QUAT, build_hand
-from handsdk.sim.entities.fingertip import PAD_CENTRE, PAD_SEMI_AXES, build_fingertip, taxel_geometry
+from handsdk.sim.entities.fingertip import PAD_CENTRE, PAD_SEMI_AXES, add_taxel_sensor, build_fingertip
 from handsdk.sim.entities.ft_sensor import add_ft_sensor
 from handsdk.sim.entities.objects import build_object
 from handsdk.sim.entities.stage import STAGE_WELD, build_stage
@@ -38,14 +38,16 @@ DROP_HEIGHT = 0.12  # m: an object whose centre falls below this was dropped
 
 def build_spec(config: SimConfig) -> mujoco.MjSpec:
     """Compose the seeds' scene as an MjSpec (not compiled)."""
+    layout = load_layout(config.tactile_layout)
     spec = mujoco.MjSpec()
+    spec.activate_plugin("mujoco.sensor.touch_grid")
     spec.modelname = "handsdk_seed_scene"
     spec.compiler.degree = False  # radians everywhere: the published limits are radians
     spec.option.timestep = config.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 5.0  # stiffer friction cones: less creep in a light pinch
-    spec.option.noslip_iterations = 0
+    spec.option.noslip_iterations = config.noslip_iterations
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
     spec.worldbody.add_light(name="key", pos=[0.1, -0.3, 0.8], dir=[-0.1, 0.4, -1.0])
@@ -58,6 +60,7 @@ def build_spec(config: SimConfig) -> mujoco.MjSpec:
         tip = mount.parent.add_body(name=f"{finger}_fingertip", pos=list(mount.pos))
         if finger in FINGERTIPS:
             build_fingertip(tip, prefix=f"{finger}_")
+            add_taxel_sensor(spec, tip, f"{finger}_", layout)
             add_ft_sensor(spec, f"{finger}_ft", f"{finger}_ft")
         else:  # parked fingers keep the published round tip
             tip.add_geom(name=f"{finger}_pad", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0],
@@ -106,18 +109,30 @@ class World:
         self._holder_mocap = m.body_mocapid[m.body("stage_holder").id]
         self._weld = m.equality(STAGE_WELD).id
         self._tip_body = {f: m.body(f"{f}_fingertip").id for f in FINGERTIPS}
-        self._tip_geoms = {f: {m.geom(f"{f}_pad").id: "pad", m.geom(f"{f}_nail").id: "nail"}
-                           for f in FINGERTIPS}
+        # geom id -> which fingertip (index into FINGERTIPS, -1 none) and kind (0 pad, 1 nail).
+        self._geom_finger = np.full(m.ngeom, -1)
+        self._geom_kind = np.full(m.ngeom, -1)
+        for i, f in enumerate(FINGERTIPS):
+            for kind, part in enumerate(("pad", "nail")):
+                self._geom_finger[m.geom(f"{f}_{part}").id] = i
+                self._geom_kind[m.geom(f"{f}_{part}").id] = kind
+        if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
+            raise RuntimeError("the contact readout assumes elliptic friction cones")
         self._ft_adr = {f: (m.sensor_adr[m.sensor(f"{f}_ft_force").id],
                             m.sensor_adr[m.sensor(f"{f}_ft_torque").id]) for f in FINGERTIPS}
         self.rng = np.random.default_rng(self.config.seed)
-        geometry = taxel_geometry(self.layout)
-        self.taxels = {f: TaxelModel(geometry, self.layout, self.config.tactile, self.rng)
-                       for f in FINGERTIPS}
+        self.taxels = TaxelModel(self.layout, self.config.tactile, self.rng, n_arrays=len(FINGERTIPS))
+        grid = 3 * self.layout.grid_shape[0] * self.layout.grid_shape[1]
+        self._grid_index = np.concatenate([
+            np.arange(m.sensor_adr[m.sensor(f"{f}_taxels").id], m.sensor_adr[m.sensor(f"{f}_taxels").id] + grid)
+            for f in FINGERTIPS])
+        self._tip_ids = np.array([self._tip_body[f] for f in FINGERTIPS])
+        self._ft_index = np.concatenate([np.arange(fa, fa + 3).tolist() + np.arange(ta, ta + 3).tolist()
+                                         for fa, ta in (self._ft_adr[f] for f in FINGERTIPS)])
         self._cache_step = -1
         self._cache: dict[str, np.ndarray] = {}
+        self._steps_per_period: dict[float, int] = {}
         self._steps = 0
-        self._force6 = np.zeros(6)
         self.stage_origin = np.array(self.model.body_pos[self._object_body])
         self.stage_rotation = np.eye(3)
         self.stage_speed = 0.02  # m/s, holder travel speed
@@ -148,9 +163,12 @@ class World:
 
     def tick(self, period: float) -> None:
         """Timebase protocol: advance ``period`` s (a whole number of physics steps)."""
-        n = int(round(period / self.timestep))
-        if abs(n * self.timestep - period) > 1e-9 or n < 1:
-            raise ValueError(f"period {period} s is not a whole number of {self.timestep} s steps")
+        n = self._steps_per_period.get(period)
+        if n is None:
+            n = int(round(period / self.timestep))
+            if abs(n * self.timestep - period) > 1e-9 or n < 1:
+                raise ValueError(f"period {period} s is not a whole number of {self.timestep} s steps")
+            self._steps_per_period[period] = n
         self.step(n)
 
     # -- reset ------------------------------------------------------------------------------
@@ -171,25 +189,24 @@ class World:
         self.data.mocap_quat[self._holder_mocap] = [1, 0, 0, 0]
         self.data.eq_active[self._weld] = holding
         self._stage_target = None
-        for model in self.taxels.values():
-            model.reset()
+        self.taxels.reset()
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
         self._cache_step = -1
 
     # -- hand -------------------------------------------------------------------------------
     def hand_positions(self) -> np.ndarray:
-        q = self.data.qpos[self._qadr]
+        q = self.data.qpos[self._qadr]  # fancy indexing: already a copy
         if self.config.sensors.encoder_quantise:
-            q = np.rint(q / allegro.ENCODER_RAD_PER_COUNT) * allegro.ENCODER_RAD_PER_COUNT
-        return np.array(q)
+            q = np.rint(q * (1.0 / allegro.ENCODER_RAD_PER_COUNT)) * allegro.ENCODER_RAD_PER_COUNT
+        return q
 
     def hand_velocities(self) -> np.ndarray:
-        return np.array(self.data.qvel[self._dadr])
+        return self.data.qvel[self._dadr]  # fancy indexing: a copy
 
     def hand_torques(self) -> np.ndarray:
         """N*m the actuators applied in the last step."""
-        return np.array(self.data.actuator_force[self._act])
+        return self.data.actuator_force[self._act]
 
     def set_hand_targets(self, positions: npt.ArrayLike) -> None:
         """PD targets, rad (``hand_drive="pd"``)."""
@@ -215,79 +232,87 @@ class World:
         """World position of the pad's palmar centre (the stage's (0, 0) for that finger)."""
         return self.data.site(f"{finger}_pad_centre").xpos.copy()
 
+    def _object_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every object-fingertip contact, vectorised over MuJoCo's contact arrays: positions
+        (k, 3) m and the forces the object exerts on the fingertip (k, 3) N, each in its
+        fingertip's frame, which fingertip (k,) (index into ``FINGERTIPS``) and the geom kind
+        (k,) (0 pad, 1 nail)."""
+        d = self.data
+        n = d.ncon
+        empty = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, int))
+        if n == 0:
+            return empty
+        c = d.contact
+        geom, adr = c.geom[:n], c.efc_address[:n]
+        obj = self._object_geom
+        other = np.where(geom[:, 0] == obj, geom[:, 1], geom[:, 0])
+        finger, kind = self._geom_finger[other], self._geom_kind[other]
+        keep = np.flatnonzero(((geom[:, 0] == obj) | (geom[:, 1] == obj)) & (adr >= 0) & (finger >= 0))
+        if keep.size == 0:
+            return empty
+        # Elliptic cones: a contact's first three efc rows are its force in the contact frame
+        # (normal, two tangents); the frame's rows are those axes in world coordinates.
+        local = d.efc_force[adr[keep, None] + np.arange(3)]
+        world_force = np.einsum("kij,ki->kj", c.frame[:n][keep].reshape(-1, 3, 3), local)
+        sign = np.where(other[keep] == geom[keep, 1], 1.0, -1.0)[:, None]  # force on geom2 is +
+        f = finger[keep]
+        rot = d.xmat[self._tip_ids[f]].reshape(-1, 3, 3)
+        rel = c.pos[:n][keep] - d.xpos[self._tip_ids[f]]
+        return (np.einsum("kij,ki->kj", rot, rel), np.einsum("kij,ki->kj", rot, sign * world_force),
+                f, kind[keep])
+
     def contacts(self, finger: str) -> list[Contact]:
         """Object-fingertip contacts, in the fingertip frame."""
-        d = self.data
-        pos, rot = self.fingertip_pose(finger)
-        geoms = self._tip_geoms[finger]
-        out = []
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if self._object_geom not in (g1, g2):
-                continue
-            tip_geom = g2 if g1 == self._object_geom else g1
-            if tip_geom not in geoms:
-                continue
-            mujoco.mj_contactForce(self.model, d, i, self._force6)
-            frame = c.frame.reshape(3, 3)
-            on_geom2 = frame.T @ self._force6[:3]
-            on_tip = on_geom2 if tip_geom == g2 else -on_geom2
-            out.append(Contact(geoms[tip_geom], rot.T @ (c.pos - pos), rot.T @ on_tip))
-        return out
+        positions, forces, fingers, kinds = self._object_contacts()
+        mine = fingers == FINGERTIPS.index(finger)
+        return [Contact(("pad", "nail")[k], p, f)
+                for p, f, k in zip(positions[mine], forces[mine], kinds[mine])]
 
     def contact_location(self, finger: str) -> tuple[float, float] | None:
         """Where the object touches a pad: (height m from the pad centre, positive towards the tip;
         angle rad around it, 0 = palmar), force-weighted over the pad contacts; None if none."""
-        pad = [c for c in self.contacts(finger) if c.geom == "pad"]
-        if not pad:
+        positions, forces, fingers, kinds = self._object_contacts()
+        pad = (kinds == 0) & (fingers == FINGERTIPS.index(finger))
+        if not pad.any():
             return None
-        weights = np.array([max(np.linalg.norm(c.force), 1e-9) for c in pad])
-        p = np.average([c.position for c in pad], axis=0, weights=weights)
+        weights = np.maximum(np.linalg.norm(forces[pad], axis=1), 1e-9)
+        p = np.average(positions[pad], axis=0, weights=weights)
         return (float(p[2] - PAD_CENTRE[2]),
                 float(np.arctan2(p[1] / PAD_SEMI_AXES[1], p[0] / PAD_SEMI_AXES[0])))
 
     def _readouts(self) -> dict[str, np.ndarray]:
-        """Taxel forces, counts and wrenches, computed once per physics step however often read
-        (a sample read twice is the same sample, noise included)."""
+        """Taxel forces, counts and wrenches of both fingertips, computed once per physics step
+        however often read (a sample read twice is the same sample, noise included)."""
         if self._cache_step != self._steps:
-            cache: dict[str, np.ndarray] = {}
-            for f in FINGERTIPS:
-                pad = [c for c in self.contacts(f) if c.geom == "pad"]
-                points = np.array([c.position for c in pad]).reshape(-1, 3)
-                forces = np.array([c.force for c in pad]).reshape(-1, 3)
-                cache[f"{f}_taxel_forces"] = self.taxels[f].forces(points, forces)
-                cache[f"{f}_counts"] = self.taxels[f].counts(cache[f"{f}_taxel_forces"],
-                                                             self.config.control_period)
-                cache[f"{f}_wrench"] = self._ft_reading(f)
-            self._cache, self._cache_step = cache, self._steps
+            rows, cols = self.layout.grid_shape
+            binned = self.data.sensordata[self._grid_index].reshape(len(FINGERTIPS), 3, rows, cols)
+            taxel_forces = self.taxels.forces(binned)
+            wrench = np.array(self.data.sensordata[self._ft_index]).reshape(len(FINGERTIPS), 6)
+            s = self.config.sensors
+            if s.ft_noise:
+                scale = np.array([s.ft_noise_force] * 3 + [s.ft_noise_torque] * 3)
+                wrench += self.rng.normal(0.0, 1.0, wrench.shape) * scale
+            self._cache = {"taxel_forces": taxel_forces,
+                           "counts": self.taxels.counts(taxel_forces, self.config.control_period),
+                           "wrench": wrench}
+            self._cache_step = self._steps
         return self._cache
 
     def taxel_forces(self, finger: str) -> np.ndarray:
         """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects."""
-        return self._readouts()[f"{finger}_taxel_forces"].copy()
+        return self._readouts()["taxel_forces"][FINGERTIPS.index(finger)].copy()
 
     def taxel_counts(self, finger: str) -> np.ndarray:
         """Raw counts (n, 3) as the uSkin board would report them."""
-        return self._readouts()[f"{finger}_counts"].copy()
+        return self._readouts()["counts"][FINGERTIPS.index(finger)].copy()
 
     def wrench(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,) N, torque (3,) N*m) from the fingertip's F/T sensor, in its frame.
 
         The sensor reports the force the distal link exerts on the fingertip, so it carries the
         fingertip's weight and inertia as a real one does (tare it in a fixed orientation)."""
-        reading = self._readouts()[f"{finger}_wrench"]
+        reading = self._readouts()["wrench"][FINGERTIPS.index(finger)]
         return reading[:3].copy(), reading[3:].copy()
-
-    def _ft_reading(self, finger: str) -> np.ndarray:
-        fa, ta = self._ft_adr[finger]
-        force = np.array(self.data.sensordata[fa:fa + 3])
-        torque = np.array(self.data.sensordata[ta:ta + 3])
-        s = self.config.sensors
-        if s.ft_noise:
-            force += self.rng.normal(0.0, s.ft_noise_force, 3)
-            torque += self.rng.normal(0.0, s.ft_noise_torque, 3)
-        return np.concatenate([force, torque])
 
     # -- object and stage -------------------------------------------------------------------
     def object_position(self) -> np.ndarray:

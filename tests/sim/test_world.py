@@ -66,20 +66,19 @@ def test_a_pinch_presses_taxels_and_loads_both_ft_sensors():
 
 def test_saturation_clips_to_the_chip_range():
     world = World(SimConfig(tactile={"noise": False, "drift": False}))
-    model = world.taxels["index"]
-    counts = model.counts(np.full((24, 3), 1e3), dt=0.01)
+    counts = world.taxels.counts(np.full((2, 24, 3), 1e3), dt=0.01)
     assert counts.max() == 65535
 
 
 def test_drift_accumulates_only_when_switched_on():
     drifting = World(SimConfig(tactile={"noise": False}))
     steady = World(SimConfig(tactile={"noise": False, "drift": False}))
-    zero = np.zeros((24, 3))
+    zero = np.zeros((2, 24, 3))
     for _ in range(200):
-        a = drifting.taxels["index"].counts(zero, 0.01)
-        b = steady.taxels["index"].counts(zero, 0.01)
+        a = drifting.taxels.counts(zero, 0.01)
+        b = steady.taxels.counts(zero, 0.01)
     assert np.abs(a - drifting.layout.rest_counts).max() > 2
-    np.testing.assert_array_equal(b, np.tile(steady.layout.rest_counts, (24, 1)))
+    np.testing.assert_array_equal(b, np.tile(steady.layout.rest_counts, (2, 24, 1)))
 
 
 def test_encoders_are_quantised_to_the_published_resolution():

@@ -11,10 +11,11 @@ the palmar side, covered by soft skin, ending in an edge and a nail. We model:
   longer pad along the finger;
 * the nail: a thin hard box on the dorsal (-x) side with low friction: an object rolled past the
   pad's edge meets it and slides off;
-* the taxels: points on the pad surface laid out by the tactile layout (rows along the finger,
-  row 0 at the tip end; columns around it), each with a frame (x along the finger towards the
-  tip, y around it, z the outward normal). They are data, not geoms: the tactile model
-  (:mod:`handsdk.sim.tactile_model`) spreads contact forces onto them.
+* the taxels: MuJoCo's ``touch_grid`` sensor plugin, on a site inside the fingertip looking out
+  through the pad, bins every contact force on the fingertip by direction into the layout's
+  grid (rows along the finger, row 0 at the tip end; columns around it), three channels each:
+  normal, and shear across and along the grid. It runs inside ``mj_step``, in C; the tactile
+  model (:mod:`handsdk.sim.tactile_model`) adds the skin's crosstalk and the chip's effects.
 
 Frame: the fingertip body's origin is the F/T sensor's mount on the distal link; z runs along
 the finger, +x is palmar.
@@ -46,20 +47,6 @@ SKIN_FRICTION = (1.2, 0.005, 0.0001)
 NAIL_FRICTION = (0.15, 0.001, 0.0001)
 
 
-@dataclass(frozen=True)
-class TaxelGeometry:
-    """Taxel positions and frames in the fingertip frame.
-
-    Attributes:
-        positions: (n, 3) m.
-        frames: (n, 3, 3); row 0 = taxel x (along the finger, towards the tip), row 1 = y
-            (around), row 2 = z (outward normal).
-    """
-
-    positions: np.ndarray
-    frames: np.ndarray
-
-
 def pad_point(z: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
     """The pad surface point at height ``z`` (m, fingertip frame) and angle ``phi`` (rad, 0 =
     palmar, positive towards +y), and its outward unit normal."""
@@ -71,21 +58,42 @@ def pad_point(z: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
     return p, n / np.linalg.norm(n)
 
 
-def taxel_geometry(layout: TactileLayout) -> TaxelGeometry:
-    """Place a layout's taxels on the pad: rows every ``pitch[0]`` along the finger (row 0 at the
-    tip end), columns every ``pitch[1]`` of arc around it, both centred on the pad."""
+# The taxel sensor's site: behind the pad centre, looking out through the pad (its -z palmar),
+# its x around the finger (+y, the grid's columns) and its y towards the finger's base (the
+# grid's rows, row 0 at the tip end). Rotation fingertip <- site, columns = site axes.
+TAXEL_SITE_POS = (-0.006, 0.0, float(PAD_CENTRE[2]))
+TAXEL_SITE_DEPTH = PAD_SEMI_AXES[0] - TAXEL_SITE_POS[0]  # m from the site to the pad surface
+_SITE_AXES = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # rows: tip x, y, z
+
+
+def _matrix_to_quat(r: np.ndarray) -> list[float]:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, r.ravel())
+    return quat.tolist()
+
+
+def taxel_fov(layout: TactileLayout) -> tuple[float, float]:
+    """(horizontal, vertical) field of view in degrees that spans the layout's grid on the pad."""
     rows, cols = layout.grid_shape
-    positions, frames = [], []
-    for row, col in layout.cells:
-        z = PAD_CENTRE[2] + ((rows - 1) / 2 - row) * layout.pitch[0]
-        phi = (col - (cols - 1) / 2) * layout.pitch[1] / PAD_SEMI_AXES[1]
-        p, n = pad_point(z, phi)
-        along = np.array([0.0, 0.0, 1.0]) - n * n[2]
-        along /= np.linalg.norm(along)
-        around = np.cross(n, along)
-        positions.append(p)
-        frames.append(np.stack([along, around, n]))
-    return TaxelGeometry(np.array(positions), np.array(frames))
+    half_v = np.degrees(np.arctan(rows / 2 * layout.pitch[0] / TAXEL_SITE_DEPTH))
+    half_h = np.degrees(np.arctan(cols / 2 * layout.pitch[1] / TAXEL_SITE_DEPTH))
+    return 2 * half_h, 2 * half_v
+
+
+def add_taxel_sensor(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str,
+                     layout: TactileLayout) -> str:
+    """Add the fingertip's ``touch_grid`` sensor shaped like ``layout``; returns its name."""
+    site = f"{prefix}taxels"
+    body.add_site(name=site, pos=list(TAXEL_SITE_POS), quat=_matrix_to_quat(_SITE_AXES),
+                  size=[0.001], rgba=[0, 0, 0, 0])
+    rows, cols = layout.grid_shape
+    h, v = taxel_fov(layout)
+    plugin = spec.add_plugin(name=f"{prefix}taxel_grid", plugin_name="mujoco.sensor.touch_grid", active=True)
+    plugin.config = {"nchannel": "3", "size": f"{cols} {rows}", "fov": f"{h:.3f} {v:.3f}", "gamma": "0"}
+    sensor = spec.add_sensor(name=site, type=mujoco.mjtSensor.mjSENS_PLUGIN,
+                             objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+    sensor.plugin = plugin
+    return site
 
 
 def build_fingertip(body: mujoco.MjsBody, prefix: str) -> None:
