@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 import logging
 from datetime import datetime, timezone
-from importlib import metadata
+from importlib import metadata, resources
 from pathlib import Path
 from typing import Any, Literal
 
@@ -181,6 +181,33 @@ def read_card(path: str | Path) -> ModelCard:
         raise ConfigurationError(f"no controller at {stem} (.json or .safetensors)") from err
     except (ValidationError, KeyError, ValueError) as err:
         raise ConfigurationError(f"controller card at {stem} is invalid: {err}") from err
+
+
+def _weights_folder() -> Any:
+    """``handsdk/models/weights/``: shipped controllers as ``<name>.safetensors`` + ``<name>.json``."""
+    return resources.files("handsdk.models").joinpath("weights")
+
+
+def shipped_controllers() -> list[str]:
+    """Names of the controllers shipped inside the package (``handsdk/models/weights/``)."""
+    folder = _weights_folder()
+    if not folder.is_dir():
+        return []
+    return sorted(p.name[: -len(".safetensors")] for p in folder.iterdir() if p.name.endswith(".safetensors"))
+
+
+def shipped_path(name: str) -> Path:
+    """The stem of a shipped controller, for :func:`load_controller`.
+
+    Raises:
+        ConfigurationError: no controller of that name ships with this installation.
+    """
+    if name not in shipped_controllers():
+        raise ConfigurationError(
+            f"no shipped controller {name!r}; shipped: {shipped_controllers() or 'none'}"
+            " (train one with `handsdk train` and load it by path)"
+        )
+    return Path(str(_weights_folder().joinpath(name)))
 
 
 def load_controller(path: str | Path, *, device: str | torch.device = "cpu") -> tuple[Controller, ModelCard]:

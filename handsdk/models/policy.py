@@ -25,7 +25,7 @@ import torch
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller, State
-from handsdk.models.card import ModelCard, load_controller
+from handsdk.models.card import ModelCard, load_controller, shipped_path
 from handsdk.models.contract import joint_part, taxels_to_grid
 
 
@@ -50,6 +50,15 @@ class ControllerPolicy:
         """Load ``<stem>.safetensors`` + ``<stem>.json`` (see :mod:`handsdk.models.card`)."""
         model, card = load_controller(path, device=device)
         return cls(model, card, device)
+
+    @classmethod
+    def pretrained(cls, name: str, device: str | torch.device = "cpu") -> "ControllerPolicy":
+        """A controller shipped in the package (``handsdk/models/weights/<name>.*``).
+
+        Raises:
+            ConfigurationError: none of that name ships (the message lists those that do).
+        """
+        return cls.from_file(shipped_path(name), device)
 
     @property
     def is_recurrent(self) -> bool:

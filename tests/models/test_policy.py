@@ -82,3 +82,16 @@ def test_policy_normalises_like_the_training_dataset(tmp_path: Path) -> None:
     got = [p(raw.joints[t], raw.wrench[t], raw.tactile[t], task=float(raw.task[t, 0])) for t in range(5)]
     want = card.normalisation.denormalise("joints", expect[0, :, :8].numpy())
     np.testing.assert_allclose(np.array(got), want, rtol=1e-4, atol=1e-5)
+
+
+def test_pretrained_lists_what_ships(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from handsdk.models import card as card_module
+
+    monkeypatch.setattr(card_module, "_weights_folder", lambda: tmp_path)
+    with pytest.raises(ConfigurationError, match="no shipped controller 'twist_push'"):
+        ControllerPolicy.pretrained("twist_push")
+    torch.manual_seed(0)
+    net = build("seed002-III")
+    save_controller(tmp_path / "twist_push", net, ModelCard.for_model("seed002-III", net), dtype="float16")
+    assert card_module.shipped_controllers() == ["twist_push"]
+    assert ControllerPolicy.pretrained("twist_push").card.architecture == "seed002-III"
