@@ -89,10 +89,11 @@ def load_controller(name: str, rig: Any, task_parameter: float = 0.0) -> Control
 
         return sine
     if name == "recorded":
-        timebase = rig.timebase
-        actions = getattr(getattr(rig.hand, "_source", None), "episode", None)
-        if actions is None:
+        from handsdk.replay import ReplayHand
+
+        if not isinstance(rig.hand, ReplayHand):
             raise SystemExit("--controller recorded needs a replay rig (--rig EPISODE.h5)")
+        timebase, actions = rig.hand.timebase, rig.hand.episode
 
         def recorded(obs: Any) -> Any:
             k = timebase.step

@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.cli.record import build_rig, load_controller
 
     with build_rig(str(args.episode)) as rig:
-        episode = rig.hand._source.episode
+        episode = rig.hand.episode
         policy = load_controller(args.controller, rig, episode.task_parameter)
         for _ in range(len(episode.steps)):
             rig.hand.command(policy(rig.observe()))

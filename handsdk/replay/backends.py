@@ -49,7 +49,9 @@ from handsdk.interfaces.samples import CameraImage
 from handsdk.interfaces.specs import CameraSpec
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.specs import frozen_array
+from handsdk.data.episode import Episode
 from handsdk.replay.source import ReplaySource
+from handsdk.replay.timebase import ReplayTimebase
 
 
 class ReplayConfig(DeviceConfig):
@@ -88,6 +90,16 @@ class _ReplayDevice:
         device = cls(name, source, _stream_of(cls.role, name, config))  # type: ignore[call-arg]
         device.follow_commands = config.follow_commands
         return device
+
+    @property
+    def episode(self) -> Episode:
+        """The recorded episode this device serves."""
+        return self._source.episode
+
+    @property
+    def timebase(self) -> ReplayTimebase:
+        """The recorded time this device follows (the rig's timebase)."""
+        return self._source.timebase
 
     def _current(self) -> tuple[float, dict[str, Any]]:
         return self._source.fields(self._source.stream(self._stream_path, f"{self.role} {self._stream_path}"))
@@ -267,8 +279,6 @@ class ReplayTactileCamera(_ReplayDevice, TactileCamera):
 
 def replay_rig_config(episode_path: str, name: str | None = None) -> dict[str, Any]:
     """A rig configuration serving every stream of a recorded episode through replay backends."""
-    from handsdk.data.episode import Episode
-
     episode = Episode.open(episode_path)
     cfg: dict[str, Any] = {
         "name": name or f"replay:{episode.path.name}",
