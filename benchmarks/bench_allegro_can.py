@@ -82,14 +82,17 @@ def max_rate(cycles: int, gravity: bool) -> None:
         emulator.stop()
         hand.command(JointTarget(allegro.HOME))
         emulator.run_lockstep(200)  # warm-up
+        cpu0 = hand.diagnostics.cpu_seconds
         elapsed = emulator.run_lockstep(cycles)
-        cpu = hand.diagnostics.cpu_seconds
+        per_cycle = (hand.diagnostics.cpu_seconds - cpu0) / cycles
     emulator.close()
     rate = cycles / elapsed
     print(f"max cycle rate, gravity compensation {'on' if gravity else 'off'}: driver+emulator "
           f"{rate:.0f} Hz vs CAN bus limit {BUS_LIMITED_HZ:.0f} Hz (8 frames x {WORST_CASE_FRAME_BITS} bits "
           f"at 1 Mbit/s), ratio {rate / BUS_LIMITED_HZ:.2f} (N={cycles}; lockstep includes the emulator's "
           f"own Python work, so the driver alone is faster)")
+    print(f"  control thread CPU per cycle: {per_cycle * 1e6:.0f} us = {per_cycle / 0.003 * 100:.1f}% "
+          f"of a core at 333 Hz (includes python-can virtual-bus copies)")
 
 
 def main() -> None:
