@@ -1,7 +1,9 @@
 """Recording the full sim rig at 100 Hz: what the recorder costs, against the control period.
 
 The seeds' rig on MuJoCo (Allegro hand, 2 x 24 tri-axial taxels, 2 F/T sensors, stage) runs a
-hold controller; the same loop is timed without and with the recorder in one run.
+hold controller; the same loop is timed without and with the recorder in one run, in alternating
+blocks of 100 steps. The recorder's cost includes reading the stage, which ``rig.observe()`` does
+not.
 
     .venv/bin/python benchmarks/bench_recorder.py [--steps 3000]
 
@@ -28,26 +30,28 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3000, help="control steps (100 Hz) per run")
     args = parser.parse_args()
     n = args.steps
+    block = 100  # bare and recorded blocks alternate, so load from other processes hits both alike
+    costs = np.empty(n)
+    bare = recorded = 0.0
     with Rig.from_config(seed_rig_config()) as rig, tempfile.TemporaryDirectory() as out:
         target = hold_target(rig.observe().hand)
-        start = time.perf_counter()
-        for _ in range(n):
-            obs = rig.observe()
-            rig.hand.command(target)
-            rig.tick()
-        bare = time.perf_counter() - start
-
-        costs = np.empty(n)
         with Recorder(rig, out, progress=False) as recorder, recorder.episode(task="bench") as ep:
-            start = time.perf_counter()
-            for k in range(n):
-                obs = rig.observe()
-                sent = rig.hand.command(target)
+            for start in range(0, n, block):
                 t0 = time.perf_counter()
-                ep.record(obs, sent)
-                costs[k] = time.perf_counter() - t0
-                rig.tick()
-            recorded = time.perf_counter() - start
+                for _ in range(block):
+                    rig.observe()
+                    rig.hand.command(target)
+                    rig.tick()
+                t1 = time.perf_counter()
+                for k in range(start, start + block):
+                    obs = rig.observe()
+                    sent = rig.hand.command(target)
+                    t = time.perf_counter()
+                    ep.record(obs, sent)
+                    costs[k] = time.perf_counter() - t
+                    rig.tick()
+                bare += t1 - t0
+                recorded += time.perf_counter() - t1
         period = rig.period
     simulated = n * period
     print(f"recorder cost per step vs control period: mean {costs.mean() * 1e6:.0f} us vs "
