@@ -57,3 +57,23 @@ def test_check_and_emulate_commands(emulators, capsys):
     assert "ok  check_tare_zeroes_an_unloaded_array" in out and "ok  check_move_by_is_relative" in out
     assert main(["emulate", "zaber", "--duration", "0.05"]) == 0
     assert "emulating zaber at " in capsys.readouterr().out
+
+
+def test_ports_are_listed_by_their_by_id_names(emulators, tmp_path, monkeypatch, capsys):
+    from types import SimpleNamespace
+
+    import serial.tools.list_ports
+
+    from handsdk.cli import devices
+
+    board = emulators[0]
+    by_id = tmp_path / "by-id"
+    by_id.mkdir()
+    (by_id / "usb-LAB_uSkin_board_0001-if00-port0").symlink_to(board.path)
+    monkeypatch.setattr(devices, "BY_ID", str(by_id))
+    monkeypatch.setattr(serial.tools.list_ports, "comports",
+                        lambda: [SimpleNamespace(device=board.path, description="uSkin board")])
+    assert main(["devices", "--timeout", "0.3"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(str(by_id / "usb-LAB_uSkin_board_0001-if00-port0"))
+    assert "[uSkin board]" in line and "uSkin serial board: board 2 sensor 0" in line
