@@ -153,3 +153,13 @@ def test_a_stalled_board_times_out_then_recovers(board):
             tip.tare(n_samples=50)
         stale = tip.read()
         assert wait_until(lambda: tip.read().timestamp > stale.timestamp)
+
+
+def test_reconnecting_the_same_array_waits_for_fresh_frames(board):
+    board.start()
+    tip = UskinSerialTactileArray("index", _config(board, connect_timeout=0.3))
+    with tip:
+        tip.read()
+    board.stop()
+    with pytest.raises(DeviceNotFoundError):
+        tip.connect()  # the board is silent now: an old frame must not pass for a live one

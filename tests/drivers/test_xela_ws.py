@@ -93,3 +93,12 @@ def test_registered():
 
 def test_conformance_kit(server):
     assert len(check_tactile_array(lambda: XelaWsTactileArray("tip", _config(server)))) == 8
+
+
+def test_reconnecting_the_same_array_waits_for_fresh_readings(server):
+    module = XelaWsTactileArray("tip", _config(server, connect_timeout=0.3))
+    with module:
+        module.read()
+    server.stop_server()
+    with pytest.raises(DeviceNotFoundError):
+        module.connect()

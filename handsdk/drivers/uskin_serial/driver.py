@@ -61,6 +61,9 @@ class UskinBoardLink:
 
     def acquire(self) -> None:
         if self._users == 0:
+            with self._new_frame:
+                self._latest.clear()  # frames of an earlier session are not this one's
+            self.parser.reset()
             self.port.open()
             self._stop.clear()
             self._thread = threading.Thread(target=self._run, name=f"uskin-reader {self.port.url}",

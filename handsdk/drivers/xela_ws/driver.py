@@ -57,6 +57,8 @@ class XelaWsTactileArray(TactileArray):
         return cls(name, config, resources.clock)
 
     def _connect(self) -> None:
+        with self._new:
+            self._latest, self._problem = None, None  # nothing from an earlier session counts
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name=f"xela-ws {self.config.url}", daemon=True)
         self._thread.start()
