@@ -39,7 +39,6 @@ CRC_SIZE = CRC.size  # 2
 MAX_TAXELS = 64
 CRC_INIT = 0xFFFF
 SEQUENCE_MODULO = 1 << 16
-SMALL_RUN = 4  # frames; below this the parser decodes frame by frame
 
 
 def frame_size(n_taxels: int) -> int:
@@ -183,42 +182,30 @@ class UskinParser:
     def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
                     out: list[UskinFrame]) -> int:
         """Accept the valid frame at ``start`` and every valid frame of the same size that follows
-        it back to back, decoded with one numpy call for the run; returns the position after it.
+        it back to back; returns the position after the run.
 
-        This is the hot path: a clean stream is one run per ``feed``, so a frame costs one CRC call
-        and a few list operations (the loop in :meth:`feed` handles everything else).
+        This is the hot path: a clean stream is one run per ``feed``. Each frame costs a header
+        check and one CRC call (C); the run's readings are decoded with one numpy call.
         """
         size = frame_size(n_taxels)
-        n_frames = (len(buf) - start) // size
-        if n_frames < SMALL_RUN:  # a numpy pass costs more than it saves on a few frames
-            counts = np.frombuffer(bytes(view[start + HEADER_SIZE : start + size - CRC_SIZE]), ">u2")
-            frame = UskinFrame(buf[start + 2], buf[start + 3], buf[start + 4] << 8 | buf[start + 5],
-                               counts.reshape(n_taxels, 3))
-            self._count_gaps([frame])
-            out.append(frame)
-            return start + size
-        chunk = np.frombuffer(bytes(view[start : start + n_frames * size]), np.uint8).reshape(n_frames, size)
-        same = (chunk[:, 0] == SYNC[0]) & (chunk[:, 1] == SYNC[1]) & (chunk[:, 6] == n_taxels)
-        if not same.all():
-            n_frames = int(np.argmin(same))
-        stored = (chunk[:n_frames, -2].astype(np.int64) << 8 | chunk[:n_frames, -1]).tolist()
         crc_end = size - CRC_SIZE
         crc = binascii.crc_hqx
-        computed = [crc(view[offset + 2 : offset + crc_end], CRC_INIT)
-                    for offset in range(start + size, start + n_frames * size, size)]
-        good = 1  # the first frame is known good; the run stops at the first bad one
-        for ours, theirs in zip(computed, stored[1:]):
-            if ours != theirs:
-                break
-            good += 1
-        rows = chunk[:good]
-        counts = rows[:, HEADER_SIZE:crc_end].copy().view(">u2").reshape(good, n_taxels, 3)
-        frames = list(map(UskinFrame._make, zip(rows[:, 2].tolist(), rows[:, 3].tolist(),
-                                                (rows[:, 4].astype(np.int64) << 8 | rows[:, 5]).tolist(),
-                                                counts)))
+        stop = len(buf) - size
+        offsets = [start]  # the first frame is known good
+        offset = start + size
+        while offset <= stop and buf[offset] == 0xAA and buf[offset + 1] == 0x55 \
+                and buf[offset + 6] == n_taxels \
+                and crc(view[offset + 2 : offset + crc_end], CRC_INIT) == (buf[offset + crc_end] << 8 | buf[offset + crc_end + 1]):
+            offsets.append(offset)
+            offset += size
+        payload = b"".join([view[o + HEADER_SIZE : o + crc_end] for o in offsets])
+        counts = np.frombuffer(payload, ">u2").reshape(len(offsets), n_taxels, 3)
+        make = tuple.__new__  # UskinFrame(...) would parse keywords per frame; this is the raw tuple
+        frames = [make(UskinFrame, (buf[o + 2], buf[o + 3], buf[o + 4] << 8 | buf[o + 5], c))
+                  for o, c in zip(offsets, counts)]
         self._count_gaps(frames)
         out.extend(frames)
-        return start + good * size
+        return offset
 
     def _count_gaps(self, frames: list[UskinFrame]) -> None:
         """Add the frames missing between consecutive sequence numbers of each (board, sensor)."""
