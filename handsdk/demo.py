@@ -76,11 +76,16 @@ def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
     print(TABLE_HEAD)
     with Rig.from_config(seed_rig_config(seed=seed)) as rig:
         world = world_of(rig)
-        film = Filmstrip(world)
+        try:
+            film = Filmstrip(world)
+        except Exception as err:  # noqa: BLE001 -- no GL context: still run and print the table
+            logger.warning("offscreen rendering unavailable (%s); no filmstrip. Set MUJOCO_GL=egl "
+                           "(GPU/EGL) or MUJOCO_GL=osmesa (CPU, needs libosmesa6).", err)
+            film = None
         try:
             for k, (x, y) in enumerate(offsets):
                 # Film the centred run and the first off-centre run that fails.
-                want_film = len(strips) < 2
+                want_film = film is not None and len(strips) < 2
                 snapshots = _Snapshots(film if want_film else None)
                 outcome = run_episode(rig, InterpolationSkill(postures, period=rig.period), postures,
                                       task, (x, y, 0.0), on_start=snapshots.start,
@@ -91,9 +96,11 @@ def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
                     label = "centred" if k == 0 else f"offset x {x * 1e3:+.1f} mm, y {y * 1e3:+.1f} mm"
                     strips.append(film.image(f"{task}, interpolation control, {label}: {outcome.reason}"))
         finally:
-            film.close()
+            if film is not None:
+                film.close()
     picture = out / f"{task}_filmstrip.png"
-    write_png(str(picture), strips)
+    if strips:
+        write_png(str(picture), strips)
     n_ok = sum(o.success for o in outcomes)
     (out / "outcomes.md").write_text(TABLE_HEAD + "\n" + "\n".join(outcome_row(o) for o in outcomes) + "\n")
     (out / "outcomes.json").write_text(json.dumps([asdict(o) for o in outcomes], indent=1))
