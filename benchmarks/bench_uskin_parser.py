@@ -5,7 +5,7 @@ chunks (a USB-serial read), on one core. Baseline: the data rate the parser must
 4 boards x 1000 frames/s = 4000 frames/s. Also: the same stream with 1 % of the frames corrupted
 and random bytes between frames, and 1e6 random bytes (no frame may come out).
 
-    .venv/bin/python benchmarks/bench_uskin_parser.py [--frames 40000] [--chunk 4096] [--repeat 5]
+    .venv/bin/python benchmarks/bench_uskin_parser.py [--frames 40000] [--chunk 4096] [--repeat 7]
 
 Prints numbers and ratios; never fails.
 """
@@ -56,7 +56,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=40000)
     parser.add_argument("--chunk", type=int, default=4096)
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
 
     clean = make_stream(args.frames, 0.0)

@@ -193,9 +193,14 @@ class UskinParser:
         stop = len(buf) - size
         offsets = [start]  # the first frame is known good
         offset = start + size
-        while offset <= stop and buf[offset] == 0xAA and buf[offset + 1] == 0x55 \
-                and buf[offset + 6] == n_taxels \
-                and crc(view[offset + 2 : offset + crc_end], CRC_INIT) == (buf[offset + crc_end] << 8 | buf[offset + crc_end + 1]):
+        while (
+            offset <= stop
+            and buf[offset] == 0xAA
+            and buf[offset + 1] == 0x55
+            and buf[offset + 6] == n_taxels
+            and crc(view[offset + 2 : offset + crc_end], CRC_INIT)
+            == buf[offset + crc_end] << 8 | buf[offset + crc_end + 1]
+        ):
             offsets.append(offset)
             offset += size
         payload = b"".join([view[o + HEADER_SIZE : o + crc_end] for o in offsets])
