@@ -36,7 +36,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
     p.add_argument("--every", type=int, default=1, help="recurrent: keep every n-th step (1: 100 Hz)")
     p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
-    p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON", help="network kwarg, e.g. dropout=0.1")
+    p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON",
+                   help="network kwarg, e.g. dropout=0.1 or residual_joints=true")
+    p.add_argument("--part-weight", action="append", default=[], metavar="PART=W",
+                   help="loss weight of an output part, e.g. joints=10 (default 1 each)")
     p.add_argument("--device", default="auto", choices=["auto", "cpu", "cuda"])
     p.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     p.add_argument("--seed", type=int, default=0)
@@ -47,11 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _model_args(pairs: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs; values parsed as JSON where they parse, else kept as strings."""
     out: dict[str, Any] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep:
-            raise SystemExit(f"--model-arg needs KEY=VALUE, got {pair!r}")
+            raise SystemExit(f"expected KEY=VALUE, got {pair!r}")
         try:
             out[key] = json.loads(value)
         except json.JSONDecodeError:
@@ -71,6 +75,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         over["patience"] = args.patience or None
     if args.window is not None:
         over["window"] = args.window or None
+    if args.part_weight:
+        over["part_weights"] = {k: float(v) for k, v in _model_args(args.part_weight).items()}
     return over
 
 

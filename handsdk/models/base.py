@@ -24,7 +24,7 @@ import torch
 from torch import nn
 
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.models.contract import INPUT_SHAPES, N_FINGERTIPS, GRID_SHAPE, check_parts, output_size
+from handsdk.models.contract import GRID_SHAPE, INPUT_SHAPES, N_FINGERTIPS, N_JOINTS, check_parts, output_size
 
 Batch = Mapping[str, torch.Tensor]
 State = tuple[torch.Tensor, torch.Tensor] | None
@@ -43,9 +43,10 @@ class Controller(nn.Module):
     input_keys: tuple[str, ...]
     output_parts: tuple[str, ...]
 
-    def __init__(self, output_parts: Sequence[str]) -> None:
+    def __init__(self, output_parts: Sequence[str], residual_joints: bool = False) -> None:
         super().__init__()
         self.output_parts = check_parts(output_parts)
+        self.residual_joints = residual_joints
         self.output_size = output_size(self.output_parts)
         self._config: dict[str, Any] = {}
 
@@ -70,6 +71,16 @@ class Controller(nn.Module):
 
     def forward(self, batch: Batch, state: State = None) -> tuple[torch.Tensor, State]:
         raise NotImplementedError
+
+    def finish(self, head: torch.Tensor, batch: Batch) -> torch.Tensor:
+        """The prediction from the output layer: with ``residual_joints`` the joint part is the
+        current joints plus the layer's output. At 100 Hz the joints move a few hundredths of
+        their range per step, so a network that must reproduce them absolutely spends its
+        capacity on an identity map; the residual form learns only the motion."""
+        if not self.residual_joints:
+            return head
+        n = N_JOINTS
+        return torch.cat([head[..., :n] + batch["joints"], head[..., n:]], dim=-1)
 
 
 def he_init(module: nn.Module) -> None:

@@ -68,6 +68,8 @@ class Seed001Net(Controller):
         hidden: widths of the hidden FC (all) layers.
         dropout: rate (0.5 in the paper).
         output_parts: predicted parts; ``None`` = the inputs used (Table I).
+        residual_joints: predict the change of the joints and add the current joints (not in the
+            paper, which predicts the next joints directly; see :class:`Controller`).
     """
 
     def __init__(
@@ -81,17 +83,18 @@ class Seed001Net(Controller):
         hidden: Sequence[int] = (100, 150),
         dropout: float = 0.5,
         output_parts: Sequence[str] | None = None,
+        residual_joints: bool = False,
     ) -> None:
         if tactile_axes not in ("xyz", "z", "none") or encoder not in ("cnn", "flat"):
             raise ConfigurationError(f"bad tactile_axes={tactile_axes!r} or encoder={encoder!r}")
         if encoder == "flat" and tactile_axes == "z":
             raise ConfigurationError("the flat (MLP) encoder takes 3-axis taxels only")
         parts = tuple(output_parts) if output_parts is not None else default_parts(tactile_axes, use_wrench)
-        super().__init__(parts)
+        super().__init__(parts, residual_joints)
         self._remember(
             tactile_axes=tactile_axes, encoder=encoder, use_wrench=use_wrench,
             conv_channels=tuple(conv_channels), tactile_fc=tuple(tactile_fc), hidden=tuple(hidden),
-            dropout=dropout, output_parts=parts,
+            dropout=dropout, output_parts=parts, residual_joints=residual_joints,
         )
         keys = ["joints"] + (["wrench"] if use_wrench else []) + (["tactile"] if tactile_axes != "none" else [])
         self.input_keys = tuple(keys)
@@ -118,5 +121,5 @@ class Seed001Net(Controller):
             pieces.append(self.encoder(batch["tactile"]))
         elif self.tactile_axes != "none":
             pieces.append(flat_tactile(batch["tactile"], padded=True))
-        return self.head(self.body(torch.cat(pieces, dim=-1))), state
+        return self.finish(self.head(self.body(torch.cat(pieces, dim=-1))), batch), state
 

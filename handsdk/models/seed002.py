@@ -65,6 +65,8 @@ class Seed002Net(Controller):
         pb_mode: ``"trial"`` or ``"task"``, one PB per training trial or per task.
         n_pb: number of PB vectors (trials in trial mode, 2 in task mode).
         pb_size: length of each PB vector (1 in the paper).
+        residual_joints: predict the change of the joints and add the current joints (not in the
+            paper; see :class:`Controller`).
     """
 
     is_recurrent: ClassVar[bool] = True
@@ -84,17 +86,18 @@ class Seed002Net(Controller):
         pb_mode: Literal["trial", "task"] = "task",
         n_pb: int = 2,
         pb_size: int = 1,
+        residual_joints: bool = False,
     ) -> None:
         if encoder not in ("cnn", "flat") or conditioning not in ("none", "task", "pb"):
             raise ConfigurationError(f"bad encoder={encoder!r} or conditioning={conditioning!r}")
         if pb_mode not in ("trial", "task") or (pb_mode == "task" and n_pb != 2) or n_pb < 1:
             raise ConfigurationError(f"bad pb_mode={pb_mode!r} with n_pb={n_pb} (task mode has 2)")
-        super().__init__(output_parts)
+        super().__init__(output_parts, residual_joints)
         self._remember(
             encoder=encoder, conditioning=conditioning, use_wrench=use_wrench,
             conv_channels=tuple(conv_channels), tactile_fc=tuple(tactile_fc), hidden=tuple(hidden),
             lstm_size=lstm_size, dropout=dropout, output_parts=self.output_parts, pb_mode=pb_mode,
-            n_pb=n_pb, pb_size=pb_size,
+            n_pb=n_pb, pb_size=pb_size, residual_joints=residual_joints,
         )
         self.encoder_kind, self.conditioning, self.use_wrench = encoder, conditioning, use_wrench
         self.pb_mode = pb_mode
@@ -175,4 +178,4 @@ class Seed002Net(Controller):
         pieces += self._conditioning(batch, joints)
         features = self.body(torch.cat(pieces, dim=-1))
         out, new_state = self.lstm(features, state)
-        return self.head(out), (new_state[0], new_state[1])
+        return self.finish(self.head(out), batch), (new_state[0], new_state[1])

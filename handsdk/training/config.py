@@ -49,6 +49,10 @@ class TrainConfig(BaseModel):
     window: int | None = Field(100, ge=2, description="recurrent nets: steps per training window; None = whole trials")
     windows_per_item: int = Field(4, ge=1, description="recurrent nets: random windows cut from each trial per epoch")
     steps_per_epoch: int | None = Field(None, ge=1, description="feed-forward nets: minibatches per epoch; None = all data")
+    part_weights: dict[str, float] = Field(
+        default_factory=dict, description="loss weight per output part (joints, wrench, tactile,"
+        " tactile_z); missing parts weigh 1, as in the seeds' plain MSE"
+    )
     seed: int = Field(0, description="seeds torch, the data order and the windows")
     device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto = CUDA when available")
     val_batch_size: int = Field(64, ge=1, description="items per validation batch")

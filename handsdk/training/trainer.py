@@ -34,7 +34,7 @@ from tqdm import tqdm
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.card import DataSummary, Metrics, ModelCard, save_controller
-from handsdk.models.contract import build_target
+from handsdk.models.contract import build_target, part_slices
 from handsdk.models.normalisation import Normalisation
 from handsdk.training.batches import Collator, Item, RepeatDataset, StepsView, flatten_steps, is_sequence_item, iterate
 from handsdk.training.config import TrainConfig
@@ -65,9 +65,13 @@ def resolve_device(name: str) -> torch.device:
     return torch.device(name)
 
 
-def masked_mse(prediction: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
-    """Mean over steps of the per-step MSE; ``mask`` (B, T) drops padded steps."""
-    per_step = ((prediction - target) ** 2).mean(dim=-1)
+def masked_mse(
+    prediction: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None, weights: torch.Tensor | None = None
+) -> torch.Tensor:
+    """Mean over steps of the per-step MSE; ``mask`` (B, T) drops padded steps; ``weights``
+    (out,) weighs each output element (a weighted mean over elements)."""
+    squared = (prediction - target) ** 2
+    per_step = squared.mean(dim=-1) if weights is None else (squared * weights).sum(-1) / weights.sum()
     if mask is None:
         return per_step.mean()
     return (per_step * mask).sum() / mask.sum().clamp(min=1.0)
@@ -145,6 +149,15 @@ class _Run:
             groups, lr=config.learning_rate, betas=config.betas, eps=config.eps, weight_decay=config.weight_decay
         )
         self.steps = 0
+        self.weights: torch.Tensor | None = None
+        if config.part_weights:
+            unknown = set(config.part_weights) - set(model.output_parts)
+            if unknown:
+                raise ConfigurationError(f"part_weights names {sorted(unknown)}, not outputs of this network {model.output_parts}")
+            w = torch.ones(model.output_size)
+            for part, sl in part_slices(model.output_parts).items():
+                w[sl] = config.part_weights.get(part, 1.0)
+            self.weights = w.to(device)
         self.trial_task = torch.full((int(pb[0].shape[0]) if pb else 0,), math.nan)
 
     def loaders(self, train: Dataset[Item], val: Dataset[Item] | None) -> tuple[DataLoader, DataLoader | None]:
@@ -171,7 +184,8 @@ class _Run:
         prediction, _ = self.model(batch)
         mask = batch.get("mask") if self.model.is_recurrent else None
         weight = float(mask.sum()) if mask is not None else float(prediction.shape[0])
-        return masked_mse(prediction, build_target(batch, self.model.output_parts), mask), weight
+        target = build_target(batch, self.model.output_parts)
+        return masked_mse(prediction, target, mask, self.weights), weight
 
     def train_epoch(self, loader: DataLoader) -> float:
         self.model.train()

@@ -105,3 +105,15 @@ def test_bad_pb_configuration() -> None:
         Seed002Net(conditioning="pb", pb_mode="task", n_pb=3)
     with pytest.raises(ConfigurationError):
         Seed002Net(conditioning="bias")  # type: ignore[arg-type]
+
+
+def test_residual_joints_add_the_current_joints() -> None:
+    torch.manual_seed(0)
+    plain = Seed002Net().eval()
+    torch.manual_seed(0)
+    residual = Seed002Net(residual_joints=True).eval()
+    b = seq()
+    with torch.no_grad():
+        a, r = plain(b)[0], residual(b)[0]
+    torch.testing.assert_close(r[..., :8], a[..., :8] + b["joints"])
+    torch.testing.assert_close(r[..., 8:], a[..., 8:])

@@ -44,12 +44,14 @@ def test_split_by_trial_and_datasets(runs: Path) -> None:
 
 def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["train", "--data", str(runs), "--epochs", "2", "--window", "10", "--out", str(tmp_path),
-                 "--model-arg", "lstm_size=16", "--model-arg", "hidden=[16, 16]", "--quiet", "--dtype", "float16"])
+                 "--model-arg", "lstm_size=16", "--model-arg", "hidden=[16, 16]", "--quiet", "--dtype", "float16",
+                 "--part-weight", "joints=4"])
     assert code == 0
     assert "wrote" in capsys.readouterr().out
     card = json.loads((tmp_path / "seed002-III.json").read_text())
     assert card["data"]["objects"] and card["data"]["source"] == str(runs)
     assert card["kwargs"]["lstm_size"] == 16 and card["weights_dtype"] == "float16"
+    assert card["training"]["part_weights"] == {"joints": 4.0}
     assert (tmp_path / "checkpoints" / "best.safetensors").exists()
     policy = ControllerPolicy.from_file(tmp_path / "seed002-III")
     assert policy(torch.zeros(8).numpy(), torch.zeros(12).numpy(), torch.zeros(2, 24, 3).numpy()).shape == (8,)

@@ -98,3 +98,12 @@ def test_device_resolution(caplog: pytest.LogCaptureFixture) -> None:
         fit(build("seed001-IV"), [s for s in SyntheticSteps(1, 4)], None,  # type: ignore[arg-type]
             FAST.model_copy(update={"epochs": 1}), architecture="seed001-IV", quiet=True)
     assert "no normalisation" in caplog.text
+
+
+def test_part_weights_and_residual_joints() -> None:
+    config = FAST.model_copy(update={"epochs": 2, "part_weights": {"joints": 10.0}})
+    result = train_small(config=config, residual_joints=True)
+    assert result.card.kwargs["residual_joints"] is True and result.card.training["part_weights"] == {"joints": 10.0}
+    with pytest.raises(ConfigurationError):
+        train_small(config=FAST.model_copy(update={"part_weights": {"wrench": 2.0}}), use_wrench=False,
+                    output_parts=("joints",))
