@@ -102,3 +102,24 @@ def test_reconnecting_the_same_array_waits_for_fresh_readings(server):
     server.stop_server()
     with pytest.raises(DeviceNotFoundError):
         module.connect()
+
+
+def test_rig_configuration_with_these_backends_validates():
+    from handsdk.config import parse_rig_config
+    from handsdk.interfaces import ConfigurationError
+
+    config = parse_rig_config({
+        "backend": "mujoco",
+        "stage": {"backend": "xyz_serial", "protocol": "grbl", "port": "/dev/ttyACM0"},
+        "tactile": {"index": {"backend": "uskin_serial", "port": "/dev/ttyUSB0", "sensor_id": 0},
+                    "palm": {"backend": "xela_ws", "sensor": 51, "model": "uSPa46"}},
+    })
+    assert config.device_config("tactile", "palm").layout_name == "xela_uspa46_24"
+    with pytest.raises(ConfigurationError, match="tactile.index.sensor_id"):
+        parse_rig_config({"tactile": {"index": {"backend": "uskin_serial", "port": "x", "sensor_id": 300}}})
+
+
+def test_unknown_model_needs_an_explicit_layout():
+    with pytest.raises(ValueError, match="no layout for XELA model 'uSPrDS'"):
+        XelaWsConfig(model="uSPrDS")
+    assert XelaWsConfig(model="uSPrDS", layout="xela_uspa44_16").layout_name == "xela_uspa44_16"

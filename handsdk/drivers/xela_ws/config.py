@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from handsdk.config import DeviceConfig
 
@@ -27,6 +27,15 @@ class XelaWsConfig(DeviceConfig):
     frame_timeout: float = Field(1.0, gt=0, description="s; wait_next() gives up after this")
     backoff_initial: float = Field(0.1, gt=0, description="s before the first reconnect try")
     backoff_max: float = Field(5.0, gt=0, description="s, longest wait between reconnect tries")
+
+    @model_validator(mode="after")
+    def _model_has_a_layout(self) -> "XelaWsConfig":
+        from handsdk.drivers.xela_ws.protocol import MODEL_LAYOUTS
+
+        if self.layout is None and self.model not in MODEL_LAYOUTS:
+            raise ValueError(f"no layout for XELA model {self.model!r} (known: "
+                             f"{', '.join(sorted(MODEL_LAYOUTS))}); give 'layout' explicitly")
+        return self
 
     @property
     def layout_name(self) -> str:
