@@ -5,7 +5,9 @@ Two presets per architecture:
 - ``quick`` (the default): minutes on a CPU. Adam at 1e-3, early stopping on the validation
   loss; recurrent networks train on random windows of 100 steps (1 s) cut from each trial,
   feed-forward ones on a fixed number of minibatches per epoch. Good enough for a working
-  controller from the simulated demonstrations; not the papers' budget.
+  controller from the simulated demonstrations; not the papers' budget. Measured for
+  seed002-III on seed 002's data size (36 training + 24 validation trials of 400 steps,
+  synthetic): 60 epochs, 540 optimiser steps, 6.2 min on 2 shared CPU cores.
 - ``paper``: the seeds' published settings, for a GPU and a lot of patience. Seed 001 (Sec.
   IV-B): Adam lr 1e-5, betas 0.9/0.999, eps 1e-8, minibatch 100, up to 35,000 epochs. Seed 002
   (Sec. IV-B, Table I): lr 1e-5 (1e-4 for the PB network IV), batch 36 (18 for II, trained per
