@@ -76,6 +76,14 @@ def build_spec(config: SimConfig) -> mujoco.MjSpec:
 
 
 @dataclass(frozen=True)
+class WorldSnapshot:
+    state: np.ndarray
+    stage_target: np.ndarray | None
+    drift: np.ndarray
+    steps: int
+
+
+@dataclass(frozen=True)
 class Contact:
     """One contact between the object and a fingertip, in the fingertip frame."""
 
@@ -192,6 +200,22 @@ class World:
         self.taxels.reset()
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
+        self._cache_step = -1
+
+    def snapshot(self) -> "WorldSnapshot":
+        """Everything needed to come back to this instant (physics, stage, sensor drift)."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return WorldSnapshot(state, self._stage_target, self.taxels._drift.copy(), self._steps)
+
+    def restore(self, snap: "WorldSnapshot") -> None:
+        """Return to a :meth:`snapshot` (the random generator is not rewound)."""
+        mujoco.mj_setState(self.model, self.data, snap.state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(self.model, self.data)
+        self._stage_target = None if snap.stage_target is None else snap.stage_target.copy()
+        self.taxels._drift[:] = snap.drift
+        self._steps = snap.steps
         self._cache_step = -1
 
     # -- hand -------------------------------------------------------------------------------

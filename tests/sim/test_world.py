@@ -94,3 +94,31 @@ def test_encoders_are_quantised_to_the_published_resolution():
 def test_every_object_builds(shape, size):
     world = World(SimConfig.ideal(object={"shape": shape, "size": size}))
     assert world.model.body("object").mass[0] == pytest.approx(0.004)
+
+
+@pytest.mark.parametrize("layout", ["seed_fingertip_24", "xela_uscuah_30", "xela_uspa44_16", "xela_uspa46_24"])
+def test_every_layout_drives_the_simulated_fingertips(layout):
+    world = pinched_world(SimConfig.ideal(tactile_layout=layout))
+    n = world.layout.n_taxels
+    assert world.taxel_counts("index").shape == (n, 3)
+    assert world.taxel_forces("index")[:, 2].sum() > 0.05
+
+
+def test_taxels_conserve_the_pad_force():
+    world = pinched_world(SimConfig.ideal())
+    for finger in ("index", "thumb"):
+        pad = sum(c.force for c in world.contacts(finger) if c.geom == "pad")
+        felt = world.taxel_forces(finger)[:, 2].sum()
+        assert felt == pytest.approx(np.linalg.norm(pad), rel=0.1)
+
+
+def test_snapshot_and_restore_replay_the_same_physics():
+    world = pinched_world(SimConfig.ideal())
+    snap = world.snapshot()
+    for _ in range(20):
+        world.step_control()
+    first = world.object_position()
+    world.restore(snap)
+    for _ in range(20):
+        world.step_control()
+    np.testing.assert_array_equal(world.object_position(), first)
