@@ -7,8 +7,9 @@
    layer), ``rig.tick``, until it is done.
 4. The outcome is judged from the simulation's ground truth.
 
-``on_step`` is called after every control step of phase 3 with (observation, sent target), so a
-recorder or a filmstrip can follow the motion.
+``on_step`` is called at every control step of phase 3 with the observation the skill acted on and
+the target that was sent for it (frame k = the observation before action k), so a recorder or a
+filmstrip can follow the motion.
 """
 
 from __future__ import annotations
@@ -78,9 +79,9 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
     steps = 0
     while not skill.done and steps < limit:
         sent = rig.hand.command(skill.step(obs))
+        if on_step is not None:
+            on_step(obs, sent)
         rig.tick()
         steps += 1
         obs = rig.observe()
-        if on_step is not None:
-            on_step(obs, sent)
     return judge(world_of(rig), postures, tau, np.asarray(offset, dtype=float), steps, skill.name)

@@ -1,0 +1,51 @@
+"""``handsdk collect``: record demonstrations in simulation (interpolation control, random
+initial positions placed by the stage, successful trials kept)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("collect", help="record demonstrations in simulation (successful trials)")
+    p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--trials", type=int, default=30, help="successful trials per task (seeds: 30)")
+    p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
+    p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
+    p.add_argument("--size", type=float, default=0.040, help="object size, m")
+    p.add_argument("--postures", default=None, help="postures file (default: shipped for the object, or designed)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--keep-failures", action="store_true", help="also keep unsuccessful trials")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from handsdk.evaluation.collect import collect
+    from handsdk.evaluation.posture_design import design
+    from handsdk.interfaces import ConfigurationError
+    from handsdk.sim.config import ObjectConfig
+    from handsdk.skills.postures import load_postures
+
+    obj = ObjectConfig(shape=args.shape, size=args.size)
+    name = args.postures or f"{obj.shape}_{round(obj.size * 1000)}"
+    try:
+        postures = load_postures(name)
+    except ConfigurationError:
+        print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
+              file=sys.stderr)
+        postures = design(obj)
+    reports = []
+    for k, task in enumerate(args.tasks):
+        report = collect(args.out / str(task), postures, task, obj, trials=args.trials,
+                         half_width=args.offset_mm / 1000, seed=args.seed + 1000 * k,
+                         keep_failures=args.keep_failures, progress=False if args.quiet else None)
+        reports.append(report)
+        print(f"{task}: kept {report.kept} successful trials of {report.attempts} "
+              f"({report.success_rate:.0%}) in {report.folder}")
+    (args.out / "collection.json").write_text(json.dumps([r.__dict__ for r in reports], indent=1))
+    return 0
