@@ -1,0 +1,90 @@
+"""``handsdk eval``: the papers' evaluation protocols in simulation, interpolation control alongside.
+
+Examples::
+
+    handsdk eval --controller interpolation --trials 10                     # the baseline alone
+    handsdk eval --controller out/train --tasks twist push --grid --sweep   # every net in a folder
+    handsdk eval --controller pretrained --objects sphere_40 sphere_50 egg_40 --out out/eval
+
+Each ``--controller`` is ``interpolation``, ``pretrained`` (the shipped twist/push controller),
+a saved controller (``out/train/seed002-III`` or its ``.safetensors``) or a folder of them.
+Interpolation control is added for comparison unless ``--no-baseline``. Writes ``report.md``,
+``results.json``, ``outcomes.jsonl`` and one ``grid_*.png`` per grid under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+
+def _default_cache() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(root) / "handsdk" / "postures"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("eval", help="evaluate controllers with the seeds' protocols in simulation")
+    p.add_argument("--controller", action="append", default=None, metavar="SPEC",
+                   help="interpolation | pretrained | controller file/stem | folder (repeatable;"
+                        " default: pretrained)")
+    p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--objects", nargs="+", default=["sphere_40"],
+                   help="<shape>_<mm> (sphere, cylinder, egg, cube; 20-60 mm); the first is the grid's"
+                        " and the sweep's")
+    p.add_argument("--trials", type=int, default=10, help="success trials per controller, task and object")
+    p.add_argument("--half-width", type=float, default=5.0, help="mm, random offsets in +-this (x and y)")
+    p.add_argument("--grid", type=float, nargs="?", const=7.5, default=None, metavar="HALF_WIDTH_MM",
+                   help="run the 2.5 mm grid of seed 002 Fig. 6 over +-HALF_WIDTH_MM (default 7.5: 7x7)")
+    p.add_argument("--grid-repeats", type=int, default=3, help="trials per grid position")
+    p.add_argument("--sweep", action="store_true", help="task-parameter sweep -1, -0.5, 0, 0.5, 1")
+    p.add_argument("--sweep-trials", type=int, default=10)
+    p.add_argument("--seed", type=int, default=0, help="offsets and simulation seeds")
+    p.add_argument("--postures-cache", type=Path, default=None,
+                   help=f"designed postures (default {_default_cache()})")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    p.add_argument("--out", type=Path, default=Path("out/eval"), help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from handsdk.evaluation.protocols import SWEEP, EvalConfig, PostureCache, evaluate, resolve_controllers
+    from handsdk.evaluation.report import write_report
+    from handsdk.interfaces.errors import ConfigurationError
+    from handsdk.skills.base import task_parameter
+
+    torch.set_num_threads(max(1, args.threads))
+    specs = list(args.controller or ["pretrained"])
+    if not args.no_baseline and "interpolation" not in specs:
+        specs.insert(0, "interpolation")
+    try:
+        controllers = resolve_controllers(specs)
+        config = EvalConfig(
+            tasks=tuple(task_parameter(_number_or_name(t)) for t in args.tasks),
+            objects=tuple(args.objects), trials=args.trials, half_width=args.half_width / 1000,
+            grid_half_width=None if args.grid is None else args.grid / 1000, grid_repeats=args.grid_repeats,
+            sweep=SWEEP if args.sweep else (), sweep_trials=args.sweep_trials, seed=args.seed,
+        )
+    except (ConfigurationError, ValueError) as err:
+        print(f"handsdk eval: {err}", file=sys.stderr)
+        return 2
+    print(f"handsdk eval: {', '.join(c.label for c in controllers)} on {', '.join(config.objects)}", file=sys.stderr)
+    results = evaluate(controllers, config, postures=PostureCache(args.postures_cache or _default_cache()),
+                       quiet=args.quiet)
+    written = write_report(results, args.out)
+    print(written[0].read_text())
+    print(f"wrote {len(written)} files under {args.out}", file=sys.stderr)
+    return 0
+
+
+def _number_or_name(text: str) -> str | float:
+    try:
+        return float(text)
+    except ValueError:
+        return text

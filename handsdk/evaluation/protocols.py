@@ -1,0 +1,389 @@
+"""The papers' evaluation protocols in simulation, for any controller beside interpolation control.
+
+=============== ===================================================== ==========================
+protocol        what                                                  source
+=============== ===================================================== ==========================
+success         N >= 10 trials from random initial offsets, uniform   seed 001 Table II,
+                in a square of ``half_width`` in the stage's x-y      seed 002 Table II
+                plane, per controller, task and object
+grid            every position of a 2.5 mm grid, 3 trials each        seed 002 Fig. 6 and
+                (different seeds); counts the 3/3 positions           Sec. V-A
+sweep           task parameter -1, -0.5, 0, 0.5, 1, N trials each     seed 002 Table III
+untrained       the success protocol on objects a controller was      seed 001 Sec. V-D,
+objects         not trained on (``EvalConfig.objects``)               Table IV
+=============== ===================================================== ==========================
+
+Every trial is one :func:`~handsdk.evaluation.episode.run_episode` on a fresh MuJoCo rig (seeded
+per trial), judged from ground truth (:mod:`handsdk.evaluation.outcome`). The offsets of the
+success and sweep protocols are drawn once from ``seed``, so every controller, task and object
+sees the same initial positions and the comparison is paired. Postures for objects other than
+the shipped ones are designed once (:func:`handsdk.evaluation.posture_design.design`) and cached
+as JSON. :mod:`handsdk.evaluation.report` writes the tables and pictures.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict, Field
+from tqdm import tqdm
+
+from handsdk.config import seed_rig_config
+from handsdk.evaluation.episode import run_episode
+from handsdk.evaluation.outcome import Outcome
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.rig import Rig
+from handsdk.sim.config import ObjectConfig
+from handsdk.skills.base import PUSH, TWIST, Skill
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.postures import Postures, load_postures
+
+logger = logging.getLogger(__name__)
+
+SWEEP = (-1.0, -0.5, 0.0, 0.5, 1.0)  # seed 002 Table III
+GRID_STEP = 0.0025  # m, seed 002 Sec. V-A: "modified in steps of 2.5 mm"
+GRID_REPEATS = 3  # seed 002 Fig. 6: "three out of three times"
+MIN_TRIALS = 10  # seed 001 and 002 Table II: 10 trials per cell
+TASK_NAMES = {TWIST: "twist", PUSH: "push"}
+
+
+def task_label(task: float) -> str:
+    return TASK_NAMES.get(task, f"{task:+.1f}")
+
+
+# ---------------------------------------------------------------------------------- objects
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """An object by shape and size, named ``<shape>_<mm>`` like the shipped postures.
+
+    >>> ObjectSpec.parse("cylinder_50")
+    ObjectSpec(shape='cylinder', size=0.05)
+    >>> ObjectSpec.parse("sphere_40").name
+    'sphere_40'
+    """
+
+    shape: str
+    size: float  # m
+
+    @property
+    def name(self) -> str:
+        return f"{self.shape}_{round(self.size * 1000)}"
+
+    def config(self) -> ObjectConfig:
+        return ObjectConfig(shape=self.shape, size=self.size)  # type: ignore[arg-type]
+
+    @classmethod
+    def parse(cls, text: str) -> "ObjectSpec":
+        """``"sphere_40"`` or ``"sphere:40"`` (mm) -> the object; checked against ObjectConfig."""
+        match = re.fullmatch(r"([a-z]+)[_:](\d+(?:\.\d+)?)", text.strip().lower())
+        if match is None:
+            raise ConfigurationError(f"object {text!r}: expected <shape>_<diameter mm>, e.g. sphere_40")
+        spec = cls(match.group(1), float(match.group(2)) / 1000)
+        try:
+            spec.config()
+        except ValueError as err:
+            raise ConfigurationError(f"object {text!r}: {err}") from err
+        return spec
+
+
+def object_label(raw: str) -> str:
+    """A card's ``"sphere 40 mm x30"`` -> ``"sphere_40"``."""
+    parts = raw.split()
+    return f"{parts[0]}_{parts[1]}" if len(parts) >= 3 and parts[2] == "mm" else parts[0] if parts else raw
+
+
+class PostureCache:
+    """Postures per object: the shipped ones, else a JSON file in ``folder``, else designed.
+
+    Designing takes about a second per object (solving the pinch kinematics and running the
+    centred reference trials); the file makes later evaluations reuse it. Delete it to redesign.
+    """
+
+    def __init__(self, folder: Path | None = None) -> None:
+        self.folder = folder
+        self._memory: dict[str, Postures] = {}
+
+    def get(self, obj: ObjectSpec) -> Postures:
+        """Raises:
+            RuntimeError: the design's centred reference trial dropped the object.
+        """
+        if obj.name in self._memory:
+            return self._memory[obj.name]
+        postures = self._load(obj)
+        self._memory[obj.name] = postures
+        return postures
+
+    def _load(self, obj: ObjectSpec) -> Postures:
+        try:
+            return load_postures(obj.name)
+        except ConfigurationError:
+            pass
+        path = None if self.folder is None else self.folder / f"{obj.name}.json"
+        if path is not None and path.exists():
+            return load_postures(str(path))
+        from handsdk.evaluation.posture_design import design
+
+        logger.info("designing postures for %s", obj.name)
+        postures = design(obj.config())
+        if path is not None:
+            import json
+
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(postures.to_dict(), indent=1) + "\n")
+        return postures
+
+
+# ------------------------------------------------------------------------------ controllers
+
+
+@dataclass(frozen=True)
+class EvalController:
+    """A controller under evaluation.
+
+    Attributes:
+        label: its name in the tables (``interpolation``, an architecture, a file stem).
+        make_skill: a fresh skill for an object's postures.
+        reads_task: whether it takes any task parameter (interpolation and task-conditioned
+            networks); otherwise it runs only ``trained_tasks``.
+        trained_tasks: task names in its training data (empty: unknown or any).
+        trained_objects: object names in its training data (empty: unknown or none).
+    """
+
+    label: str
+    make_skill: Callable[[Postures], Skill]
+    reads_task: bool = True
+    trained_tasks: tuple[str, ...] = ()
+    trained_objects: tuple[str, ...] = ()
+
+    def runs(self, task: float) -> bool:
+        return self.reads_task or not self.trained_tasks or task_label(task) in self.trained_tasks
+
+
+def interpolation_controller() -> EvalController:
+    return EvalController("interpolation", lambda postures: InterpolationSkill(postures))
+
+
+def learned_controller(path: str | Path | None = None, label: str | None = None) -> EvalController:
+    """A saved controller (``path``: a stem or either file), or the shipped one (``None``).
+
+    Raises:
+        ConfigurationError: nothing loadable there, or no shipped weights.
+    """
+    from handsdk.models.policy import ControllerPolicy
+    from handsdk.skills.learned import LearnedSkill, Twist
+
+    if path is None:
+        Twist.pretrained()  # raises the "how to train them" error when none ship
+        policy = ControllerPolicy.pretrained(Twist.shipped_name)
+        label = label or f"pretrained ({policy.card.architecture})"
+    else:
+        policy = ControllerPolicy.from_file(path)
+        label = label or Path(path).with_suffix("").name
+    card = policy.card
+    name = label
+    return EvalController(
+        label=label,
+        make_skill=lambda postures: LearnedSkill(policy, postures, name=name),
+        reads_task="task" in card.inputs.keys,
+        trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
+        trained_objects=tuple(object_label(o) for o in card.data.objects),
+    )
+
+
+def resolve_controllers(specs: Iterable[str]) -> list[EvalController]:
+    """``"interpolation"``, ``"pretrained"``, a controller file or stem, or a folder holding
+    several (``handsdk train --out`` folders; each ``*.safetensors`` directly inside counts).
+
+    Raises:
+        ConfigurationError: a path with no controller.
+    """
+    out: list[EvalController] = []
+    for spec in specs:
+        if spec == "interpolation":
+            out.append(interpolation_controller())
+        elif spec == "pretrained":
+            out.append(learned_controller())
+        elif Path(spec).is_dir():
+            stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
+            if not stems:
+                raise ConfigurationError(f"no *.safetensors controller in folder {spec}")
+            out.extend(learned_controller(s) for s in stems)
+        else:
+            out.append(learned_controller(spec))
+    labels = [c.label for c in out]
+    if len(set(labels)) != len(labels):
+        out = [dataclasses.replace(c, label=f"{c.label} #{i + 1}") for i, c in enumerate(out)]
+    return out
+
+
+# ---------------------------------------------------------------------------- configuration
+
+
+class EvalConfig(BaseModel):
+    """Which protocols run, and how many trials each (lengths in m)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    tasks: tuple[float, ...] = Field((TWIST, PUSH), description="task parameters of success and grid")
+    objects: tuple[str, ...] = Field(("sphere_40",), description="<shape>_<mm>; the first is the grid's "
+                                     "and the sweep's object")
+    trials: int = Field(MIN_TRIALS, ge=0, description="success trials per controller, task and object")
+    half_width: float = Field(0.005, ge=0, description="m, half-width of the square random offsets "
+                              "are drawn from (success and sweep)")
+    grid_half_width: float | None = Field(None, ge=0, description="m; the grid spans +-this in x and y; "
+                                          "None: no grid")
+    grid_step: float = Field(GRID_STEP, gt=0, description="m")
+    grid_repeats: int = Field(GRID_REPEATS, ge=1, description="trials per grid position")
+    sweep: tuple[float, ...] = Field((), description="task parameters of the sweep; empty: no sweep")
+    sweep_trials: int = Field(MIN_TRIALS, ge=1)
+    seed: int = Field(0, description="draws the offsets and seeds every trial's simulation")
+
+
+def random_offsets(n: int, half_width: float, seed: int) -> npt.NDArray[np.float64]:
+    """(n, 3) m: x, y uniform in [-half_width, half_width], z = 0 (stage frame)."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros((n, 3))
+    out[:, :2] = rng.uniform(-half_width, half_width, size=(n, 2))
+    return out
+
+
+def grid_axis(half_width: float, step: float = GRID_STEP) -> npt.NDArray[np.float64]:
+    """Grid coordinates, m, symmetric about 0: ``-k*step ... 0 ... k*step`` within half_width."""
+    k = int(np.floor(half_width / step + 1e-9))
+    return np.arange(-k, k + 1) * step
+
+
+# ----------------------------------------------------------------------------------- trials
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One planned episode."""
+
+    protocol: str  # "success", "grid" or "sweep"
+    controller: str
+    task: float
+    object: str
+    offset: tuple[float, float, float]
+    seed: int
+
+
+@dataclass
+class Results:
+    """Everything an evaluation produced; :mod:`handsdk.evaluation.report` turns it into files."""
+
+    config: EvalConfig
+    controllers: list[EvalController]
+    outcomes: list[Outcome] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+
+    def select(self, protocol: str, **match: object) -> list[Outcome]:
+        return [o for o in self.outcomes if o.extra.get("protocol") == protocol
+                and all(o.extra.get(k, getattr(o, k, None)) == v for k, v in match.items())]
+
+
+def plan(config: EvalConfig, controllers: Sequence[EvalController]) -> tuple[list[Trial], list[str]]:
+    """All trials of the configured protocols, and notes on what was left out and why."""
+    trials: list[Trial] = []
+    skipped: list[str] = []
+    offsets = random_offsets(max(config.trials, config.sweep_trials), config.half_width, config.seed)
+    first = config.objects[0] if config.objects else None
+    for c in controllers:
+        for task in config.tasks:
+            if not c.runs(task):
+                skipped.append(f"{c.label}: trained on {', '.join(c.trained_tasks)} only, not {task_label(task)}")
+                continue
+            for obj in config.objects:
+                trials += [Trial("success", c.label, task, obj, _xyz(offsets[i]), config.seed * 100_000 + i)
+                           for i in range(config.trials)]
+            if config.grid_half_width is not None and first is not None:
+                axis = grid_axis(config.grid_half_width, config.grid_step)
+                trials += [Trial("grid", c.label, task, first, (float(x), float(y), 0.0),
+                                 config.seed * 100_000 + 50_000 + r)
+                           for y in axis for x in axis for r in range(config.grid_repeats)]
+        if config.sweep and first is not None:
+            if not c.reads_task:
+                skipped.append(f"{c.label}: reads no task parameter, no sweep")
+                continue
+            trials += [Trial("sweep", c.label, float(t), first, _xyz(offsets[i]), config.seed * 100_000 + i)
+                       for t in config.sweep for i in range(config.sweep_trials)]
+    return trials, skipped
+
+
+def _xyz(v: npt.ArrayLike) -> tuple[float, float, float]:
+    a = np.asarray(v, dtype=float)
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -> Outcome:
+    """One episode on a fresh rig seeded with ``trial.seed``; the outcome carries the trial's
+    protocol, object and seed in ``extra``."""
+    with Rig.from_config(seed_rig_config(object=obj.config().model_dump(), seed=trial.seed)) as rig:
+        outcome = run_episode(rig, skill, postures, trial.task, trial.offset)
+    return dataclasses.replace(
+        outcome, controller=trial.controller,
+        extra={"protocol": trial.protocol, "object": trial.object, "seed": trial.seed},
+    )
+
+
+def evaluate(
+    controllers: Sequence[EvalController],
+    config: EvalConfig = EvalConfig(),
+    *,
+    postures: PostureCache | None = None,
+    quiet: bool = False,
+    on_outcome: Callable[[Outcome], None] | None = None,
+) -> Results:
+    """Run the configured protocols for every controller.
+
+    Args:
+        controllers: from :func:`resolve_controllers`; interpolation control is the baseline.
+        config: which protocols and how many trials.
+        postures: where designed postures are cached (default: in memory only).
+        quiet: no progress bar (it is also off when stderr is not a terminal).
+        on_outcome: called after every episode (a log line, a live table).
+    """
+    if 0 < config.trials < MIN_TRIALS:
+        logger.warning("%d trials per cell; the seeds' Table II uses %d", config.trials, MIN_TRIALS)
+    objects = {name: ObjectSpec.parse(name) for name in config.objects}
+    cache = postures or PostureCache()
+    results = Results(config, list(controllers))
+    trials, results.skipped = plan(config, controllers)
+    designed: dict[str, Postures | None] = {}
+    for name, obj in objects.items():
+        try:
+            designed[name] = cache.get(obj)
+        except RuntimeError as err:
+            designed[name] = None
+            results.skipped.append(f"{name}: no postures ({err})")
+            logger.warning("%s: no postures, its trials are skipped (%s)", name, err)
+    by_label = {c.label: c for c in controllers}
+    runnable = [t for t in trials if designed[t.object] is not None]
+    bar = tqdm(total=len(runnable), desc="handsdk eval", unit="ep",
+               disable=quiet or not sys.stderr.isatty())
+    try:
+        skills: dict[tuple[str, str], Skill] = {}
+        for trial in runnable:
+            p = designed[trial.object]
+            assert p is not None
+            key = (trial.controller, trial.object)
+            if key not in skills:
+                skills[key] = by_label[trial.controller].make_skill(p)
+            outcome = run_trial(trial, skills[key], p, objects[trial.object])
+            results.outcomes.append(outcome)
+            if on_outcome is not None:
+                on_outcome(outcome)
+            bar.update()
+    finally:
+        bar.close()
+    return results

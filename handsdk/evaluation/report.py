@@ -1,0 +1,230 @@
+"""Tables and pictures of an evaluation: ``report.md``, ``results.json``, ``outcomes.jsonl`` and
+one heat map PNG per grid (OpenCV; seed 002 Fig. 6 marks the 3/3 positions in red).
+
+>>> print(markdown_table(["controller", "twist sphere_40"], [["interpolation", "3/10"]]))
+| controller | twist sphere_40 |
+|---|---|
+| interpolation | 3/10 |
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Sequence
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from handsdk.evaluation.outcome import Outcome
+from handsdk.evaluation.protocols import Results, grid_axis, task_label
+
+# Seed 002 Sec. V-A: positions with 3/3 successes, CNN-LSTM (architecture III).
+SEED002_GRID_33 = {"twist": 23, "push": 39}
+
+
+def markdown_table(head: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _finite(value: Any) -> Any:
+    """JSON without Infinity/NaN: non-finite floats become null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    return value
+
+
+def outcome_record(o: Outcome) -> dict[str, Any]:
+    return _finite(asdict(o))  # type: ignore[no-any-return]
+
+
+def success_summary(results: Results) -> list[dict[str, Any]]:
+    """One row per controller, task and object of the success protocol."""
+    rows = []
+    for c in results.controllers:
+        for task in results.config.tasks:
+            for obj in results.config.objects:
+                got = results.select("success", controller=c.label, task=task, object=obj)
+                if not got:
+                    continue
+                rows.append({
+                    "controller": c.label, "task": task, "task_name": task_label(task), "object": obj,
+                    "trained_object": (obj in c.trained_objects) if c.trained_objects else None,
+                    "trials": len(got),
+                    "successes": sum(o.success for o in got), "dropped": sum(o.dropped for o in got),
+                    "reasons": _count(o.reason for o in got),
+                })
+    return rows
+
+
+def sweep_summary(results: Results) -> list[dict[str, Any]]:
+    rows = []
+    for c in results.controllers:
+        for task in results.config.sweep:
+            got = results.select("sweep", controller=c.label, task=float(task))
+            if got:
+                rows.append({"controller": c.label, "task": float(task), "trials": len(got),
+                             "successes": sum(o.success for o in got), "dropped": sum(o.dropped for o in got)})
+    return rows
+
+
+def grid_summary(results: Results) -> list[dict[str, Any]]:
+    """Per controller and task: successes at every grid position, (ny, nx), row 0 at -y."""
+    cfg = results.config
+    if cfg.grid_half_width is None:
+        return []
+    axis = grid_axis(cfg.grid_half_width, cfg.grid_step)
+    index = {round(v * 1e4): i for i, v in enumerate(axis)}  # 0.1 mm keys
+    rows = []
+    for c in results.controllers:
+        for task in cfg.tasks:
+            got = results.select("grid", controller=c.label, task=task)
+            if not got:
+                continue
+            counts = np.zeros((len(axis), len(axis)), dtype=int)
+            for o in got:
+                counts[index[round(o.offset[1] * 1e4)], index[round(o.offset[0] * 1e4)]] += int(o.success)
+            rows.append({
+                "controller": c.label, "task": task, "task_name": task_label(task), "object": got[0].extra["object"],
+                "axis_mm": [round(v * 1e3, 2) for v in axis], "repeats": cfg.grid_repeats,
+                "successes": counts.tolist(), "positions": int(counts.size),
+                "all_succeeded": int(np.sum(counts == cfg.grid_repeats)),
+            })
+    return rows
+
+
+def _count(items: Any) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for item in items:
+        out[item] = out.get(item, 0) + 1
+    return out
+
+
+def draw_grid(successes: npt.ArrayLike, axis_mm: Sequence[float], repeats: int, title: str,
+              cell: int = 56) -> npt.NDArray[np.uint8]:
+    """The heat map of one grid: a cell per position, coloured by successes (red: all of them).
+
+    Args:
+        successes: (ny, nx) counts, row 0 at the most negative y.
+        axis_mm: the grid coordinates, mm (the same for x and y).
+        repeats: trials per position.
+        title: drawn above the map.
+
+    Returns:
+        (H, W, 3) BGR image.
+    """
+    counts = np.asarray(successes, dtype=int)
+    ny, nx = counts.shape
+    left, top, bottom, right = 64, 44, 56, 16
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    (title_width, _), _ = cv2.getTextSize(title, font, 0.5, 1)
+    width = max(left + nx * cell + right, left + title_width + right)
+    image = np.full((top + ny * cell + bottom, width, 3), 255, np.uint8)
+    light, red = np.array([235, 235, 235]), np.array([40, 40, 215])  # BGR
+    for r in range(ny):
+        for col in range(nx):
+            k = int(counts[ny - 1 - r, col])  # +y drawn up
+            color = red if k == repeats else light + (np.array([120, 170, 255]) - light) * (k / repeats)
+            x0, y0 = left + col * cell, top + r * cell
+            cv2.rectangle(image, (x0, y0), (x0 + cell - 2, y0 + cell - 2), tuple(int(v) for v in color), -1)
+            text = f"{k}/{repeats}"
+            (w, h), _ = cv2.getTextSize(text, font, 0.45, 1)
+            ink = (255, 255, 255) if k == repeats else (40, 40, 40)
+            cv2.putText(image, text, (x0 + (cell - w) // 2, y0 + (cell + h) // 2), font, 0.45, ink, 1, cv2.LINE_AA)
+    for i, v in enumerate(axis_mm):
+        label = f"{v:+.1f}"
+        (w, _), _ = cv2.getTextSize(label, font, 0.38, 1)
+        cv2.putText(image, label, (left + i * cell + (cell - w) // 2, top + ny * cell + 16), font, 0.38,
+                    (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(image, label, (8, top + (ny - 1 - i) * cell + cell // 2 + 4), font, 0.38, (0, 0, 0), 1,
+                    cv2.LINE_AA)
+    cv2.putText(image, "x (mm)", (left + nx * cell // 2 - 24, top + ny * cell + 40), font, 0.45, (0, 0, 0), 1,
+                cv2.LINE_AA)
+    cv2.putText(image, "y (mm)", (8, top - 8), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(image, title, (left, 22), font, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
+    return image
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("_")
+
+
+def render_markdown(results: Results, success: list[dict[str, Any]], grids: list[dict[str, Any]],
+                    sweep: list[dict[str, Any]]) -> str:
+    cfg = results.config
+    parts = [
+        "# handsdk eval",
+        f"Seed {cfg.seed}; offsets uniform in +-{cfg.half_width * 1e3:.1f} mm (stage x-y); objects"
+        f" {', '.join(cfg.objects)}.",
+    ]
+    if success:
+        columns = list(dict.fromkeys(f"{r['task_name']} {r['object']}" for r in success))
+        cells: dict[str, dict[str, str]] = {}
+        for r in success:
+            mark = "*" if r["trained_object"] is False else ""
+            cells.setdefault(r["controller"], {})[f"{r['task_name']} {r['object']}"] = (
+                f"{r['successes']}/{r['trials']}{mark}")
+        rows = [[label, *(row.get(col, "n/a") for col in columns)] for label, row in cells.items()]
+        parts += ["## Success rate (seed 001 Table II, seed 002 Table II)",
+                  markdown_table(["controller", *columns], rows),
+                  "`*`: an object the controller was not trained on (according to its card)."]
+    if grids:
+        rows = [[g["controller"], g["task_name"], g["object"], f"{g['all_succeeded']}/{g['positions']}",
+                 SEED002_GRID_33.get(g["task_name"], "-")] for g in grids]
+        parts += [f"## Initial positions with {cfg.grid_repeats}/{cfg.grid_repeats} successes on a"
+                  f" {cfg.grid_step * 1e3:.1f} mm grid (seed 002 Fig. 6)",
+                  markdown_table(["controller", "task", "object", "all succeeded / positions",
+                                  "seed 002 CNN-LSTM"], rows)]
+    if sweep:
+        values = sorted({r["task"] for r in sweep})
+        by: dict[str, dict[float, str]] = {}
+        for r in sweep:
+            by.setdefault(r["controller"], {})[r["task"]] = f"{r['successes']}/{r['trials']}"
+        parts += ["## Task-parameter sweep (seed 002 Table III)",
+                  markdown_table(["controller", *(f"{v:+.1f}" for v in values)],
+                                 [[k, *(row.get(v, "n/a") for v in values)] for k, row in by.items()])]
+    if results.skipped:
+        parts += ["## Skipped", "\n".join(f"- {s}" for s in results.skipped)]
+    return "\n\n".join(parts) + "\n"
+
+
+def write_report(results: Results, out: Path) -> list[Path]:
+    """Write ``report.md``, ``results.json``, ``outcomes.jsonl`` and ``grid_*.png`` under ``out``.
+
+    Returns:
+        The files written.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    success, grids, sweep = success_summary(results), grid_summary(results), sweep_summary(results)
+    written = []
+    report = out / "report.md"
+    report.write_text(render_markdown(results, success, grids, sweep))
+    written.append(report)
+    data = {
+        "config": results.config.model_dump(),
+        "controllers": [{"label": c.label, "reads_task": c.reads_task, "trained_tasks": list(c.trained_tasks),
+                         "trained_objects": list(c.trained_objects)} for c in results.controllers],
+        "success": success, "grid": grids, "sweep": sweep, "skipped": results.skipped,
+    }
+    summary = out / "results.json"
+    summary.write_text(json.dumps(_finite(data), indent=1) + "\n")
+    written.append(summary)
+    episodes = out / "outcomes.jsonl"
+    episodes.write_text("".join(json.dumps(outcome_record(o)) + "\n" for o in results.outcomes))
+    written.append(episodes)
+    for g in grids:
+        title = f"{g['controller']}, {g['task_name']}: {g['all_succeeded']}/{g['positions']} positions all succeeded"
+        png = out / f"grid_{_slug(g['controller'])}_{_slug(g['task_name'])}.png"
+        cv2.imwrite(str(png), draw_grid(g["successes"], g["axis_mm"], g["repeats"], title))
+        written.append(png)
+    return written

@@ -1,0 +1,291 @@
+"""Learned skills: a trained controller closed around the hand's sensors (seeds 001 and 002).
+
+Each :meth:`LearnedSkill.step` feeds what the controller was trained on, in physical units, to a
+:class:`~handsdk.models.policy.ControllerPolicy`: the index and thumb joints (rad, from
+``obs.hand.positions``), both fingertips' F/T (``obs.wrenches["index"|"thumb"]``), both
+fingertips' taxel forces (``obs.tactile["index"|"thumb"].forces``) and the task parameter. The
+policy predicts the 8 joint angles one control period ahead; the skill returns them as a full
+16-joint :class:`~handsdk.interfaces.samples.JointTarget`, with the middle and ring fingers held
+at the park posture, and the hand's safety layer limits what is sent ("the joint angles at the
+output are used for control", seed 002 Sec. V-A; seed 001 Sec. IV-B).
+
+- :class:`Twist` and :class:`Push`: the task parameter fixed to -1 and +1 (seed 002 abstract).
+  One CNN-LSTM with the task parameter (``seed002-III``) serves both; its shipped weights are
+  ``twist_push``.
+- :class:`Translate`: seed 001's translating motion, a separate (feed-forward) network, weights
+  ``translate`` if they ship.
+- :class:`LearnedSkill`: any controller and any task parameter in [-1, 1] (the seed 002 Table III
+  sweep).
+
+A learned skill knows no goal: it is done after ``duration`` s (by default the postures' duration
+plus ``hold``, as :class:`~handsdk.skills.interpolation.InterpolationSkill`), with reason
+``GOAL_REACHED`` when its targets had settled over the last ``hold`` s and ``TIMEOUT`` when they
+were still moving.
+
+This module imports only interfaces, hands, control-free models and skills; never sim/.
+
+>>> import numpy as np
+>>> from handsdk.models import ControllerPolicy, ModelCard, build
+>>> net = build("seed002-III", conv_channels=(2, 2), tactile_fc=(4, 4), hidden=(4, 4), lstm_size=4)
+>>> skill = Twist(ControllerPolicy(net, ModelCard.for_model("seed002-III", net)))
+>>> skill.name, skill.task
+('twist', -1.0)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from pathlib import Path
+from typing import ClassVar, Sequence
+
+import numpy as np
+import numpy.typing as npt
+import torch
+
+from handsdk.hands import allegro
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.samples import JointTarget, Observation
+from handsdk.models.card import shipped_controllers
+from handsdk.models.policy import ControllerPolicy
+from handsdk.skills.base import PUSH, TWIST, DoneReason, Skill, SkillInfo, task_parameter
+from handsdk.skills.postures import Postures, load_postures
+
+logger = logging.getLogger(__name__)
+
+ACTIVE_JOINTS = allegro.INDEX + allegro.THUMB  # the 8 joints the seeds' networks read and predict
+FINGERTIPS = ("index", "thumb")  # sensor names, in the networks' input order
+SETTLE_TOLERANCE = 0.01  # rad; targets moving less than this over ``hold`` count as settled
+
+
+class LearnedSkill(Skill):
+    """A trained controller as a closed-loop skill.
+
+    Args:
+        policy: the controller with its normalisation (and LSTM state).
+        postures: the object's postures; ``start`` is the park posture of the fingers the network
+            does not drive, and ``duration`` sets the default length.
+        task: the task parameter used when ``reset`` gets none (twist -1, push +1).
+        duration: s, how long the skill runs; default ``postures.duration + hold``.
+        hold: s, the settling window at the end (see the module docstring).
+        period: s, control period of the loop calling ``step`` (the training data's: 10 ms).
+        park: (16,) rad; default ``postures.start``. Only the joints outside index and thumb are
+            used.
+        fingertips: names of the tactile arrays and F/T sensors, index first.
+        name: what outcomes and logs call the skill (default ``"learned"``).
+    """
+
+    name = "learned"
+
+    def __init__(
+        self,
+        policy: ControllerPolicy,
+        postures: Postures | str = "sphere_40",
+        *,
+        task: str | float | None = None,
+        duration: float | None = None,
+        hold: float = 0.5,
+        period: float = 0.01,
+        park: npt.ArrayLike | None = None,
+        fingertips: Sequence[str] = FINGERTIPS,
+        name: str | None = None,
+    ) -> None:
+        super().__init__()
+        self.name = name or type(self).name
+        self.policy = policy
+        self.postures = load_postures(postures) if isinstance(postures, str) else postures
+        self.task = task_parameter(task)
+        self.hold = hold
+        self.period = period
+        self.duration = self.postures.duration + hold if duration is None else float(duration)
+        if self.duration <= 0 or period <= 0 or hold < 0:
+            raise ConfigurationError(
+                f"{type(self).__name__}: duration {self.duration} s and period {period} s must be > 0, hold >= 0"
+            )
+        card_period = policy.card.inputs.control_period_s
+        if abs(card_period - period) > 1e-9:
+            logger.warning("%s: controller trained at %.3f s per step, run at %.3f s", self.name, card_period, period)
+        self.park = np.array(self.postures.start if park is None else park, dtype=float)
+        if self.park.shape != (16,):
+            raise ConfigurationError(f"park posture has shape {self.park.shape}, expected (16,)")
+        self.fingertips = tuple(fingertips)
+        self._active = np.array(ACTIVE_JOINTS)
+        self._steps = 0
+        self._recent: list[npt.NDArray[np.float64]] = []
+        self._info = SkillInfo(task=self.task)
+
+    @property
+    def architecture(self) -> str:
+        return self.policy.card.architecture
+
+    def reset(self, obs: Observation, task: str | float | None = None) -> None:
+        """Start a new motion: forget the LSTM state and check ``obs`` carries every input.
+
+        Raises:
+            ConfigurationError: a fingertip's tactile array or F/T sensor is missing, or its
+                taxel layout is not the one the controller was trained on.
+        """
+        tau = self._task_for(task)
+        self._check_sensors(obs)
+        self.policy.reset()
+        self._steps = 0
+        self._recent = []
+        self._info = SkillInfo(task=tau)
+
+    def _task_for(self, task: str | float | None) -> float:
+        return task_parameter(task, default=self.task)
+
+    def step(self, obs: Observation) -> JointTarget:
+        """Predict the next index and thumb joints from ``obs``; the other joints stay parked."""
+        joints, wrench, taxels = self.inputs(obs)
+        predicted = self.policy(joints, wrench, taxels, task=self._info.task)
+        target = self.park.copy()
+        target[self._active] = predicted
+        self._steps += 1
+        elapsed = self._steps * self.period
+        window = max(1, int(round(self.hold / self.period)) + 1)
+        self._recent = [*self._recent[-(window - 1):], predicted] if window > 1 else [predicted]
+        reason = DoneReason.RUNNING
+        if elapsed >= self.duration - 1e-9:
+            spread = float(np.max(np.ptp(np.stack(self._recent), axis=0)))
+            reason = DoneReason.GOAL_REACHED if spread <= SETTLE_TOLERANCE else DoneReason.TIMEOUT
+        self._info = dataclasses.replace(
+            self._info, steps=self._steps, progress=min(1.0, elapsed / self.duration), reason=reason
+        )
+        return JointTarget(target, timestamp=obs.time)
+
+    def inputs(
+        self, obs: Observation
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The controller's raw inputs from one observation.
+
+        Returns:
+            joints (8,) rad (index j0-j3, thumb j0-j3); wrench (12,) index then thumb
+            fx fy fz (N) tx ty tz (N*m) in each sensor's frame; taxels (2, n, 3) N, index then
+            thumb, in layout order.
+        """
+        self._check_sensors(obs)
+        joints = np.asarray(obs.hand.positions, dtype=float)[self._active]
+        wrench = np.concatenate(
+            [np.concatenate([obs.wrenches[f].force, obs.wrenches[f].torque]) for f in self.fingertips]
+        )
+        taxels = np.stack([np.asarray(obs.tactile[f].forces, dtype=float) for f in self.fingertips])
+        return joints, wrench, taxels
+
+    def _check_sensors(self, obs: Observation) -> None:
+        missing = [f"tactile {f!r}" for f in self.fingertips if f not in obs.tactile]
+        missing += [f"F/T {f!r}" for f in self.fingertips if f not in obs.wrenches]
+        if missing:
+            raise ConfigurationError(
+                f"{self.name} ({self.architecture}) needs {', '.join(missing)} in the observation;"
+                f" it has tactile {sorted(obs.tactile)} and F/T {sorted(obs.wrenches)}"
+                " (configure the rig with both fingertips' sensors)"
+            )
+        want = self.policy.card.inputs.tactile_layout
+        for f in self.fingertips:
+            if obs.tactile[f].layout != want:
+                raise ConfigurationError(
+                    f"{self.name}: tactile {f!r} has layout {obs.tactile[f].layout!r}, but"
+                    f" {self.architecture} was trained on {want!r}"
+                )
+
+    @classmethod
+    def from_checkpoint(
+        cls, path: str | Path, postures: Postures | str = "sphere_40", device: str | torch.device = "cpu",
+        **kwargs: object,
+    ) -> "LearnedSkill":
+        """A skill from a saved controller (``out/train/seed002-III`` or either of its files).
+
+        Raises:
+            ConfigurationError: no controller there, or one trained only for other tasks.
+        """
+        return cls(ControllerPolicy.from_file(path, device), postures, **kwargs)  # type: ignore[arg-type]
+
+
+class _FixedTaskSkill(LearnedSkill):
+    """A learned skill for one named task; its task parameter cannot change."""
+
+    task_name: ClassVar[str]
+    task_value: ClassVar[float]
+    shipped_name: ClassVar[str]
+    architecture_hint: ClassVar[str]
+
+    def __init__(self, policy: ControllerPolicy, postures: Postures | str = "sphere_40", **kwargs: object) -> None:
+        if "task" in kwargs:
+            raise ConfigurationError(f"{type(self).__name__} fixes its task parameter at {self.task_value}")
+        kwargs.setdefault("name", self.task_name)
+        super().__init__(policy, postures, task=self.task_value, **kwargs)  # type: ignore[arg-type]
+        card = policy.card
+        trained = [t.split()[0] for t in card.data.tasks]
+        # Only twist and push have task labels in a card (the trainer names -1 and +1).
+        named = self.task_name in ("twist", "push")
+        if named and "task" not in card.inputs.keys and trained and self.task_name not in trained:
+            raise ConfigurationError(
+                f"{card.architecture} reads no task parameter and was trained on {trained} only,"
+                f" not {self.task_name!r}; train it on {self.task_name} episodes"
+            )
+
+    def _task_for(self, task: str | float | None) -> float:
+        if task is not None and task_parameter(task) != self.task_value:
+            raise ConfigurationError(
+                f"{type(self).__name__} runs task {self.task_value} only, not {task!r};"
+                " use LearnedSkill for other task parameters"
+            )
+        return self.task_value
+
+    @classmethod
+    def pretrained(
+        cls, postures: Postures | str = "sphere_40", device: str | torch.device = "cpu", **kwargs: object
+    ) -> "LearnedSkill":
+        """The controller shipped in the package (``handsdk/models/weights/<shipped_name>.*``).
+
+        Raises:
+            ConfigurationError: no weights ship for this skill yet; the message says how to
+                train them.
+        """
+        if cls.shipped_name not in shipped_controllers():
+            raise ConfigurationError(
+                f"no shipped weights for {cls.__name__} (handsdk/models/weights/{cls.shipped_name}"
+                f".safetensors; shipped: {shipped_controllers() or 'none'}). Train them:"
+                f" `handsdk collect ...` (see `handsdk collect --help`), then `handsdk train --data"
+                f" <episodes> --arch {cls.architecture_hint} --out out/train`, and load them with"
+                f" {cls.__name__}.from_checkpoint('out/train/{cls.architecture_hint}')"
+            )
+        return cls(ControllerPolicy.pretrained(cls.shipped_name, device), postures, **kwargs)
+
+
+class Twist(_FixedTaskSkill):
+    """Roll the object from the top of the index fingertip to its side (seed 002 Fig. 4),
+    task parameter -1."""
+
+    task_name = "twist"
+    task_value = TWIST
+    shipped_name = "twist_push"
+    architecture_hint = "seed002-III"
+
+
+class Push(_FixedTaskSkill):
+    """Roll the object from the top of both fingertips to their bottom (seed 002 Fig. 4), task
+    parameter +1; the same network as :class:`Twist`."""
+
+    task_name = "push"
+    task_value = PUSH
+    shipped_name = "twist_push"
+    architecture_hint = "seed002-III"
+
+
+class Translate(_FixedTaskSkill):
+    """Seed 001's translating motion (Fig. 5 b-2: both fingertips perpendicular to gravity
+    throughout), a separate seed 001 network. Seed 001 networks read no task parameter; 0 is
+    passed and ignored. Its default length is seed 001's trial, 890 steps of 10 ms (Sec. III-C).
+    """
+
+    task_name = "translate"
+    task_value = 0.0
+    shipped_name = "translate"
+    architecture_hint = "seed001-I"
+    TRIAL_DURATION: ClassVar[float] = 8.9  # s, seed 001 Sec. III-C: 890 time steps at 10 ms
+
+    def __init__(self, policy: ControllerPolicy, postures: Postures | str = "sphere_40", **kwargs: object) -> None:
+        kwargs.setdefault("duration", self.TRIAL_DURATION)
+        super().__init__(policy, postures, **kwargs)
