@@ -23,7 +23,8 @@ from handsdk.sim.world import World
 from handsdk.skills.postures import Postures
 
 POSTURE_TOLERANCE = 0.15  # rad; the object between the pads keeps the PD off its target a little
-CONTACT_TOLERANCE = 0.005  # m on the pad surface (about one taxel pitch)
+CONTACT_TOLERANCE = 0.0025  # m on the pad surface: half a taxel pitch, i.e. the object ends on
+# the same taxel as in the reference trial
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ class TaskDesign:
     start: tuple[PadContact, PadContact] = (PadContact(0.007, 0.0), PadContact(0.005, 0.0))
     twist: tuple[PadContact, PadContact] = (PadContact(0.002, 1.0), PadContact(0.0, 0.0))
     push: tuple[PadContact, PadContact] = (PadContact(-0.002, 0.0), PadContact(-0.002, 0.0))
-    squeeze: float = 0.003
+    squeeze: float = 0.004  # m past touching, shared by both pads: about 0.3 N of grip
     pregrasp_open: float = 0.25  # rad each on index j1 and thumb j2
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
 

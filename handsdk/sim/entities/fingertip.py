@@ -30,8 +30,11 @@ import numpy as np
 
 from handsdk.interfaces.layout import TactileLayout
 
-# Pad ellipsoid semi-axes (m): palmar depth, width (the Allegro tip's 12 mm radius, ref §3), length.
-PAD_SEMI_AXES = np.array([0.011, 0.012, 0.017])
+# Pad ellipsoid semi-axes (m): palmar depth, width (the Allegro tip's 12 mm radius, ref §3), and
+# length along the finger. The long axis makes the pad flatter along the finger than across it,
+# as the uSkin-covered fingertip is (seed 001 Fig. 2): a grasp holds wherever the stage puts the
+# object along the pad, and the sideways roll of the twist is what runs out of pad.
+PAD_SEMI_AXES = np.array([0.011, 0.012, 0.022])
 PAD_CENTRE = np.array([0.0, 0.0, 0.012])  # m, in the fingertip frame
 NAIL_HALF = (0.0015, 0.010, 0.014)
 NAIL_POS = (-0.0085, 0.0, 0.014)
