@@ -61,6 +61,8 @@ SETTLE_TOLERANCE = 0.01  # rad; targets moving less than this over ``hold`` coun
 class LearnedSkill(Skill):
     """A trained controller as a closed-loop skill.
 
+    Skills made from one policy share its LSTM state: run one at a time (``reset`` starts over).
+
     Args:
         policy: the controller with its normalisation (and LSTM state).
         postures: the object's postures; ``start`` is the park posture of the fingers the network

@@ -1,0 +1,158 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from handsdk.cli import main
+from handsdk.evaluation import protocols
+from handsdk.evaluation.protocols import (
+    EvalConfig,
+    ObjectSpec,
+    PostureCache,
+    evaluate,
+    grid_axis,
+    plan,
+    random_offsets,
+    resolve_controllers,
+)
+from handsdk.evaluation.report import draw_grid, grid_summary, success_summary, write_report
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.models import ModelCard, build, save_controller
+from handsdk.models.card import DataSummary
+from handsdk.skills.base import PUSH, TWIST
+
+torch.set_num_threads(1)
+TINY = {"conv_channels": (2, 2), "tactile_fc": (4, 4), "hidden": (4, 4), "lstm_size": 4}
+
+
+def save_tiny(stem: Path, name: str = "seed002-III", **card_fields: object) -> Path:
+    torch.manual_seed(0)
+    net = build(name, **TINY)
+    save_controller(stem, net, ModelCard.for_model(name, net, **card_fields))
+    return stem
+
+
+def test_object_names() -> None:
+    assert ObjectSpec.parse("Egg:45") == ObjectSpec("egg", 0.045)
+    assert ObjectSpec.parse("cube_30").config().size == pytest.approx(0.03)
+    for bad in ("sphere", "ball_40", "sphere_90"):
+        with pytest.raises(ConfigurationError):
+            ObjectSpec.parse(bad)
+    assert protocols.object_label("sphere 40 mm x30") == "sphere_40"
+
+
+def test_offsets_are_seeded_and_inside_the_square() -> None:
+    a = random_offsets(50, 0.005, seed=3)
+    np.testing.assert_array_equal(a, random_offsets(50, 0.005, seed=3))
+    assert np.all(np.abs(a[:, :2]) <= 0.005) and np.all(a[:, 2] == 0)
+    assert not np.allclose(a, random_offsets(50, 0.005, seed=4))
+    np.testing.assert_allclose(grid_axis(0.0075), [-7.5e-3, -5e-3, -2.5e-3, 0, 2.5e-3, 5e-3, 7.5e-3])
+    assert len(grid_axis(0.006)) == 5
+
+
+def test_plan_pairs_offsets_and_skips_what_a_controller_cannot_run(tmp_path: Path) -> None:
+    interp = protocols.interpolation_controller()
+    push_only = protocols.learned_controller(save_tiny(tmp_path / "ii", "seed002-II", data=DataSummary(tasks=["push"])))
+    config = EvalConfig(trials=3, grid_half_width=0.0025, grid_repeats=2, sweep=(-1.0, 1.0), sweep_trials=2)
+    trials, skipped = plan(config, [interp, push_only])
+    by = {(t.protocol, t.controller, t.task) for t in trials}
+    assert ("success", "ii", PUSH) in by and ("success", "ii", TWIST) not in by
+    assert not any(t.protocol == "sweep" and t.controller == "ii" for t in trials)
+    assert any("not twist" in s for s in skipped) and any("no sweep" in s for s in skipped)
+    offsets = {c: [t.offset for t in trials if t.protocol == "success" and t.controller == c and t.task == PUSH]
+               for c in ("interpolation", "ii")}
+    assert offsets["interpolation"] == offsets["ii"]  # paired comparison
+    grid = [t for t in trials if t.protocol == "grid" and t.controller == "interpolation" and t.task == TWIST]
+    assert len(grid) == 9 * 2 and len({t.seed for t in grid}) == 2
+
+
+def test_controllers_from_names_files_and_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from handsdk.models import card as card_module
+
+    save_tiny(tmp_path / "nets" / "seed002-III")
+    save_tiny(tmp_path / "nets" / "seed002-I")
+    labels = [c.label for c in resolve_controllers(["interpolation", str(tmp_path / "nets")])]
+    assert labels == ["interpolation", "seed002-I", "seed002-III"]
+    with pytest.raises(ConfigurationError, match="no \\*.safetensors"):
+        resolve_controllers([str(tmp_path)])
+    monkeypatch.setattr(card_module, "_weights_folder", lambda: tmp_path / "none")
+    with pytest.raises(ConfigurationError, match="handsdk train"):
+        resolve_controllers(["pretrained"])
+
+
+def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from handsdk.evaluation import posture_design
+
+    assert PostureCache().get(ObjectSpec("sphere", 0.04)).name == "sphere_40"  # shipped
+    calls = []
+    real = posture_design.design
+
+    def counted(obj):  # type: ignore[no-untyped-def]
+        calls.append(obj)
+        return real(obj)
+
+    monkeypatch.setattr(posture_design, "design", counted)
+    first = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
+    assert (tmp_path / "sphere_30.json").exists() and len(calls) == 1
+    again = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
+    assert len(calls) == 1
+    np.testing.assert_allclose(again.goal(TWIST), first.goal(TWIST))
+
+
+def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    learned = protocols.learned_controller(save_tiny(tmp_path / "net"))
+    config = EvalConfig(tasks=(TWIST,), objects=("sphere_40", "cube_30"), trials=1, grid_half_width=0.0025,
+                        grid_repeats=1, sweep=(-1.0, 1.0), sweep_trials=1)
+    real_get = PostureCache.get
+
+    def no_cube(self, obj):  # type: ignore[no-untyped-def]
+        if obj.shape == "cube":
+            raise RuntimeError("the centred reference trial of task -1.0 dropped the object")
+        return real_get(self, obj)
+
+    monkeypatch.setattr(PostureCache, "get", no_cube)
+    seen = []
+    results = evaluate([protocols.interpolation_controller(), learned], config, quiet=True, on_outcome=seen.append)
+    # each controller: 1 success (the cube has no postures) + 9 grid + 2 sweep
+    assert len(seen) == len(results.outcomes) == 12 + 12
+    assert any("cube_30: no postures" in s for s in results.skipped)
+    centre = results.select("grid", controller="interpolation", task=TWIST)
+    assert len(centre) == 9 and all(o.extra["object"] == "sphere_40" for o in centre)
+    assert any(o.success for o in centre)  # interpolation control succeeds near the centre
+
+    files = write_report(results, tmp_path / "out")
+    names = {p.name for p in files}
+    assert {"report.md", "results.json", "outcomes.jsonl", "grid_interpolation_twist.png", "grid_net_twist.png"} <= names
+    data = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert {r["controller"] for r in data["success"]} == {"interpolation", "net"}
+    assert len(data["grid"][0]["successes"]) == 3 and data["sweep"][0]["task"] == -1.0
+    assert len((tmp_path / "out" / "outcomes.jsonl").read_text().splitlines()) == len(results.outcomes)
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "## Success rate" in report and "## Task-parameter sweep" in report and "seed 002 CNN-LSTM" in report
+    image = cv2.imread(str(tmp_path / "out" / "grid_interpolation_twist.png"))
+    assert image is not None and image.shape[2] == 3
+    assert success_summary(results)[0]["trials"] == 1 and grid_summary(results)[0]["positions"] == 9
+
+
+def test_heat_map_marks_the_all_success_cells_red() -> None:
+    counts = np.array([[0, 3], [1, 3]])
+    image = draw_grid(counts, [-2.5, 0.0], 3, "t", cell=40)
+    left, top = 64, 44
+    red_cell = image[top + 20, left + 40 + 20]  # row 0 on screen is +y: counts[1, 1] = 3
+    grey_cell = image[top + 40 + 5, left + 5]  # counts[0, 0] = 0
+    assert red_cell[2] > 200 and red_cell[0] < 80
+    assert np.all(grey_cell > 200)
+
+
+def test_cli(tmp_path: Path) -> None:
+    out = tmp_path / "eval"
+    rc = main(["eval", "--controller", "interpolation", "--tasks", "push", "--trials", "1", "--out", str(out),
+               "--postures-cache", str(tmp_path / "cache"), "--quiet"])
+    assert rc == 0 and (out / "report.md").exists()
+    assert json.loads((out / "results.json").read_text())["success"][0]["task_name"] == "push"
+    assert main(["eval", "--controller", str(tmp_path / "missing"), "--out", str(out), "--quiet"]) == 2

@@ -1,0 +1,168 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from handsdk.interfaces import HandState, Observation
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.samples import TactileFrame, Wrench
+from handsdk.models import ControllerPolicy, ModelCard, build, save_controller
+from handsdk.models.card import DataSummary
+from handsdk.skills.base import DoneReason
+from handsdk.skills.learned import ACTIVE_JOINTS, LearnedSkill, Push, Translate, Twist
+from handsdk.skills.postures import load_postures
+
+torch.set_num_threads(1)
+POSTURES = load_postures("sphere_40")
+PARKED = np.array([i for i in range(16) if i not in ACTIVE_JOINTS])
+TINY = {"conv_channels": (2, 2), "tactile_fc": (4, 4), "hidden": (4, 4), "lstm_size": 4}
+
+
+def tiny_policy(name: str = "seed002-III", seed: int = 0, **card_fields: object) -> ControllerPolicy:
+    torch.manual_seed(seed)
+    net = build(name, **(TINY if name.startswith("seed002") else {}))
+    return ControllerPolicy(net, ModelCard.for_model(name, net, **card_fields))
+
+
+def observation(t: float = 0.0, scale: float = 1.0, layout: str = "seed_fingertip_24",
+                fingertips: tuple[str, ...] = ("index", "thumb")) -> Observation:
+    rng = np.random.default_rng(int(t * 1000))
+    hand = HandState(t, "hand", POSTURES.start + 0.01 * rng.standard_normal(16), np.zeros(16))
+    tactile = {f: TactileFrame(t, f, np.zeros((24, 3)), scale * rng.random((24, 3)), layout) for f in fingertips}
+    wrenches = {f: Wrench(t, f, scale * rng.standard_normal(3), 0.01 * rng.standard_normal(3)) for f in fingertips}
+    return Observation(t, hand, tactile, wrenches)
+
+
+def test_step_feeds_the_policy_and_parks_the_other_fingers() -> None:
+    skill = Twist(tiny_policy())
+    obs = observation()
+    skill.reset(obs)
+    target = skill.step(obs)
+    assert target.positions.shape == (16,) and np.all(np.isfinite(target.positions))
+    np.testing.assert_allclose(target.positions[PARKED], POSTURES.start[PARKED])
+    reference = tiny_policy()
+    joints, wrench, taxels = skill.inputs(obs)
+    np.testing.assert_allclose(joints, obs.hand.positions[list(ACTIVE_JOINTS)])
+    assert wrench.shape == (12,) and taxels.shape == (2, 24, 3)
+    np.testing.assert_allclose(target.positions[list(ACTIVE_JOINTS)], reference(joints, wrench, taxels, -1.0))
+    assert target.timestamp == obs.time and skill.info.steps == 1 and not skill.done
+
+
+def test_reset_forgets_the_lstm_state() -> None:
+    skill = Push(tiny_policy())
+    first = observation(0.0)
+    skill.reset(first)
+    a = skill.step(first).positions
+    for k in range(1, 4):
+        skill.step(observation(k * 0.01, scale=3.0))
+    assert skill.policy._state is not None
+    skill.reset(first)
+    assert skill.policy._state is None and skill.info.steps == 0
+    np.testing.assert_allclose(skill.step(first).positions, a)
+
+
+def test_task_parameter_reaches_the_network() -> None:
+    policy = tiny_policy()
+    obs = observation()
+    outputs = {}
+    for tau in (-1.0, 0.0, 1.0):
+        skill = LearnedSkill(policy)
+        skill.reset(obs, tau)
+        outputs[tau] = skill.step(obs).positions
+        assert skill.info.task == tau
+    assert not np.allclose(outputs[-1.0], outputs[1.0])
+    twist, push = Twist(policy), Push(policy)  # one network, both tasks; one skill at a time
+    twist.reset(obs)
+    np.testing.assert_allclose(twist.step(obs).positions, outputs[-1.0])
+    push.reset(obs, "push")
+    np.testing.assert_allclose(push.step(obs).positions, outputs[1.0])
+    with pytest.raises(ConfigurationError, match="runs task -1.0 only"):
+        twist.reset(obs, "push")
+    with pytest.raises(ValueError, match="outside"):
+        LearnedSkill(policy).reset(obs, 1.5)
+
+
+@settings(max_examples=15, deadline=None)
+@given(tau=st.floats(-1.0, 1.0), scale=st.floats(0.0, 5.0), t=st.floats(0.0, 10.0))
+def test_targets_are_valid_for_any_task_and_reading(tau: float, scale: float, t: float) -> None:
+    skill = LearnedSkill(tiny_policy(), task=tau)
+    obs = observation(t, scale)
+    skill.reset(obs)
+    for _ in range(3):
+        target = skill.step(obs)
+        assert target.positions.shape == (16,) and np.all(np.isfinite(target.positions))
+        np.testing.assert_array_equal(target.positions[PARKED], POSTURES.start[PARKED])
+
+
+class _ConstantPolicy(ControllerPolicy):
+    """Predicts the same joints every step, or drifts by ``speed`` rad per step."""
+
+    def __init__(self, speed: float = 0.0) -> None:
+        super().__init__(*_tiny_net_and_card())
+        self.speed, self.calls = speed, 0
+
+    def __call__(self, joints, wrench, taxel_forces, task=-1.0):  # type: ignore[no-untyped-def]
+        self.calls += 1
+        return np.full(8, 0.5 + self.speed * self.calls)
+
+
+def _tiny_net_and_card():  # type: ignore[no-untyped-def]
+    net = build("seed002-III", **TINY)
+    return net, ModelCard.for_model("seed002-III", net)
+
+
+@pytest.mark.parametrize(("speed", "reason"), [(0.0, DoneReason.GOAL_REACHED), (0.01, DoneReason.TIMEOUT)])
+def test_done_after_duration_with_a_typed_reason(speed: float, reason: DoneReason) -> None:
+    skill = LearnedSkill(_ConstantPolicy(speed), duration=0.2, hold=0.05)
+    obs = observation()
+    skill.reset(obs)
+    steps = 0
+    while not skill.done:
+        skill.step(obs)
+        steps += 1
+    assert steps == 20 and skill.info.reason is reason and skill.info.progress == 1.0
+
+
+def test_default_duration_is_the_postures_plus_hold() -> None:
+    assert LearnedSkill(tiny_policy(), hold=0.3).duration == pytest.approx(POSTURES.duration + 0.3)
+    assert Translate(tiny_policy("seed001-I")).duration == pytest.approx(8.9)
+
+
+def test_missing_sensor_or_wrong_layout_is_refused() -> None:
+    skill = Twist(tiny_policy())
+    with pytest.raises(ConfigurationError, match="needs tactile 'thumb', F/T 'thumb'"):
+        skill.reset(observation(fingertips=("index",)))
+    with pytest.raises(ConfigurationError, match="layout 'xela_uspa44'"):
+        skill.reset(observation(layout="xela_uspa44"))
+
+
+def test_a_network_without_task_input_runs_only_its_trained_task() -> None:
+    policy = tiny_policy("seed002-II", data=DataSummary(tasks=["push"]))
+    Push(policy)
+    with pytest.raises(ConfigurationError, match="trained on \\['push'\\] only"):
+        Twist(policy)
+
+
+def test_checkpoint_and_pretrained(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from handsdk.models import card as card_module
+
+    policy = tiny_policy()
+    save_controller(tmp_path / "twist_push", policy.model, policy.card)
+    skill = Twist.from_checkpoint(tmp_path / "twist_push.safetensors")
+    assert isinstance(skill, Twist) and skill.architecture == "seed002-III"
+    monkeypatch.setattr(card_module, "_weights_folder", lambda: tmp_path / "none")
+    with pytest.raises(ConfigurationError, match="no shipped weights for Push.*handsdk train"):
+        Push.pretrained()
+    with pytest.raises(ConfigurationError, match="no shipped weights for Translate"):
+        Translate.pretrained()
+    monkeypatch.setattr(card_module, "_weights_folder", lambda: tmp_path)
+    obs = observation()
+    for cls in (Twist, Push):
+        loaded = cls.pretrained()
+        loaded.reset(obs)
+        assert loaded.step(obs).positions.shape == (16,)
