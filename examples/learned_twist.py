@@ -1,0 +1,97 @@
+"""The learned twist on the simulated seeds' rig, beside interpolation control, from application code.
+
+    python examples/learned_twist.py [x_mm y_mm] [--work DIR]
+
+1. If the package ships twist/push weights, ``Twist.pretrained()`` runs them.
+2. Otherwise it collects a few demonstrations (``handsdk collect``), trains a tiny controller for
+   a few epochs (``handsdk train``) and runs that; a network trained for seconds on a handful of
+   trials shows the loop working, not a skill that succeeds.
+3. If that is not possible either, it runs interpolation control and says why.
+
+The skill loop is the same on hardware: only the rig configuration and the grasp phase (the stage
+placing the object) change.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import torch
+
+from handsdk.cli import main as handsdk
+from handsdk.config import seed_rig_config
+from handsdk.evaluation.episode import grasp, world_of
+from handsdk.evaluation.outcome import judge
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.rig import Rig
+from handsdk.skills.base import Skill
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.learned import Twist
+from handsdk.skills.postures import Postures, load_postures
+
+
+def tiny_twist(work: Path, postures: Postures) -> Twist:
+    """Collect 4 demonstrations per task and train a small CNN-LSTM on them for a few epochs."""
+    episodes, trained = work / "episodes", work / "train"
+    print(f"collecting demonstrations into {episodes} ...")
+    if handsdk(["collect", "--out", str(episodes), "--tasks", "twist", "push", "--trials", "4", "--quiet"]) != 0:
+        raise ConfigurationError("handsdk collect failed")
+    print(f"training a tiny seed002-III into {trained} ...")
+    small = ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]", "lstm_size=32"]
+    argv = ["train", "--data", str(episodes / "twist"), str(episodes / "push"), "--arch", "seed002-III", "--epochs", "3", "--val-fraction", "0.25",
+            "--out", str(trained), "--quiet", "--threads", "1"]
+    for arg in small:
+        argv += ["--model-arg", arg]
+    if handsdk(argv) != 0:
+        raise ConfigurationError("handsdk train failed")
+    return Twist.from_checkpoint(trained / "seed002-III", postures)  # type: ignore[return-value]
+
+
+def choose_skill(work: Path, postures: Postures) -> Skill:
+    try:
+        skill = Twist.pretrained(postures)
+        print(f"using the shipped controller ({skill.architecture})")
+        return skill
+    except ConfigurationError as err:
+        print(f"no shipped weights: {err}")
+    try:
+        return tiny_twist(work, postures)
+    except (ConfigurationError, OSError, RuntimeError) as err:
+        print(f"could not train a controller here ({err}); falling back to interpolation control")
+        return InterpolationSkill(postures)
+
+
+def run(skill: Skill, postures: Postures, offset: tuple[float, float, float]) -> str:
+    """One trial: the stage places the object, the fingers close, the skill runs closed loop."""
+    with Rig.from_config(seed_rig_config(seed=1)) as rig:
+        grasp(rig, postures, offset)
+        obs = rig.observe()
+        skill.reset(obs, task="twist")
+        while not skill.done:
+            sent = rig.hand.command(skill.step(obs))  # every target goes through the safety layer
+            rig.tick()
+            obs = rig.observe()
+            if skill.info.steps % 100 == 0:
+                print(f"  {skill.name:>13} t={skill.info.steps * 0.01:4.1f} s  index j1 target"
+                      f" {sent.positions[1]:+.3f} rad  index normal force"
+                      f" {obs.tactile['index'].forces[:, 2].sum():5.2f} N")
+        outcome = judge(world_of(rig), postures, -1.0, offset, skill.info.steps, skill.name)
+    return f"{outcome.reason} (skill says: {skill.info.reason.value})"
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("offset_mm", nargs="*", type=float, default=[2.5, 0.0], help="x y, mm")
+    parser.add_argument("--work", type=Path, default=None, help="folder for episodes and weights")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    offset = (args.offset_mm[0] / 1000, args.offset_mm[1] / 1000 if len(args.offset_mm) > 1 else 0.0, 0.0)
+    postures = load_postures("sphere_40")
+    work = args.work or Path(tempfile.mkdtemp(prefix="handsdk_learned_twist_"))
+    learned = choose_skill(work, postures)
+    results = [(skill.name, run(skill, postures, offset)) for skill in (learned, InterpolationSkill(postures))]
+    print(f"offset {offset[0] * 1e3:+.1f}, {offset[1] * 1e3:+.1f} mm:")
+    for name, result in results:
+        print(f"  {name:>13}: {result}")
