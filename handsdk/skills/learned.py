@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections import deque
 from pathlib import Path
 from typing import ClassVar, Sequence
 
@@ -113,7 +114,7 @@ class LearnedSkill(Skill):
         self.fingertips = tuple(fingertips)
         self._active = np.array(ACTIVE_JOINTS)
         self._steps = 0
-        self._recent: list[npt.NDArray[np.float64]] = []
+        self._recent: deque[npt.NDArray[np.float64]] = deque(maxlen=int(round(hold / period)) + 1)
         self._info = SkillInfo(task=self.task)
 
     @property
@@ -131,7 +132,7 @@ class LearnedSkill(Skill):
         self._check_sensors(obs)
         self.policy.reset()
         self._steps = 0
-        self._recent = []
+        self._recent.clear()
         self._info = SkillInfo(task=tau)
 
     def _task_for(self, task: str | float | None) -> float:
@@ -145,8 +146,7 @@ class LearnedSkill(Skill):
         target[self._active] = predicted
         self._steps += 1
         elapsed = self._steps * self.period
-        window = max(1, int(round(self.hold / self.period)) + 1)
-        self._recent = [*self._recent[-(window - 1):], predicted] if window > 1 else [predicted]
+        self._recent.append(predicted)
         reason = DoneReason.RUNNING
         if elapsed >= self.duration - 1e-9:
             spread = float(np.max(np.ptp(np.stack(self._recent), axis=0)))
