@@ -210,7 +210,12 @@ class World:
         return WorldSnapshot(state, self._stage_target, self.taxels._drift.copy(), self._steps)
 
     def restore(self, snap: "WorldSnapshot") -> None:
-        """Return to a :meth:`snapshot` (the random generator is not rewound)."""
+        """Return to a :meth:`snapshot` (the random generator is not rewound).
+
+        Devices keep their own state: a Hand's safety layer steps each target from the last one
+        it sent, so deactivate and re-activate the hand after restoring, or the first targets
+        of the replayed motion are limited from wherever the previous run ended.
+        """
         mujoco.mj_setState(self.model, self.data, snap.state, mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(self.model, self.data)
         self._stage_target = None if snap.stage_target is None else snap.stage_target.copy()
