@@ -173,8 +173,12 @@ def interpolation_controller() -> EvalController:
     return EvalController("interpolation", lambda postures: InterpolationSkill(postures))
 
 
-def learned_controller(path: str | Path | None = None, label: str | None = None) -> EvalController:
+def learned_controller(path: str | Path | None = None, label: str | None = None,
+                       keep_squeeze: bool = False) -> EvalController:
     """A saved controller (``path``: a stem or either file), or the shipped one (``None``).
+
+    ``keep_squeeze`` is :class:`~handsdk.skills.learned.LearnedSkill`'s option (the label gets
+    ``+squeeze``).
 
     Raises:
         ConfigurationError: nothing loadable there, or no shipped weights.
@@ -190,17 +194,19 @@ def learned_controller(path: str | Path | None = None, label: str | None = None)
         policy = ControllerPolicy.from_file(path)
         label = label or Path(path).with_suffix("").name
     card = policy.card
+    if keep_squeeze:
+        label += " +squeeze"
     name = label
     return EvalController(
         label=label,
-        make_skill=lambda postures: LearnedSkill(policy, postures, name=name),
+        make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=keep_squeeze),
         reads_task="task" in card.inputs.keys,
         trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
         trained_objects=tuple(object_label(o) for o in card.data.objects),
     )
 
 
-def resolve_controllers(specs: Iterable[str]) -> list[EvalController]:
+def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
     """``"interpolation"``, ``"pretrained"``, a controller file or stem, or a folder holding
     several (``handsdk train --out`` folders; each ``*.safetensors`` directly inside counts).
 
@@ -212,14 +218,14 @@ def resolve_controllers(specs: Iterable[str]) -> list[EvalController]:
         if spec == "interpolation":
             out.append(interpolation_controller())
         elif spec == "pretrained":
-            out.append(learned_controller())
+            out.append(learned_controller(keep_squeeze=keep_squeeze))
         elif Path(spec).is_dir():
             stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
             if not stems:
                 raise ConfigurationError(f"no *.safetensors controller in folder {spec}")
-            out.extend(learned_controller(s) for s in stems)
+            out.extend(learned_controller(s, keep_squeeze=keep_squeeze) for s in stems)
         else:
-            out.append(learned_controller(spec))
+            out.append(learned_controller(spec, keep_squeeze=keep_squeeze))
     labels = [c.label for c in out]
     if len(set(labels)) != len(labels):
         out = [dataclasses.replace(c, label=f"{c.label} #{i + 1}") for i, c in enumerate(out)]

@@ -176,8 +176,9 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
                 f"{r['successes']}/{r['trials']}{mark}")
         rows = [[label, *(row.get(col, "n/a") for col in columns)] for label, row in cells.items()]
         parts += ["## Success rate (seed 001 Table II, seed 002 Table II)",
-                  markdown_table(["controller", *columns], rows),
-                  "`*`: an object the controller was not trained on (according to its card)."]
+                  markdown_table(["controller", *columns], rows)]
+        if any(r["trained_object"] is False for r in success):
+            parts.append("`*`: an object the controller was not trained on (according to its card).")
     if grids:
         rows = [[g["controller"], g["task_name"], g["object"], f"{g['all_succeeded']}/{g['positions']}",
                  SEED002_GRID_33.get(g["task_name"], "-")] for g in grids]

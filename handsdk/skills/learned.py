@@ -76,6 +76,11 @@ class LearnedSkill(Skill):
             used.
         fingertips: names of the tactile arrays and F/T sensors, index first.
         name: what outcomes and logs call the skill (default ``"learned"``).
+        keep_squeeze: add the start grasp's PD offset (the park posture's index and thumb targets
+            minus the joints measured at ``reset``) to every prediction. The networks predict
+            *measured* joints; commanded as targets they lose the few hundredths of a radian by
+            which the demonstrations' targets pressed into the object, and with them the grip.
+            Not in the seeds; off by default.
     """
 
     name = "learned"
@@ -92,6 +97,7 @@ class LearnedSkill(Skill):
         park: npt.ArrayLike | None = None,
         fingertips: Sequence[str] = FINGERTIPS,
         name: str | None = None,
+        keep_squeeze: bool = False,
     ) -> None:
         super().__init__()
         self.name = name or type(self).name
@@ -113,6 +119,8 @@ class LearnedSkill(Skill):
             raise ConfigurationError(f"park posture has shape {self.park.shape}, expected (16,)")
         self.fingertips = tuple(fingertips)
         self._active = np.array(ACTIVE_JOINTS)
+        self.keep_squeeze = keep_squeeze
+        self._squeeze = np.zeros(len(ACTIVE_JOINTS))
         self._steps = 0
         self._recent: deque[npt.NDArray[np.float64]] = deque(maxlen=int(round(hold / period)) + 1)
         self._info = SkillInfo(task=self.task)
@@ -131,6 +139,8 @@ class LearnedSkill(Skill):
         tau = self._task_for(task)
         self._check_sensors(obs)
         self.policy.reset()
+        measured = np.asarray(obs.hand.positions, dtype=float)[self._active]
+        self._squeeze = self.park[self._active] - measured if self.keep_squeeze else np.zeros(len(self._active))
         self._steps = 0
         self._recent.clear()
         self._info = SkillInfo(task=tau)
@@ -143,7 +153,7 @@ class LearnedSkill(Skill):
         joints, wrench, taxels = self.inputs(obs)
         predicted = self.policy(joints, wrench, taxels, task=self._info.task)
         target = self.park.copy()
-        target[self._active] = predicted
+        target[self._active] = predicted + self._squeeze
         self._steps += 1
         elapsed = self._steps * self.period
         self._recent.append(predicted)

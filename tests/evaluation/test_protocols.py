@@ -156,3 +156,14 @@ def test_cli(tmp_path: Path) -> None:
     assert rc == 0 and (out / "report.md").exists()
     assert json.loads((out / "results.json").read_text())["success"][0]["task_name"] == "push"
     assert main(["eval", "--controller", str(tmp_path / "missing"), "--out", str(out), "--quiet"]) == 2
+
+
+def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
+    from handsdk.skills.postures import load_postures
+
+    stem = save_tiny(tmp_path / "net")
+    (plain,) = resolve_controllers([str(stem)])
+    (squeezing,) = resolve_controllers([str(stem)], keep_squeeze=True)
+    assert squeezing.label == "net +squeeze"
+    postures = load_postures("sphere_40")
+    assert squeezing.make_skill(postures).keep_squeeze and not plain.make_skill(postures).keep_squeeze

@@ -166,3 +166,13 @@ def test_checkpoint_and_pretrained(tmp_path: Path, monkeypatch: pytest.MonkeyPat
         loaded = cls.pretrained()
         loaded.reset(obs)
         assert loaded.step(obs).positions.shape == (16,)
+
+
+def test_keep_squeeze_adds_the_start_grasps_offset() -> None:
+    obs = observation()
+    offset = POSTURES.start[list(ACTIVE_JOINTS)] - obs.hand.positions[list(ACTIVE_JOINTS)]
+    plain, squeezing = LearnedSkill(_ConstantPolicy()), LearnedSkill(_ConstantPolicy(), keep_squeeze=True)
+    for skill in (plain, squeezing):
+        skill.reset(obs)
+    np.testing.assert_allclose(plain.step(obs).positions[list(ACTIVE_JOINTS)], 0.5)
+    np.testing.assert_allclose(squeezing.step(obs).positions[list(ACTIVE_JOINTS)], 0.5 + offset)
