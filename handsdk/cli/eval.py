@@ -18,6 +18,7 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 
 def _default_cache() -> Path:
@@ -25,7 +26,7 @@ def _default_cache() -> Path:
     return Path(root) / "handsdk" / "postures"
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p = sub.add_parser("eval", help="evaluate controllers with the seeds' protocols in simulation")
     p.add_argument("--controller", action="append", default=None, metavar="SPEC",
                    help="interpolation | pretrained | controller file/stem | folder (repeatable;"
@@ -67,12 +68,12 @@ def run(args: argparse.Namespace) -> int:
         specs.insert(0, "interpolation")
     try:
         controllers = resolve_controllers(specs, keep_squeeze=args.keep_squeeze)
-        config = EvalConfig(
-            tasks=tuple(task_parameter(_number_or_name(t)) for t in args.tasks),
-            objects=tuple(args.objects), trials=args.trials, half_width=args.half_width / 1000,
-            grid_half_width=None if args.grid is None else args.grid / 1000, grid_repeats=args.grid_repeats,
-            sweep=SWEEP if args.sweep else (), sweep_trials=args.sweep_trials, seed=args.seed,
-        )
+        config = EvalConfig.model_validate({
+            "tasks": tuple(task_parameter(_number_or_name(t)) for t in args.tasks),
+            "objects": tuple(args.objects), "trials": args.trials, "half_width": args.half_width / 1000,
+            "grid_half_width": None if args.grid is None else args.grid / 1000, "grid_repeats": args.grid_repeats,
+            "sweep": SWEEP if args.sweep else (), "sweep_trials": args.sweep_trials, "seed": args.seed,
+        })
     except (ConfigurationError, ValueError) as err:
         print(f"handsdk eval: {err}", file=sys.stderr)
         return 2

@@ -80,7 +80,7 @@ class ObjectSpec:
         return f"{self.shape}_{round(self.size * 1000)}"
 
     def config(self) -> ObjectConfig:
-        return ObjectConfig(shape=self.shape, size=self.size)  # type: ignore[arg-type]
+        return ObjectConfig.model_validate({"shape": self.shape, "size": self.size})
 
     @classmethod
     def parse(cls, text: str) -> "ObjectSpec":
@@ -266,7 +266,7 @@ def random_offsets(n: int, half_width: float, seed: int) -> npt.NDArray[np.float
 def grid_axis(half_width: float, step: float = GRID_STEP) -> npt.NDArray[np.float64]:
     """Grid coordinates, m, symmetric about 0: ``-k*step ... 0 ... k*step`` within half_width."""
     k = int(np.floor(half_width / step + 1e-9))
-    return np.arange(-k, k + 1) * step
+    return np.arange(-k, k + 1, dtype=np.float64) * step
 
 
 # ----------------------------------------------------------------------------------- trials
@@ -344,7 +344,7 @@ def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -
 
 def evaluate(
     controllers: Sequence[EvalController],
-    config: EvalConfig = EvalConfig(),
+    config: EvalConfig | None = None,
     *,
     postures: PostureCache | None = None,
     quiet: bool = False,
@@ -354,11 +354,12 @@ def evaluate(
 
     Args:
         controllers: from :func:`resolve_controllers`; interpolation control is the baseline.
-        config: which protocols and how many trials.
+        config: which protocols and how many trials (default: the success protocol, 10 trials).
         postures: where designed postures are cached (default: in memory only).
         quiet: no progress bar (it is also off when stderr is not a terminal).
         on_outcome: called after every episode (a log line, a live table).
     """
+    config = config or EvalConfig.model_validate({})
     if 0 < config.trials < MIN_TRIALS:
         logger.warning("%d trials per cell; the seeds' Table II uses %d", config.trials, MIN_TRIALS)
     objects = {name: ObjectSpec.parse(name) for name in config.objects}

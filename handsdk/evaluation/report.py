@@ -181,7 +181,7 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
             parts.append("`*`: an object the controller was not trained on (according to its card).")
     if grids:
         rows = [[g["controller"], g["task_name"], g["object"], f"{g['all_succeeded']}/{g['positions']}",
-                 SEED002_GRID_33.get(g["task_name"], "-")] for g in grids]
+                 str(SEED002_GRID_33.get(g["task_name"], "-"))] for g in grids]
         parts += [f"## Initial positions with {cfg.grid_repeats}/{cfg.grid_repeats} successes on a"
                   f" {cfg.grid_step * 1e3:.1f} mm grid (seed 002 Fig. 6)",
                   markdown_table(["controller", "task", "object", "all succeeded / positions",
