@@ -22,7 +22,7 @@ import numpy as np
 
 from handsdk.drivers.allegro_can import AllegroCanConfig, AllegroCanHand
 from handsdk.hands import allegro
-from handsdk.interfaces import JointTarget
+from handsdk.interfaces import DeviceFaultError, JointTarget
 from handsdk.sim.emulators.allegro_can import AllegroCanEmulator, StaticPlant, world_plant
 
 WORST_CASE_FRAME_BITS = 135  # §5.1: 8-byte standard frame, worst-case stuffing
@@ -48,7 +48,12 @@ def realtime(seconds: float, gravity: bool, plant_name: str) -> None:
         while time.monotonic() - start < seconds:  # an application commanding at 100 Hz
             q = q0.copy()
             q[1] += 0.1 * np.sin(2 * np.pi * 0.5 * k * 0.01)
-            hand.command(JointTarget(q))
+            try:
+                hand.command(JointTarget(q))
+            except DeviceFaultError as err:  # a starved emulator trips the watchdog: say so
+                print(f"  stopped after {time.monotonic() - start:.1f} s: {err} "
+                      f"(load average {os.getloadavg()[0]:.2f}); numbers below cover the run so far")
+                break
             k += 1
             time.sleep(0.01)
         d = hand.diagnostics
