@@ -31,8 +31,9 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p.add_argument("--controller", action="append", default=None, metavar="SPEC",
                    help="interpolation | pretrained | controller file/stem | folder (repeatable;"
                         " default: pretrained)")
-    p.add_argument("--keep-squeeze", action="store_true",
-                   help="learned skills add the start grasp's PD offset to their predictions (not in the seeds)")
+    p.add_argument("--keep-squeeze", nargs="?", const="on", default="off", choices=["off", "on", "both"],
+                   help="learned skills add the start grasp's PD offset to their predictions (not in the"
+                        " seeds); 'both' evaluates each learned controller with and without")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
     p.add_argument("--objects", nargs="+", default=["sphere_40"],
@@ -67,7 +68,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_baseline and "interpolation" not in specs:
         specs.insert(0, "interpolation")
     try:
-        controllers = resolve_controllers(specs, keep_squeeze=args.keep_squeeze)
+        controllers = resolve_controllers(specs, keep_squeeze=args.keep_squeeze == "on")
+        if args.keep_squeeze == "both":
+            learned = [s for s in specs if s != "interpolation"]
+            controllers += resolve_controllers(learned, keep_squeeze=True)
         config = EvalConfig.model_validate({
             "tasks": tuple(task_parameter(_number_or_name(t)) for t in args.tasks),
             "objects": tuple(args.objects), "trials": args.trials, "half_width": args.half_width / 1000,

@@ -167,3 +167,8 @@ def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
     assert squeezing.label == "net +squeeze"
     postures = load_postures("sphere_40")
     assert squeezing.make_skill(postures).keep_squeeze and not plain.make_skill(postures).keep_squeeze
+    out = tmp_path / "eval"
+    assert main(["eval", "--controller", str(stem), "--keep-squeeze", "both", "--tasks", "push", "--trials", "1",
+                 "--out", str(out), "--postures-cache", str(tmp_path), "--quiet"]) == 0
+    labels = [r["controller"] for r in json.loads((out / "results.json").read_text())["success"]]
+    assert labels == ["interpolation", "net", "net +squeeze"]
