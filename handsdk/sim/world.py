@@ -407,7 +407,7 @@ class World:
         else:
             pos[:] = pos + delta * (reach / dist)
 
-    def release_object(self, retract: float = 0.04) -> None:
+    def release_object(self, retract: float = 0.06) -> None:
         """Let go of the object and lower the holder ``retract`` m away from it."""
         self.set_stage_holding(False)
         self._stage_target = self.stage_holder_position() - np.array([0.0, 0.0, retract])

@@ -15,8 +15,8 @@ STAGE_WELD = "stage_hold"
 
 def build_stage(spec: mujoco.MjSpec, pos) -> None:
     holder = spec.worldbody.add_body(name="stage_holder", pos=list(pos), mocap=True)
-    holder.add_geom(name="stage_pin", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.002, 0.03, 0],
-                    pos=[0, 0, -0.05], contype=0, conaffinity=0, rgba=[0.5, 0.5, 0.55, 0.6])
+    holder.add_geom(name="stage_pin", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.002, 0.02, 0],
+                    pos=[0, 0, -0.042], contype=0, conaffinity=0, rgba=[0.5, 0.5, 0.55, 0.6])
     weld = spec.add_equality(name=STAGE_WELD, type=mujoco.mjtEq.mjEQ_WELD, name1="stage_holder",
                              name2="object", objtype=mujoco.mjtObj.mjOBJ_BODY)
     # anchor (3), relative position (3), relative quaternion (4), torque scale: the object sits
