@@ -36,6 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
     p.add_argument("--every", type=int, default=1, help="recurrent: keep every n-th step (1: 100 Hz)")
     p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
+    p.add_argument("--joint-target", default="measured", choices=["measured", "commanded"],
+                   help="what the joint outputs learn: the next measured joints (the seeds) or the "
+                        "targets the demonstrator commanded (keeps the grasp's squeeze)")
     p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON",
                    help="network kwarg, e.g. dropout=0.1 or residual_joints=true")
     p.add_argument("--part-weight", action="append", default=[], metavar="PART=W",
@@ -131,9 +134,11 @@ def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]
     paths = find_episodes(args.data, args.task)
     train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
     train, val = episode_datasets(
-        train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance
+        train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
+        joint_target=args.joint_target,
     )
     data = summarise(train, val).model_copy(
-        update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths)}
+        update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths),
+                "notes": f"joint outputs: {args.joint_target} joints"}
     )
     return train, val, data

@@ -59,13 +59,32 @@ def normalised_tensors(arrays: StepArrays, normalizer: Normalizer) -> dict[str, 
     return {k: torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32)) for k, v in out.items()}
 
 
+JointTarget = Literal["measured", "commanded"]
+
+
 class _EpisodeDataset(Dataset[Sample]):
-    def __init__(self, episodes: Sequence[str | Path | Episode], normalizer: Normalizer | None) -> None:
+    """``joint_target``: what ``next_joints`` holds. ``"measured"`` (the seeds): the joints measured
+    at the next step. ``"commanded"``: the targets the demonstrator sent at this step, normalised
+    like the joints; a controller trained on them outputs commands, squeeze included (under PD
+    position control a pinched object holds the measured joints short of the commanded ones, so
+    commanding predicted measured joints lets the grip go)."""
+
+    def __init__(self, episodes: Sequence[str | Path | Episode], normalizer: Normalizer | None,
+                 joint_target: JointTarget = "measured") -> None:
         self.arrays = load_step_arrays(episodes)
         if not self.arrays:
             raise ValueError("a dataset needs at least one episode")
+        if joint_target not in ("measured", "commanded"):
+            raise ValueError(f"joint_target must be 'measured' or 'commanded', not {joint_target!r}")
+        self.joint_target = joint_target
         self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays)
         self.per_episode = [normalised_tensors(a, self.normalizer) for a in self.arrays]
+        self.per_episode_commands = [
+            torch.from_numpy(np.ascontiguousarray(
+                self.normalizer.normalise("joints", a.commands if a.commands is not None else a.joints),
+                dtype=np.float32))
+            for a in self.arrays
+        ]
 
     @property
     def n_episodes(self) -> int:
@@ -91,8 +110,9 @@ class TransitionDataset(_EpisodeDataset):
         normalizer: Normalizer | None = None,
         preprocessing: Preprocessing = Preprocessing(),
         pair_with: Literal["next_step", "next_kept"] = "next_step",
+        joint_target: JointTarget = "measured",
     ) -> None:
-        super().__init__(episodes, normalizer)
+        super().__init__(episodes, normalizer, joint_target)
         rng = np.random.default_rng(preprocessing.seed)
         current: list[npt.NDArray[np.int64]] = []
         following: list[npt.NDArray[np.int64]] = []
@@ -111,16 +131,14 @@ class TransitionDataset(_EpisodeDataset):
         self.steps = torch.from_numpy(np.concatenate(current))
         self.next_steps = torch.from_numpy(np.concatenate(following))
         self.tensors = {key: torch.cat([e[key] for e in self.per_episode]) for key in KEYS}
+        self.commands = torch.cat(self.per_episode_commands)
         self.trial = torch.cat([torch.full((len(a),), a.trial, dtype=torch.int64) for a in self.arrays])
 
     def __len__(self) -> int:
         return int(self.steps.shape[0])
 
     def __getitem__(self, i: int) -> Sample:
-        k, n = int(self.steps[i]), int(self.next_steps[i])
-        out = {key: t[k] for key, t in self.tensors.items()}
-        out.update({f"next_{key}": t[n] for key, t in self.tensors.items()})
-        return out
+        return {key: value[0] for key, value in self.batch([i]).items()}
 
     def batch(self, indices: torch.Tensor | Sequence[int]) -> Sample:
         """Many samples at once, stacked (``(B, ...)``): what a training loop should call."""
@@ -128,6 +146,8 @@ class TransitionDataset(_EpisodeDataset):
         k, n = self.steps[idx], self.next_steps[idx]
         out = {key: t[k] for key, t in self.tensors.items()}
         out.update({f"next_{key}": t[n] for key, t in self.tensors.items()})
+        if self.joint_target == "commanded":
+            out["next_joints"] = self.commands[k]
         return out
 
     def __getitems__(self, indices: Sequence[int]) -> list[Sample]:
@@ -152,11 +172,13 @@ class SequenceDataset(_EpisodeDataset):
         length: int | None = None,
         stride: int | None = None,
         every: int = 1,
+        joint_target: JointTarget = "measured",
     ) -> None:
-        super().__init__(episodes, normalizer)
+        super().__init__(episodes, normalizer, joint_target)
         if every < 1 or (length is not None and length < 1):
             raise ValueError("length and every must be positive")
         self.sequences = [{k: v[::every] for k, v in e.items()} for e in self.per_episode]
+        self.sequence_commands = [c[::every] for c in self.per_episode_commands]
         usable = [int(s["joints"].shape[0]) - 1 for s in self.sequences]  # the last has no next
         self.length = length if length is not None else max(usable)
         step = stride if stride is not None else self.length
@@ -176,6 +198,8 @@ class SequenceDataset(_EpisodeDataset):
         for key, t in seq.items():
             out[key] = _padded(t[start:start + n], self.length)
             out[f"next_{key}"] = _padded(t[start + 1:start + 1 + n], self.length)
+        if self.joint_target == "commanded":
+            out["next_joints"] = _padded(self.sequence_commands[e][start:start + n], self.length)
         mask = torch.zeros(self.length)
         mask[:n] = 1.0
         out["mask"] = mask

@@ -9,7 +9,9 @@ tactile    (2, 24, 3) N     tactile ``index`` then ``thumb`` forces, taxels in l
 task       (1,)             the episode's task parameter (twist -1, push +1)
 ========== ================ ==========================================================
 
-Everything is what the controller saw at step k (the observation before action k).
+Everything is what the controller saw at step k (the observation before action k), plus
+``commands`` (8,) rad: the index and thumb targets action k sent (after safety); where a step sent
+no action, the measured joints stand in.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ class StepArrays:
     layout: TactileLayout
     trial: int
     path: str
+    commands: npt.NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.joints.shape[0])
@@ -84,7 +87,11 @@ def step_arrays(
     except KeyError as err:
         raise ConfigurationError(f"episode {episode.path.name} cannot give training data: {err}") from err
     task = np.full((joints.shape[0], 1), episode.task_parameter)
-    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path))
+    steps = episode.steps
+    commands = np.array(steps.action[: joints.shape[0], cols], dtype=np.float64)
+    sent = np.asarray(steps.has_action[: joints.shape[0]], dtype=bool)
+    commands[~sent] = joints[~sent]
+    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands)
 
 
 def resultant_force(arrays: StepArrays) -> npt.NDArray[np.float64]:

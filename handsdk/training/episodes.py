@@ -71,6 +71,7 @@ def episode_datasets(
     recurrent: bool,
     every: int = 1,
     min_joint_distance: float | None = None,
+    joint_target: str = "measured",
 ) -> tuple[Dataset[Item], Dataset[Item] | None]:
     """Datasets for a network; the validation set reuses the training set's normaliser.
 
@@ -79,16 +80,20 @@ def episode_datasets(
         recurrent: whole trials (seed 002) instead of steps (seed 001).
         every: keep every n-th step of a trial (recurrent only; 1 keeps 100 Hz).
         min_joint_distance: Euclidean subsampling of near-duplicate steps (feed-forward only).
+        joint_target: ``"measured"`` next joints (the seeds) or the ``"commanded"`` targets
+            (see :class:`handsdk.data.datasets.TransitionDataset`).
     """
     from handsdk.data.datasets import SequenceDataset, TransitionDataset
     from handsdk.data.preprocess import Preprocessing
 
     if recurrent:
-        train: Dataset[Item] = SequenceDataset(train_paths, every=every)
-        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every) if val_paths else None  # type: ignore[attr-defined]
+        train: Dataset[Item] = SequenceDataset(train_paths, every=every, joint_target=joint_target)  # type: ignore[arg-type]
+        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every,  # type: ignore[attr-defined]
+                              joint_target=joint_target) if val_paths else None  # type: ignore[arg-type]
     else:
         pre = Preprocessing(min_joint_distance=min_joint_distance)
-        train = TransitionDataset(train_paths, preprocessing=pre)
-        val = TransitionDataset(val_paths, normalizer=train.normalizer) if val_paths else None  # type: ignore[attr-defined]
+        train = TransitionDataset(train_paths, preprocessing=pre, joint_target=joint_target)  # type: ignore[arg-type]
+        val = TransitionDataset(val_paths, normalizer=train.normalizer,  # type: ignore[attr-defined]
+                                joint_target=joint_target) if val_paths else None  # type: ignore[arg-type]
     logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)  # type: ignore[arg-type]
     return train, val

@@ -1,0 +1,39 @@
+"""``joint_target="commanded"``: the joint outputs learn the targets that were sent."""
+
+import numpy as np
+import pytest
+import torch
+
+from handsdk.data.datasets import SequenceDataset, TransitionDataset
+from handsdk.data.episode import Episode, episode_paths
+from handsdk.data.features import JOINT_NAMES
+
+
+def sent_targets(path) -> np.ndarray:
+    ep = Episode.open(path)
+    names = list(ep.attrs["hand"]["joint_names"])
+    return ep.steps.action[:, [names.index(j) for j in JOINT_NAMES]]
+
+
+def test_transitions_pair_each_state_with_the_command_sent_there(recorded):
+    paths = episode_paths(recorded, include_partial=False)
+    measured = TransitionDataset(paths)
+    commanded = TransitionDataset(paths, normalizer=measured.normalizer, joint_target="commanded")
+    k = int(commanded.steps[5])
+    expected = measured.normalizer.normalise("joints", sent_targets(paths[0])[k])
+    np.testing.assert_allclose(commanded[5]["next_joints"].numpy(), expected, atol=1e-6)
+    torch.testing.assert_close(commanded[5]["next_wrench"], measured[5]["next_wrench"])
+
+
+def test_sequences_carry_the_commands_under_the_same_mask(recorded):
+    paths = episode_paths(recorded, include_partial=False)
+    seq = SequenceDataset(paths, joint_target="commanded")
+    item = seq[0]
+    n = int(item["mask"].sum())
+    expected = seq.normalizer.normalise("joints", sent_targets(paths[0])[:n])
+    np.testing.assert_allclose(item["next_joints"][:n].numpy(), expected, atol=1e-6)
+
+
+def test_an_unknown_joint_target_is_refused(recorded):
+    with pytest.raises(ValueError, match="joint_target"):
+        TransitionDataset(episode_paths(recorded, include_partial=False), joint_target="wished")
