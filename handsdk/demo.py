@@ -12,15 +12,20 @@ import logging
 import time
 from dataclasses import asdict
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.episode import run_episode, world_of
 from handsdk.evaluation.outcome import Outcome
+from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
+
+if TYPE_CHECKING:
+    from handsdk.sim.render import Filmstrip
 
 logger = logging.getLogger(__name__)
 
@@ -47,18 +52,18 @@ TABLE_HEAD = ("| x mm  | y mm  | success | outcome                  |  index con
 class _Snapshots:
     """Captures the filmstrip at the ``SNAPSHOTS`` instants of a motion (or nothing)."""
 
-    def __init__(self, film) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, film: "Filmstrip | None") -> None:
         self.film = film
         self.t0 = 0.0
         self.pending = list(SNAPSHOTS)
         if film is not None:
             film.columns.clear()
 
-    def start(self, obs) -> None:  # type: ignore[no-untyped-def]
+    def start(self, obs: Observation) -> None:
         self.t0 = obs.time
         self.step(obs, None)
 
-    def step(self, obs, sent) -> None:  # type: ignore[no-untyped-def]
+    def step(self, obs: Observation, sent: JointTarget | None) -> None:
         if self.film is not None and self.pending and obs.time - self.t0 >= self.pending[0] - 1e-6:
             self.film.capture(f"t = {self.pending.pop(0):.0f} s")
 
