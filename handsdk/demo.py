@@ -75,7 +75,7 @@ def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
     out.mkdir(parents=True, exist_ok=True)
     postures = load_postures(postures_name)
     outcomes: list[Outcome] = []
-    strips = []
+    strips: list[np.ndarray] = []
     start = time.perf_counter()
     print(f"handsdk demo: interpolation {task} of a 40 mm sphere in MuJoCo, {len(offsets)} stage offsets")
     print(TABLE_HEAD)
@@ -97,7 +97,7 @@ def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
                                       on_step=snapshots.step)
                 outcomes.append(outcome)
                 print(outcome_row(outcome), flush=True)
-                if want_film and (k == 0 or not outcome.success):
+                if film is not None and want_film and (k == 0 or not outcome.success):
                     label = "centred" if k == 0 else f"offset x {x * 1e3:+.1f} mm, y {y * 1e3:+.1f} mm"
                     strips.append(film.image(f"{task}, interpolation control, {label}: {outcome.reason}"))
         finally:

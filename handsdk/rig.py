@@ -76,8 +76,9 @@ class Rig:
         self._devices = dict(devices)
         self.timebase: Timebase = resources.timebase or RealTimeTimebase()
         self.period = config.control_period
-        self._by_role = {role: {name: dev for (r, name), dev in self._devices.items() if r == role}
-                         for role in ("tactile", "force_torque", "camera")}
+        self._by_role: dict[str, dict[str, Any]] = {
+            role: {name: dev for (r, name), dev in self._devices.items() if r == role}
+            for role in ("tactile", "force_torque", "camera")}
 
     @classmethod
     def from_config(cls, config: RigConfig | Mapping[str, Any] | str | Path) -> "Rig":

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("train", help="train a learned controller (seed 001/002 networks)")
     p.add_argument("--data", nargs="+", type=Path, default=[], help="episode folders or files")
     p.add_argument("--synthetic", action="store_true", help="train on tiny synthetic data (smoke test)")

@@ -4,6 +4,8 @@ goal posture, the seeds' baseline and their way of collecting demonstrations).
 
 from __future__ import annotations
 
+from typing import Mapping
+
 import numpy as np
 import numpy.typing as npt
 
@@ -16,10 +18,11 @@ def interpolate(start: npt.ArrayLike, goal: npt.ArrayLike, fraction: float) -> n
     """
     a = float(np.clip(fraction, 0.0, 1.0))
     s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    return s + a * (g - s)
+    out: np.ndarray = s + a * (g - s)
+    return out
 
 
-def blend(postures: dict[float, npt.ArrayLike], parameter: float) -> np.ndarray:
+def blend(postures: Mapping[float, npt.ArrayLike], parameter: float) -> np.ndarray:
     """Piecewise-linear blend of postures keyed by a task parameter (twist -1 ... push +1)."""
     keys = sorted(postures)
     p = float(np.clip(parameter, keys[0], keys[-1]))

@@ -70,7 +70,7 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
         while kept < trials and attempts < limit:
             offset = random_offsets(rng, half_width)
             attempts += 1
-            with recorder.episode(task=task, task_parameter=tau, object=obj, stage_offset=offset,
+            with recorder.episode(task=task, task_parameter=tau, object=obj, stage_offset=offset.tolist(),
                                   controller="interpolation", postures=postures.name) as ep:
                 outcome: Outcome = run_episode(rig, InterpolationSkill(postures, period=rig.period),
                                                postures, tau, offset, on_step=ep.record)

@@ -28,7 +28,7 @@ from handsdk.sim.world import World
 from handsdk.skills.base import Skill, task_parameter
 from handsdk.skills.postures import Postures
 
-StepCallback = Callable[[Observation, JointTarget], None]
+StepCallback = Callable[[Observation, JointTarget], object]
 
 
 def world_of(rig: Rig) -> World:

@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from handsdk.hands import allegro
 from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
@@ -43,7 +45,7 @@ class Outcome:
     steps: int
     controller: str
     reason: str = ""
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))
@@ -54,7 +56,7 @@ def pad_distance(a: tuple[float, float], b: np.ndarray) -> float:
     return float(np.hypot(a[0] - b[0], (a[1] - b[1]) * PAD_SEMI_AXES[1]))
 
 
-def judge(world: World, postures: Postures, task: float, offset, steps: int, controller: str,
+def judge(world: World, postures: Postures, task: float, offset: npt.ArrayLike, steps: int, controller: str,
           posture_tolerance: float = POSTURE_TOLERANCE,
           contact_tolerance: float = CONTACT_TOLERANCE) -> Outcome:
     goal = postures.goal(task)
@@ -75,7 +77,8 @@ def judge(world: World, postures: Postures, task: float, offset, steps: int, con
         reason = f"contacts off by {max(errors) * 1e3:.1f} mm"
     else:
         reason = "success"
-    return Outcome(task=task, offset=tuple(float(v) for v in offset), success=success, dropped=dropped,
+    ox, oy, oz = (float(v) for v in np.asarray(offset, dtype=float))
+    return Outcome(task=task, offset=(ox, oy, oz), success=success, dropped=dropped,
                    posture_reached=posture_ok, contacts_reached=contacts_ok, posture_error=posture_error,
-                   contact_errors=errors, final_contacts=contacts, steps=steps, controller=controller,
-                   reason=reason)  # type: ignore[arg-type]
+                   contact_errors=(errors[0], errors[1]), final_contacts=contacts, steps=steps,
+                   controller=controller, reason=reason)

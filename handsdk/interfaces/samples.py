@@ -22,7 +22,7 @@ SampleT = TypeVar("SampleT")
 
 
 def _frozen(array: npt.ArrayLike, dtype: type = np.float64) -> FloatArray:
-    out = np.array(array, dtype=dtype, copy=True)
+    out: FloatArray = np.array(array, dtype=dtype, copy=True)
     out.setflags(write=False)
     return out
 

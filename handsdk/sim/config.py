@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -75,8 +75,8 @@ class SimConfig(_Strict):
         return int(round(self.control_period / self.timestep))
 
     @classmethod
-    def ideal(cls, **kwargs: object) -> "SimConfig":
+    def ideal(cls, **kwargs: Any) -> "SimConfig":
         """No noise, drift, quantisation or saturation: exact readings for tests."""
         off = {"noise": False, "drift": False, "quantise": False, "saturate": False}
-        return cls(tactile=TactileEffects(**off), sensors=SensorEffects(ft_noise=False,
-                   encoder_quantise=False), **kwargs)  # type: ignore[arg-type]
+        return cls.model_validate({"tactile": off, "sensors": {"ft_noise": False, "encoder_quantise": False},
+                                   **kwargs})

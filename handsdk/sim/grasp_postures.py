@@ -99,7 +99,8 @@ class PinchSolver:
         pi, ni = self.contact_frame(q, "index", goal.index)
         pt, nt = self.contact_frame(q, "thumb", goal.thumb)
         r = goal.radius - goal.squeeze / 2
-        return (pi + r * ni + pt + r * nt) / 2
+        centre: np.ndarray = (pi + r * ni + pt + r * nt) / 2
+        return centre
 
     def solve(self, goal: PinchGoal, q0: npt.ArrayLike, iterations: int = 200,
               regularise: float = 0.02, path_from: tuple[np.ndarray, PinchGoal] | None = None,

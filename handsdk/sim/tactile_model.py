@@ -26,7 +26,8 @@ def crosstalk(layout: TactileLayout, spread: float) -> np.ndarray:
     cells = np.array([(r, c) for r in range(rows) for c in range(cols)], dtype=float)
     d2 = ((layout.cells[:, None, :] - cells[None, :, :]) ** 2).sum(axis=-1)
     kernel = np.exp(-d2 / (2 * spread**2))
-    return kernel / kernel.sum(axis=0, keepdims=True)
+    out: np.ndarray = kernel / kernel.sum(axis=0, keepdims=True)
+    return out
 
 
 class TaxelModel:

@@ -228,14 +228,14 @@ class World:
         q = self.data.qpos[self._qadr]  # fancy indexing: already a copy
         if self.config.sensors.encoder_quantise:
             q = np.rint(q * (1.0 / allegro.ENCODER_RAD_PER_COUNT)) * allegro.ENCODER_RAD_PER_COUNT
-        return q
+        return np.asarray(q, dtype=np.float64)
 
     def hand_velocities(self) -> np.ndarray:
-        return self.data.qvel[self._dadr]  # fancy indexing: a copy
+        return np.asarray(self.data.qvel[self._dadr], dtype=np.float64)  # fancy indexing: a copy
 
     def hand_torques(self) -> np.ndarray:
         """N*m the actuators applied in the last step."""
-        return self.data.actuator_force[self._act]
+        return np.asarray(self.data.actuator_force[self._act], dtype=np.float64)
 
     def set_hand_targets(self, positions: npt.ArrayLike) -> None:
         """PD targets, rad (``hand_drive="pd"``)."""
@@ -259,7 +259,7 @@ class World:
 
     def pad_centre(self, finger: str) -> np.ndarray:
         """World position of the pad's palmar centre (the stage's (0, 0) for that finger)."""
-        return self.data.site(f"{finger}_pad_centre").xpos.copy()
+        return np.array(self.data.site(f"{finger}_pad_centre").xpos, dtype=np.float64)
 
     def _object_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Every object-fingertip contact, vectorised over MuJoCo's contact arrays: positions
@@ -329,11 +329,11 @@ class World:
 
     def taxel_forces(self, finger: str) -> np.ndarray:
         """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects."""
-        return self._readouts()["taxel_forces"][FINGERTIPS.index(finger)].copy()
+        return np.array(self._readouts()["taxel_forces"][FINGERTIPS.index(finger)], dtype=np.float64)
 
     def taxel_counts(self, finger: str) -> np.ndarray:
         """Raw counts (n, 3) as the uSkin board would report them."""
-        return self._readouts()["counts"][FINGERTIPS.index(finger)].copy()
+        return np.array(self._readouts()["counts"][FINGERTIPS.index(finger)], dtype=np.float64)
 
     def wrench(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,) N, torque (3,) N*m) from the fingertip's F/T sensor, in its frame.
@@ -345,7 +345,7 @@ class World:
 
     # -- object and stage -------------------------------------------------------------------
     def object_position(self) -> np.ndarray:
-        return self.data.xpos[self._object_body].copy()
+        return np.array(self.data.xpos[self._object_body], dtype=np.float64)
 
     def object_velocity(self) -> np.ndarray:
         return np.array(self.data.qvel[self._object_dadr:self._object_dadr + 3])
@@ -358,7 +358,7 @@ class World:
         return bool(self.data.eq_active[self._weld])
 
     def stage_holder_position(self) -> np.ndarray:
-        return self.data.mocap_pos[self._holder_mocap].copy()
+        return np.array(self.data.mocap_pos[self._holder_mocap], dtype=np.float64)
 
     def set_stage_holder(self, position: npt.ArrayLike) -> None:
         """Move the holder (and a held object) to a world position, m."""
@@ -383,10 +383,11 @@ class World:
         self.stage_rotation = np.stack([x, np.cross(z, x), z], axis=1)
 
     def stage_to_world(self, offset: npt.ArrayLike) -> np.ndarray:
-        return self.stage_origin + self.stage_rotation @ np.asarray(offset, dtype=float)
+        return np.asarray(self.stage_origin + self.stage_rotation @ np.asarray(offset, dtype=float), dtype=np.float64)
 
     def world_to_stage(self, position: npt.ArrayLike) -> np.ndarray:
-        return self.stage_rotation.T @ (np.asarray(position, dtype=float) - self.stage_origin)
+        return np.asarray(self.stage_rotation.T @ (np.asarray(position, dtype=float) - self.stage_origin),
+                          dtype=np.float64)
 
     def move_stage(self, offset: npt.ArrayLike) -> None:
         """Start moving the holder towards a stage-frame offset (m) at ``stage_speed``."""

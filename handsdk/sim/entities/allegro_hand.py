@@ -62,7 +62,11 @@ class HandNames:
     tip_mounts: dict[str, str]
 
 
-def _link(body: mujoco.MjsBody, name: str, half_z: float, mass: float, box_pos=None, box_half=None) -> None:
+Triple = tuple[float, float, float]
+
+
+def _link(body: mujoco.MjsBody, name: str, half_z: float, mass: float,
+          box_pos: Triple | None = None, box_half: Triple | None = None) -> None:
     half = box_half if box_half is not None else (*LINK_HALF, half_z)
     body.add_geom(
         name=f"{name}_geom",
@@ -74,7 +78,8 @@ def _link(body: mujoco.MjsBody, name: str, half_z: float, mass: float, box_pos=N
     )
 
 
-def build_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, pos, quat, drive: str,
+def build_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, pos: Triple,
+               quat: tuple[float, float, float, float], drive: str,
                fingers: tuple[str, ...] = allegro.FINGERS) -> HandNames:
     """Add the hand under ``parent``; returns the names of its joints, actuators and tip mounts."""
     palm = parent.add_body(name="palm", pos=list(pos), quat=list(quat))

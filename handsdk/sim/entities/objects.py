@@ -13,7 +13,7 @@ from handsdk.sim.config import ObjectConfig
 OBJECT_SOLREF = (0.01, 1.0)
 
 
-def build_object(parent: mujoco.MjsBody, cfg: ObjectConfig, pos) -> mujoco.MjsBody:
+def build_object(parent: mujoco.MjsBody, cfg: ObjectConfig, pos: tuple[float, float, float]) -> mujoco.MjsBody:
     body = parent.add_body(name="object", pos=list(pos))
     body.add_freejoint(name="object_free")
     r = cfg.size / 2

@@ -13,7 +13,7 @@ import mujoco
 STAGE_WELD = "stage_hold"
 
 
-def build_stage(spec: mujoco.MjSpec, pos) -> None:
+def build_stage(spec: mujoco.MjSpec, pos: tuple[float, float, float]) -> None:
     holder = spec.worldbody.add_body(name="stage_holder", pos=list(pos), mocap=True)
     holder.add_geom(name="stage_pin", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.002, 0.02, 0],
                     pos=[0, 0, -0.042], contype=0, conaffinity=0, rgba=[0.5, 0.5, 0.55, 0.6])

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from typing import Any
 from importlib import resources
 from pathlib import Path
 
@@ -46,7 +47,7 @@ class Postures:
         """(2, 2): index (height, angle), thumb (height, angle) expected at the end."""
         return blend({k: v.ravel() for k, v in self.final_contacts.items()}, task).reshape(2, 2)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name, "source": self.source, "duration_s": self.duration,
             "pregrasp": self.pregrasp.tolist(), "start": self.start.tolist(),
@@ -55,7 +56,7 @@ class Postures:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Postures":
+    def from_dict(cls, data: dict[str, Any]) -> "Postures":
         return cls(
             name=data["name"], source=data.get("source", ""), duration=float(data["duration_s"]),
             pregrasp=np.array(data["pregrasp"]), start=np.array(data["start"]),
