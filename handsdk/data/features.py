@@ -97,4 +97,4 @@ def step_arrays(
 def resultant_force(arrays: StepArrays) -> npt.NDArray[np.float64]:
     """(K,) N: the summed magnitude of the fingertip F/T forces (seed 000's "resultant force")."""
     forces = arrays.wrench.reshape(len(arrays), -1, 6)[:, :, :3]
-    return np.linalg.norm(forces, axis=2).sum(axis=1)
+    return np.asarray(np.linalg.norm(forces, axis=2).sum(axis=1), dtype=np.float64)

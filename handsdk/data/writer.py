@@ -98,7 +98,7 @@ class _Buffer:
         return self.written + self.pending - 1
 
     def pending_bytes(self) -> int:
-        return self.pending * self.row_bytes
+        return int(self.pending * self.row_bytes)
 
     def write(self, count: int | None = None) -> None:
         """Write the oldest ``count`` buffered rows (all by default)."""

@@ -12,6 +12,7 @@ import json
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ def available_layouts() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files(__name__).iterdir() if p.name.endswith(".json"))
 
 
-def layout_from_dict(data: dict) -> TactileLayout:
+def layout_from_dict(data: dict[str, Any]) -> TactileLayout:
     """Build a layout from its JSON form: ``rows`` is a list of strings, ``x`` a taxel, ``.`` none;
     taxels are numbered row by row, left to right (XELA: "from top left, line by line")."""
     rows: list[str] = data["rows"]

@@ -263,7 +263,7 @@ class ReplayTactileCamera(_ReplayDevice, TactileCamera):
         spec = CameraSpec(modes, led_max=int(meta["led_max"]), default_mode=str(meta["stream_mode"]))
         super().__init__(name, spec, clock=source.timebase)
         self._source, self._stream_path = source, path
-        self._led = tuple(meta.get("led_intensity", self._led))  # type: ignore[assignment]
+        self._led = tuple(meta.get("led_intensity", self._led))
         self.commands: list[tuple[int, str, object]] = []
 
     def _read(self) -> CameraImage:

@@ -83,17 +83,19 @@ def episode_datasets(
         joint_target: ``"measured"`` next joints (the seeds) or the ``"commanded"`` targets
             (see :class:`handsdk.data.datasets.TransitionDataset`).
     """
-    from handsdk.data.datasets import SequenceDataset, TransitionDataset
+    from handsdk.data.datasets import JointTarget, SequenceDataset, TransitionDataset
     from handsdk.data.preprocess import Preprocessing
 
+    target: JointTarget = "commanded" if joint_target == "commanded" else "measured"
+    train: SequenceDataset | TransitionDataset
+    val: SequenceDataset | TransitionDataset | None
     if recurrent:
-        train: Dataset[Item] = SequenceDataset(train_paths, every=every, joint_target=joint_target)  # type: ignore[arg-type]
-        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every,  # type: ignore[attr-defined]
-                              joint_target=joint_target) if val_paths else None  # type: ignore[arg-type]
+        train = SequenceDataset(train_paths, every=every, joint_target=target)
+        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every,
+                              joint_target=target) if val_paths else None
     else:
         pre = Preprocessing(min_joint_distance=min_joint_distance)
-        train = TransitionDataset(train_paths, preprocessing=pre, joint_target=joint_target)  # type: ignore[arg-type]
-        val = TransitionDataset(val_paths, normalizer=train.normalizer,  # type: ignore[attr-defined]
-                                joint_target=joint_target) if val_paths else None  # type: ignore[arg-type]
-    logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)  # type: ignore[arg-type]
+        train = TransitionDataset(train_paths, preprocessing=pre, joint_target=target)
+        val = TransitionDataset(val_paths, normalizer=train.normalizer, joint_target=target) if val_paths else None
+    logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)
     return train, val

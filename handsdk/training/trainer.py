@@ -126,7 +126,7 @@ def _check_trials(model: Controller, train: Dataset[Item]) -> None:
     """A per-trial PB table must have a row for every training trial."""
     if getattr(model, "conditioning", None) != "pb" or getattr(model, "pb_mode", None) != "trial":
         return
-    n_pb = int(model.pb.shape[0])  # type: ignore[union-attr, index]
+    n_pb = int(model.pb.shape[0])  # type: ignore[index]
     trials = [int(item["trial"]) for item in iterate(train) if "trial" in item]
     if len(trials) != len(train) or not trials or max(trials) >= n_pb or min(trials) < 0:  # type: ignore[arg-type]
         raise ConfigurationError(

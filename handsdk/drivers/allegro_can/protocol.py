@@ -32,7 +32,7 @@ import enum
 import math
 import struct
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple, Sequence, Union
+from typing import Literal, NamedTuple, Protocol, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -71,6 +71,20 @@ class RawFrame(NamedTuple):
     arbitration_id: int
     data: bytes
     is_remote: bool = False
+
+
+class FrameLike(Protocol):
+    """Anything with a frame's three fields (a :class:`RawFrame`, a received frame with its
+    timestamp): what :func:`decode` reads."""
+
+    @property
+    def arbitration_id(self) -> int: ...
+
+    @property
+    def data(self) -> bytes: ...
+
+    @property
+    def is_remote(self) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -314,7 +328,7 @@ def set_period(position_ms: int, imu_ms: int = 0, temperature_ms: int = 0, hand_
     return _pack("SET_PERIOD", 0, (position_ms, imu_ms, temperature_ms), hand_id)
 
 
-def set_torque(finger: int, pwm: Sequence[int], hand_id: int = 0) -> RawFrame:
+def set_torque(finger: int, pwm: Sequence[int] | npt.NDArray[np.int16], hand_id: int = 0) -> RawFrame:
     """SET_TORQUE for one finger: 4 x int16 LE PWM duty, joints 0..3 (§1.3)::
 
         byte  0   1 | 2   3 | 4   5 | 6   7
@@ -349,7 +363,7 @@ def hand_torque_payloads(pwm: Sequence[int]) -> tuple[bytes, bytes, bytes, bytes
 
 
 # -- hand -> host (the firmware emulator sends these) --------------------------------------------
-def finger_positions(finger: int, counts: Sequence[int], hand_id: int = 0) -> RawFrame:
+def finger_positions(finger: int, counts: Sequence[int] | npt.NDArray[np.int16], hand_id: int = 0) -> RawFrame:
     """FINGER_POSE for one finger: 4 x int16 LE encoder counts, same byte map as SET_TORQUE."""
     return _pack("FINGER_POSE", finger, tuple(int(v) for v in counts), hand_id)
 
@@ -397,7 +411,7 @@ def frame_type(arbitration_id: int) -> FrameType | None:
     return BY_COMMAND.get((arbitration_id & 0x7FF) >> 2)
 
 
-def decode(frame: RawFrame, temperature_layout: TemperatureLayout = "int32") -> Message:
+def decode(frame: FrameLike, temperature_layout: TemperatureLayout = "int32") -> Message:
     """Decode any frame of the table into its typed message.
 
     Raises:
@@ -456,7 +470,8 @@ def decode_positions(data: bytes) -> tuple[int, int, int, int]:
     """
     if len(data) != 8:
         raise ProtocolError(f"FINGER_POSE has DLC {len(data)}, expected 8")
-    return _POSE.unpack(data)  # type: ignore[return-value]
+    a, b, c, d = _POSE.unpack(data)
+    return a, b, c, d
 
 
 # -- scalings (§1.5) -----------------------------------------------------------------------------

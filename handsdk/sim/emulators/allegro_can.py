@@ -28,7 +28,7 @@ import logging
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Mapping, Protocol
 
 import can
 import numpy as np
@@ -36,6 +36,7 @@ import numpy as np
 from handsdk.drivers import _can
 from handsdk.drivers.allegro_can import protocol
 from handsdk.hands import allegro
+from handsdk.interfaces.errors import ProtocolError
 from handsdk.interfaces.samples import FloatArray
 
 logger = logging.getLogger(__name__)
@@ -246,7 +247,7 @@ class AllegroCanEmulator:
             return
         try:
             message = protocol.decode(rx, self.temperature_layout)
-        except protocol.ProtocolError:
+        except ProtocolError:
             logger.debug("emulator ignores frame %#x %s", rx.arbitration_id, rx.data.hex())
             return
         with self._lock:
@@ -432,17 +433,19 @@ def software_in_the_loop(rig_config: dict[str, object], channel: str = "allegro-
     from handsdk.rig import Rig
     from handsdk.sim.backends import shared_world
 
-    data = dict(rig_config)
-    data["sim"] = {**dict(data.get("sim") or {}), "hand_drive": "torque"}  # type: ignore[arg-type]
+    data: dict[str, Any] = dict(rig_config)
+    sim: dict[str, Any] = dict(data.get("sim") or {})
+    data["sim"] = {**sim, "hand_drive": "torque"}
     data["hand"] = {"backend": "allegro_can", "interface": "virtual", "channel": channel,
                     "foreign_listen_s": 0.0}
     config = parse_rig_config(data)
     resources = RigResources(config=config)
     world = shared_world(resources)  # first, so every device (the driver too) runs on its clock
     emulator = AllegroCanEmulator(channel=channel, plant=world, seed=config.sim.seed)
-    devices = {(role, name): backend_class(role, cfg.backend).from_config(name or role, cfg, resources)  # type: ignore[attr-defined]
-               for role, name, cfg in config.devices()}
-    resources.timebase = LockstepTimebase(emulator, devices[("hand", "")])  # type: ignore[arg-type]
+    devices: dict[tuple[str, str], Any] = {
+        (role, name): backend_class(role, cfg.backend).from_config(name or role, cfg, resources)  # type: ignore[attr-defined]
+        for role, name, cfg in config.devices()}
+    resources.timebase = LockstepTimebase(emulator, devices[("hand", "")])
     rig = Rig(config, devices, resources)
     emulator.start()  # real time while the driver handshakes, then lockstep
     try:
