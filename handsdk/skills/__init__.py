@@ -1,1 +1,1 @@
-"""handsdk.skills"""
+"""Skills behind one API (``base.Skill``): posture interpolation, and the learned twist, push and translate."""

@@ -1,1 +1,1 @@
-"""handsdk.training"""
+"""Training loops for the learned controllers: presets, batching, ``fit``, episodes to datasets."""
