@@ -20,6 +20,9 @@ logger = logging.getLogger(__name__)
 
 
 class FrameLike(Protocol):
+    """Anything with a frame's three fields (the codec's ``RawFrame``, a :class:`Received`
+    frame with its timestamp): what the codec decodes and the bus sends."""
+
     @property
     def arbitration_id(self) -> int: ...
 

@@ -32,12 +32,15 @@ import enum
 import math
 import struct
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple, Protocol, Sequence, Union
+from typing import TYPE_CHECKING, Literal, NamedTuple, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from handsdk.interfaces.errors import ProtocolError
+
+if TYPE_CHECKING:  # the type only: the codec stays free of python-can at run time
+    from handsdk.drivers._can import FrameLike
 
 N_FINGERS = 4
 JOINTS_PER_FINGER = 4
@@ -71,20 +74,6 @@ class RawFrame(NamedTuple):
     arbitration_id: int
     data: bytes
     is_remote: bool = False
-
-
-class FrameLike(Protocol):
-    """Anything with a frame's three fields (a :class:`RawFrame`, a received frame with its
-    timestamp): what :func:`decode` reads."""
-
-    @property
-    def arbitration_id(self) -> int: ...
-
-    @property
-    def data(self) -> bytes: ...
-
-    @property
-    def is_remote(self) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -411,7 +400,7 @@ def frame_type(arbitration_id: int) -> FrameType | None:
     return BY_COMMAND.get((arbitration_id & 0x7FF) >> 2)
 
 
-def decode(frame: FrameLike, temperature_layout: TemperatureLayout = "int32") -> Message:
+def decode(frame: "FrameLike", temperature_layout: TemperatureLayout = "int32") -> Message:
     """Decode any frame of the table into its typed message.
 
     Raises:
