@@ -7,8 +7,8 @@ until ``trials`` successes or ``max_attempts``.
 
 The issue also asks for a demonstrator that, like a teleoperator, uses the true object position
 to adapt its start and goal postures, so that demonstrations cover positions from which plain
-interpolation fails. That is not here yet: see the closing note of the foundation issue and
-docs/architecture.md ("Open: adaptive demonstrations").
+interpolation fails. That is not here yet: docs/architecture.md ("Open: learned skills that beat
+interpolation") lists what was tried and measured.
 """
 
 from __future__ import annotations
