@@ -1,8 +1,10 @@
-"""The main job: the interpolation twist in simulation from a centred and off-centre grasps.
+"""The main job: the twist in simulation from centred and off-centre grasps, by interpolation
+control and by the learned CNN-LSTM shipped in the package, side by side.
 
-Prints a table of outcomes (one per stage offset), and writes a filmstrip of the motion (camera
-frames with the taxel maps of both fingertips at a few instants) for the centred grasp and for
-the first off-centre grasp that fails, plus the outcomes as markdown and JSON.
+Prints a table of outcomes (one row per stage offset, one column per controller) and writes a
+filmstrip of the motion (camera frames with the taxel maps of both fingertips at a few instants)
+for the centred grasp and, for each controller, for the first off-centre grasp where
+interpolation fails; plus the outcomes as markdown and JSON.
 """
 
 from __future__ import annotations
@@ -12,17 +14,18 @@ import logging
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.episode import run_episode, world_of
 from handsdk.evaluation.outcome import Outcome
-from handsdk.interfaces import JointTarget, Observation
+from handsdk.interfaces import ConfigurationError, JointTarget, Observation
 from handsdk.rig import Rig
+from handsdk.skills.base import Skill
 from handsdk.skills.interpolation import InterpolationSkill
-from handsdk.skills.postures import load_postures
+from handsdk.skills.postures import Postures, load_postures
 
 if TYPE_CHECKING:
     from handsdk.sim.render import Filmstrip
@@ -35,18 +38,18 @@ DEMO_OFFSETS = [(0.0, 0.0), (2.5e-3, 0.0), (-2.5e-3, 0.0), (0.0, 2.5e-3), (0.0, 
 SNAPSHOTS = (0.0, 1.0, 2.0, 3.0, 4.0)  # s into the motion
 
 
-def outcome_row(o: Outcome) -> str:
-    def contact(c: tuple[float, float] | None) -> str:
-        return "-" if c is None else f"{c[0] * 1e3:+.1f} mm, {np.degrees(c[1]):+.0f} deg"
-
-    return (f"| {o.offset[0] * 1e3:+5.1f} | {o.offset[1] * 1e3:+5.1f} | "
-            f"{'yes' if o.success else 'no':>7} | {o.reason:<24} | {contact(o.final_contacts[0]):>18} | "
-            f"{contact(o.final_contacts[1]):>18} |")
+def cell(o: Outcome) -> str:
+    return "success" if o.success else o.reason
 
 
-TABLE_HEAD = ("| x mm  | y mm  | success | outcome                  |  index contact     |"
-              "  thumb contact     |\n|------:|------:|--------:|:-------------------------|"
-              "-------------------:|-------------------:|")
+def table_head(labels: list[str]) -> str:
+    return ("| x mm  | y mm  | " + " | ".join(f"{label:<26}" for label in labels) + " |\n"
+            "|------:|------:|" + "|".join(":" + "-" * 27 for _ in labels) + "|")
+
+
+def table_row(row: list[Outcome]) -> str:
+    x, y = row[0].offset[0] * 1e3, row[0].offset[1] * 1e3
+    return f"| {x:+5.1f} | {y:+5.1f} | " + " | ".join(f"{cell(o):<26}" for o in row) + " |"
 
 
 class _Snapshots:
@@ -68,17 +71,42 @@ class _Snapshots:
             self.film.capture(f"t = {self.pending.pop(0):.0f} s")
 
 
+SkillFactory = Callable[[Rig], Skill]
+
+
+def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dict[str, SkillFactory]:
+    """Interpolation control and, when its weights ship, the learned skill of ``task``."""
+    controllers: dict[str, SkillFactory] = {
+        "interpolation": lambda rig: InterpolationSkill(postures, period=rig.period)}
+    if learned:
+        from handsdk.skills.learned import Push, Twist
+
+        kind = Twist if task == "twist" else Push
+        try:
+            skill = kind.pretrained(postures)
+        except ConfigurationError as err:
+            print(f"(no learned {task}: {err})")
+        else:
+            controllers[f"learned {skill.architecture}"] = lambda rig: skill
+    return controllers
+
+
 def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
-             offsets: list[tuple[float, float]] = DEMO_OFFSETS, seed: int = 0) -> list[Outcome]:
+             offsets: list[tuple[float, float]] = DEMO_OFFSETS, seed: int = 0,
+             learned: bool = True) -> list[list[Outcome]]:
+    """Run every controller from every offset; returns one row of outcomes per offset."""
     from handsdk.sim.render import Filmstrip, write_png
 
     out.mkdir(parents=True, exist_ok=True)
     postures = load_postures(postures_name)
-    outcomes: list[Outcome] = []
+    controllers = demo_controllers(task, postures, learned)
+    rows: list[list[Outcome]] = []
     strips: list[np.ndarray] = []
     start = time.perf_counter()
-    print(f"handsdk demo: interpolation {task} of a 40 mm sphere in MuJoCo, {len(offsets)} stage offsets")
-    print(TABLE_HEAD)
+    print(f"handsdk demo: {task} of a 40 mm sphere in MuJoCo by {', '.join(controllers)};"
+          f" {len(offsets)} stage offsets")
+    head = table_head(list(controllers))
+    print(head)
     with Rig.from_config(seed_rig_config(seed=seed)) as rig:
         world = world_of(rig)
         try:
@@ -87,28 +115,40 @@ def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
             logger.warning("offscreen rendering unavailable (%s); no filmstrip. Set MUJOCO_GL=egl "
                            "(GPU/EGL) or MUJOCO_GL=osmesa (CPU, needs libosmesa6).", err)
             film = None
+        filmed_failure = False
         try:
             for k, (x, y) in enumerate(offsets):
-                # Film the centred run and the first off-centre run that fails.
-                want_film = film is not None and len(strips) < 2
-                snapshots = _Snapshots(film if want_film else None)
-                outcome = run_episode(rig, InterpolationSkill(postures, period=rig.period), postures,
-                                      task, (x, y, 0.0), on_start=snapshots.start,
-                                      on_step=snapshots.step)
-                outcomes.append(outcome)
-                print(outcome_row(outcome), flush=True)
-                if film is not None and want_film and (k == 0 or not outcome.success):
-                    label = "centred" if k == 0 else f"offset x {x * 1e3:+.1f} mm, y {y * 1e3:+.1f} mm"
-                    strips.append(film.image(f"{task}, interpolation control, {label}: {outcome.reason}"))
+                row = [run_episode(rig, make(rig), postures, task, (x, y, 0.0)) for make in controllers.values()]
+                rows.append(row)
+                print(table_row(row), flush=True)
+                # Film the centred grasp, and every controller from the first offset interpolation fails.
+                if film is not None and (k == 0 or (not filmed_failure and not row[0].success)):
+                    filmed_failure = k > 0
+                    for (label, make), outcome in zip(controllers.items(), row):
+                        if k == 0 and label != "interpolation":
+                            continue
+                        strips.append(_film(rig, film, make(rig), postures, task, (x, y), label, outcome))
         finally:
             if film is not None:
                 film.close()
     picture = out / f"{task}_filmstrip.png"
     if strips:
         write_png(str(picture), strips)
-    n_ok = sum(o.success for o in outcomes)
-    (out / "outcomes.md").write_text(TABLE_HEAD + "\n" + "\n".join(outcome_row(o) for o in outcomes) + "\n")
-    (out / "outcomes.json").write_text(json.dumps([asdict(o) for o in outcomes], indent=1))
-    print(f"{n_ok}/{len(outcomes)} succeeded; picture: {picture}; tables: {out / 'outcomes.md'} "
+    (out / "outcomes.md").write_text(head + "\n" + "\n".join(table_row(r) for r in rows) + "\n")
+    (out / "outcomes.json").write_text(json.dumps(
+        {label: [asdict(r[i]) for r in rows] for i, label in enumerate(controllers)}, indent=1))
+    summary = ", ".join(f"{label} {sum(r[i].success for r in rows)}/{len(rows)}"
+                        for i, label in enumerate(controllers))
+    print(f"succeeded: {summary}; picture: {picture}; tables: {out / 'outcomes.md'} "
           f"({time.perf_counter() - start:.1f} s)")
-    return outcomes
+    return rows
+
+
+def _film(rig: Rig, film: "Filmstrip", skill: Skill, postures: Postures, task: str,
+          offset: tuple[float, float], label: str, outcome: Outcome) -> np.ndarray:
+    """Run one trial again (the simulation is deterministic) while capturing its filmstrip."""
+    snapshots = _Snapshots(film)
+    run_episode(rig, skill, postures, task, (*offset, 0.0), on_start=snapshots.start, on_step=snapshots.step)
+    where = ("centred" if offset == (0.0, 0.0)
+             else f"offset x {offset[0] * 1e3:+.1f} mm, y {offset[1] * 1e3:+.1f} mm")
+    return film.image(f"{task}, {label}, {where}: {cell(outcome)}")

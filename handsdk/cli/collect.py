@@ -1,5 +1,5 @@
-"""``handsdk collect``: record demonstrations in simulation (interpolation control, random
-initial positions placed by the stage, successful trials kept)."""
+"""``handsdk collect``: record demonstrations in simulation (the adaptive demonstrator or plain
+interpolation control, random initial positions placed by the stage, successful trials kept)."""
 
 from __future__ import annotations
 
@@ -19,6 +19,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--size", type=float, default=0.040, help="object size, m")
     p.add_argument("--postures", default=None, help="postures file (default: shipped for the object, or designed)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--demonstrator", default="adaptive", choices=["adaptive", "interpolation"],
+                   help="adaptive: interpolation whose goal adapts to the true object position (retries);"
+                        " interpolation: the seeds' plain posture interpolation")
     p.add_argument("--keep-failures", action="store_true", help="also keep unsuccessful trials")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
@@ -43,9 +46,10 @@ def run(args: argparse.Namespace) -> int:
     for k, task in enumerate(args.tasks):
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,
                          half_width=args.offset_mm / 1000, seed=args.seed + 1000 * k,
-                         keep_failures=args.keep_failures, progress=False if args.quiet else None)
+                         keep_failures=args.keep_failures, progress=False if args.quiet else None,
+                         demonstrator=args.demonstrator)
         reports.append(report)
-        print(f"{task}: kept {report.kept} successful trials of {report.attempts} "
-              f"({report.success_rate:.0%}) in {report.folder}")
+        print(f"{task}: kept {report.kept} successful trials of {report.attempts} offsets "
+              f"({report.success_rate:.0%}; {report.tries} trials run) in {report.folder}")
     (args.out / "collection.json").write_text(json.dumps([r.__dict__ for r in reports], indent=1))
     return 0

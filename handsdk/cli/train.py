@@ -8,7 +8,7 @@ Examples::
     handsdk train --synthetic --arch seed002-IV --epochs 5             # smoke test, no data
 
 Writes ``<out>/<arch>.safetensors`` and ``<out>/<arch>.json`` (best weights) and checkpoints in
-``<out>/checkpoints/``. The progress bar shows on a terminal unless ``--quiet``.
+``<out>/checkpoints/<arch>/``, so several architectures can share one ``--out``. The progress bar shows on a terminal unless ``--quiet``.
 """
 
 from __future__ import annotations
@@ -35,6 +35,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--patience", type=int, help="early-stopping patience in epochs (0: off)")
     p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
     p.add_argument("--every", type=int, default=1, help="recurrent: keep every n-th step (1: 100 Hz)")
+    p.add_argument("--max-steps", type=int, default=None,
+                   help="train on the first steps of each trial only, e.g. 400 = the 4 s motion"
+                        " without the hold after it (seed 002's trials are 400 steps)")
     p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
     p.add_argument("--joint-target", default="measured", choices=["measured", "commanded"],
                    help="what the joint outputs learn: the next measured joints (the seeds) or the "
@@ -107,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     model = build(args.arch, **model_args)
     result = fit(
         model, train, val, config, architecture=args.arch, data=data,
-        out_dir=args.out / "checkpoints", quiet=args.quiet,
+        out_dir=args.out / "checkpoints" / args.arch, quiet=args.quiet,
     )
     weights, card_path = save_controller(args.out / args.arch, result.model, result.card, dtype=args.dtype)
     m = result.card.metrics
@@ -135,7 +138,7 @@ def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]
     train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
     train, val = episode_datasets(
         train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
-        joint_target=args.joint_target,
+        joint_target=args.joint_target, max_steps=args.max_steps,
     )
     data = summarise(train, val).model_copy(
         update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths),

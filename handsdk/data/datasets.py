@@ -16,6 +16,8 @@ indexing (see ``benchmarks/bench_dataset.py``).
 
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 from typing import Literal, Sequence
 
@@ -67,11 +69,16 @@ class _EpisodeDataset(Dataset[Sample]):
     at the next step. ``"commanded"``: the targets the demonstrator sent at this step, normalised
     like the joints; a controller trained on them outputs commands, squeeze included (under PD
     position control a pinched object holds the measured joints short of the commanded ones, so
-    commanding predicted measured joints lets the grip go)."""
+    commanding predicted measured joints lets the grip go).
+
+    ``max_steps``: keep only the first steps of each trial, e.g. the motion without the hold
+    recorded after it (seed 002's trials are the motion's 400 steps); None keeps all."""
 
     def __init__(self, episodes: Sequence[str | Path | Episode], normalizer: Normalizer | None,
-                 joint_target: JointTarget = "measured") -> None:
-        self.arrays = load_step_arrays(episodes)
+                 joint_target: JointTarget = "measured", max_steps: int | None = None) -> None:
+        if max_steps is not None and max_steps < 2:
+            raise ValueError(f"max_steps must be at least 2, not {max_steps}")
+        self.arrays = [_first_steps(a, max_steps) for a in load_step_arrays(episodes)]
         if not self.arrays:
             raise ValueError("a dataset needs at least one episode")
         if joint_target not in ("measured", "commanded"):
@@ -111,8 +118,9 @@ class TransitionDataset(_EpisodeDataset):
         preprocessing: Preprocessing = Preprocessing(),
         pair_with: Literal["next_step", "next_kept"] = "next_step",
         joint_target: JointTarget = "measured",
+        max_steps: int | None = None,
     ) -> None:
-        super().__init__(episodes, normalizer, joint_target)
+        super().__init__(episodes, normalizer, joint_target, max_steps)
         rng = np.random.default_rng(preprocessing.seed)
         current: list[npt.NDArray[np.int64]] = []
         following: list[npt.NDArray[np.int64]] = []
@@ -163,6 +171,7 @@ class SequenceDataset(_EpisodeDataset):
         length: steps per sequence; None: whole episodes padded to the longest.
         stride: steps between window starts (with ``length``); default ``length``.
         every: keep every n-th step (temporal down-sampling; 1 keeps 100 Hz).
+        max_steps: as for :class:`TransitionDataset`.
     """
 
     def __init__(
@@ -173,8 +182,9 @@ class SequenceDataset(_EpisodeDataset):
         stride: int | None = None,
         every: int = 1,
         joint_target: JointTarget = "measured",
+        max_steps: int | None = None,
     ) -> None:
-        super().__init__(episodes, normalizer, joint_target)
+        super().__init__(episodes, normalizer, joint_target, max_steps)
         if every < 1 or (length is not None and length < 1):
             raise ValueError("length and every must be positive")
         self.sequences = [{k: v[::every] for k, v in e.items()} for e in self.per_episode]
@@ -205,6 +215,14 @@ class SequenceDataset(_EpisodeDataset):
         out["mask"] = mask
         out["trial"] = torch.tensor(self.arrays[e].trial, dtype=torch.int64)
         return out
+
+
+def _first_steps(arrays: StepArrays, n: int | None) -> StepArrays:
+    if n is None or len(arrays) <= n:
+        return arrays
+    return dataclasses.replace(
+        arrays, joints=arrays.joints[:n], wrench=arrays.wrench[:n], tactile=arrays.tactile[:n],
+        task=arrays.task[:n], commands=None if arrays.commands is None else arrays.commands[:n])
 
 
 def _padded(t: torch.Tensor, length: int) -> torch.Tensor:

@@ -165,13 +165,14 @@ class Episode:
 
 
 def episode_paths(root: str | Path, include_partial: bool = True) -> list[Path]:
-    """Episode files under a folder (or the file itself), in name order."""
+    """Episode files under a folder and its sub-folders (``handsdk collect`` writes one per
+    task), or the file itself, in path order."""
     root = Path(root)
     if root.is_file():
         return [root]
-    paths = [p for p in root.glob(f"*{FINISHED_SUFFIX}") if not p.name.endswith(PARTIAL_SUFFIX)]
+    paths = [p for p in root.rglob(f"*{FINISHED_SUFFIX}") if not p.name.endswith(PARTIAL_SUFFIX)]
     if include_partial:
-        paths += list(root.glob(f"*{PARTIAL_SUFFIX}"))
+        paths += list(root.rglob(f"*{PARTIAL_SUFFIX}"))
     return sorted(paths)
 
 

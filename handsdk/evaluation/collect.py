@@ -3,12 +3,15 @@
 Posture interpolation control runs from random initial object positions placed by the XYZ
 stage; every trial is recorded at the control rate (100 Hz) with its outcome, and only the
 successful ones are kept (the seeds: 30 successful trials per task and object). Trials continue
-until ``trials`` successes or ``max_attempts``.
+until ``trials`` successes or ``max_attempts`` offsets.
 
-The issue also asks for a demonstrator that, like a teleoperator, uses the true object position
-to adapt its start and goal postures, so that demonstrations cover positions from which plain
-interpolation fails. That is not here yet: docs/architecture.md ("Open: learned skills that beat
-interpolation") lists what was tried and measured.
+Two demonstrators:
+
+- ``adaptive`` (default): :class:`~handsdk.evaluation.demonstrator.AdaptiveDemonstrator`, which
+  uses the true final contacts to adapt its goal posture and tries again from the same offset,
+  like a teleoperator who sees the object; each offset starts from the goal that worked at the
+  nearest offset so far. Only the successful try is recorded.
+- ``interpolation``: plain posture interpolation, the seeds' demonstrator.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from tqdm import tqdm
 
 from handsdk.config import seed_rig_config
 from handsdk.data.recorder import Recorder
+from handsdk.evaluation.demonstrator import AdaptiveDemonstrator, Demonstration
 from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
@@ -40,6 +44,8 @@ class CollectionReport:
     kept: int
     attempts: int
     folder: str
+    demonstrator: str = "adaptive"
+    tries: int = 0  # trials run in all, the adaptive demonstrator's retries included
 
     @property
     def success_rate(self) -> float:
@@ -51,18 +57,42 @@ def random_offsets(rng: np.random.Generator, half_width: float) -> np.ndarray:
     return np.array([*rng.uniform(-half_width, half_width, 2), 0.0])
 
 
+WARM_STARTS = 3  # nearest earlier successes the adaptive demonstrator starts from, in turn
+
+
+def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: float, offset: np.ndarray,
+                           found: list[tuple[np.ndarray, Demonstration]]) -> tuple[Demonstration, int]:
+    """Shoot from the goals that worked at the nearest offsets so far (or from plain
+    interpolation when there are none); returns the first success, or the last try, and the
+    trials run."""
+    nearest = sorted(found, key=lambda f: float(np.linalg.norm(f[0] - offset)))[:WARM_STARTS]
+    starts = [demo.goal for _, demo in nearest] or [None]
+    used = 0
+    for start in starts:
+        demo = demonstrator.demonstrate(rig, task, offset, warm_start=start)
+        used += demo.tries
+        if demo.outcome.success:
+            break
+    return demo, used
+
+
 def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials: int = 30,
             half_width: float = 0.005, seed: int = 0, max_attempts: int | None = None,
-            keep_failures: bool = False, progress: bool | None = None) -> CollectionReport:
-    """Record interpolation trials of ``task`` from random offsets until ``trials`` succeed.
+            keep_failures: bool = False, progress: bool | None = None,
+            demonstrator: str = "adaptive") -> CollectionReport:
+    """Record demonstrations of ``task`` from random offsets until ``trials`` succeed.
 
     Episodes go to ``out`` (one HDF5 file each, :mod:`handsdk.data`), with task, task
     parameter, object, stage offset, controller and outcome as metadata.
     """
+    if demonstrator not in ("adaptive", "interpolation"):
+        raise ValueError(f"unknown demonstrator {demonstrator!r}; known: adaptive, interpolation")
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)
     limit = max_attempts or trials * 4
-    kept = attempts = 0
+    kept = attempts = tries = 0
+    adaptive = AdaptiveDemonstrator(postures) if demonstrator == "adaptive" else None
+    found: list[tuple[np.ndarray, Demonstration]] = []
     bar = tqdm(total=trials, desc=f"collect {task}", unit="trial", disable=progress is False,
                delay=0 if progress else 1)
     with Rig.from_config(seed_rig_config(seed=seed, object=obj.model_dump())) as rig, \
@@ -70,10 +100,24 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
         while kept < trials and attempts < limit:
             offset = random_offsets(rng, half_width)
             attempts += 1
+            demo = None
+            if adaptive is not None:
+                demo, used = adaptive_demonstration(rig, adaptive, tau, offset, found)
+                tries += used
+                if not demo.outcome.success and not keep_failures:
+                    bar.set_postfix(attempts=attempts)
+                    continue
             with recorder.episode(task=task, task_parameter=tau, object=obj, stage_offset=offset.tolist(),
-                                  controller="interpolation", postures=postures.name) as ep:
-                outcome: Outcome = run_episode(rig, InterpolationSkill(postures, period=rig.period),
-                                               postures, tau, offset, on_step=ep.record)
+                                  controller=demonstrator, postures=postures.name) as ep:
+                outcome: Outcome
+                if adaptive is not None and demo is not None:
+                    outcome = adaptive.replay(rig, tau, offset, demo, on_step=ep.record)
+                    if outcome.success:
+                        found.append((offset, demo))
+                else:
+                    outcome = run_episode(rig, InterpolationSkill(postures, period=rig.period),
+                                          postures, tau, offset, on_step=ep.record)
+                tries += 1
                 ep.outcome = asdict(outcome)
             if outcome.success:
                 kept += 1
@@ -84,4 +128,5 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
     bar.close()
     if kept < trials:
         logger.warning("collected %d of %d successful %s trials in %d attempts", kept, trials, task, attempts)
-    return CollectionReport(task, f"{obj.shape}_{round(obj.size * 1000)}", kept, attempts, str(out))
+    return CollectionReport(task, f"{obj.shape}_{round(obj.size * 1000)}", kept, attempts, str(out),
+                            demonstrator, tries)

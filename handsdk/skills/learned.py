@@ -17,10 +17,11 @@ output are used for control", seed 002 Sec. V-A; seed 001 Sec. IV-B).
 - :class:`LearnedSkill`: any controller and any task parameter in [-1, 1] (the seed 002 Table III
   sweep).
 
-A learned skill knows no goal: it is done after ``duration`` s (by default the postures' duration
-plus ``hold``, as :class:`~handsdk.skills.interpolation.InterpolationSkill`), with reason
-``GOAL_REACHED`` when its targets had settled over the last ``hold`` s and ``TIMEOUT`` when they
-were still moving.
+A learned skill knows no goal. Like :class:`~handsdk.skills.interpolation.InterpolationSkill` it
+drives the hand for ``duration`` s (by default the postures' duration, the length of the
+demonstrated motion: seed 002's trials are its 400 steps) and then holds its last target for
+``hold`` s. It is done then, with reason ``GOAL_REACHED`` when its targets had settled over the
+last ``hold`` s of the motion and ``TIMEOUT`` when they were still moving.
 
 This module imports only interfaces, hands, control-free models and skills; never sim/.
 
@@ -69,8 +70,8 @@ class LearnedSkill(Skill):
         postures: the object's postures; ``start`` is the park posture of the fingers the network
             does not drive, and ``duration`` sets the default length.
         task: the task parameter used when ``reset`` gets none (twist -1, push +1).
-        duration: s, how long the skill runs; default ``postures.duration + hold``.
-        hold: s, the settling window at the end (see the module docstring).
+        duration: s, how long the controller drives the hand; default ``postures.duration``.
+        hold: s, how long the last target is held after that (see the module docstring).
         period: s, control period of the loop calling ``step`` (the training data's: 10 ms).
         park: (16,) rad; default ``postures.start``. Only the joints outside index and thumb are
             used.
@@ -106,7 +107,7 @@ class LearnedSkill(Skill):
         self.task = task_parameter(task)
         self.hold = hold
         self.period = period
-        self.duration = self.postures.duration + hold if duration is None else float(duration)
+        self.duration = self.postures.duration if duration is None else float(duration)
         if self.duration <= 0 or period <= 0 or hold < 0:
             raise ConfigurationError(
                 f"{type(self).__name__}: duration {self.duration} s and period {period} s must be > 0, hold >= 0"
@@ -123,6 +124,7 @@ class LearnedSkill(Skill):
         self._squeeze = np.zeros(len(ACTIVE_JOINTS))
         self._steps = 0
         self._recent: deque[npt.NDArray[np.float64]] = deque(maxlen=int(round(hold / period)) + 1)
+        self._last = self.park.copy()
         self._info = SkillInfo(task=self.task)
 
     @property
@@ -143,28 +145,36 @@ class LearnedSkill(Skill):
         self._squeeze = self.park[self._active] - measured if self.keep_squeeze else np.zeros(len(self._active))
         self._steps = 0
         self._recent.clear()
+        self._last = self.park.copy()
         self._info = SkillInfo(task=tau)
+
+    @property
+    def total_duration(self) -> float:
+        """s, the motion and the hold after it."""
+        return self.duration + self.hold
 
     def _task_for(self, task: str | float | None) -> float:
         return task_parameter(task, default=self.task)
 
     def step(self, obs: Observation) -> JointTarget:
-        """Predict the next index and thumb joints from ``obs``; the other joints stay parked."""
-        joints, wrench, taxels = self.inputs(obs)
-        predicted = self.policy(joints, wrench, taxels, task=self._info.task)
-        target = self.park.copy()
-        target[self._active] = predicted + self._squeeze
+        """Predict the next index and thumb joints from ``obs`` (the other joints stay parked);
+        after ``duration``, hold the last prediction."""
         self._steps += 1
         elapsed = self._steps * self.period
-        self._recent.append(predicted)
+        if elapsed <= self.duration + 1e-9:
+            joints, wrench, taxels = self.inputs(obs)
+            predicted = self.policy(joints, wrench, taxels, task=self._info.task)
+            self._last = self.park.copy()
+            self._last[self._active] = predicted + self._squeeze
+            self._recent.append(predicted)
         reason = DoneReason.RUNNING
-        if elapsed >= self.duration - 1e-9:
+        if elapsed >= self.total_duration - 1e-9:
             spread = float(np.max(np.ptp(np.stack(self._recent), axis=0)))
             reason = DoneReason.GOAL_REACHED if spread <= SETTLE_TOLERANCE else DoneReason.TIMEOUT
         self._info = dataclasses.replace(
-            self._info, steps=self._steps, progress=min(1.0, elapsed / self.duration), reason=reason
+            self._info, steps=self._steps, progress=min(1.0, elapsed / self.total_duration), reason=reason
         )
-        return JointTarget(target, timestamp=obs.time)
+        return JointTarget(self._last.copy(), timestamp=obs.time)
 
     def inputs(
         self, obs: Observation

@@ -72,6 +72,7 @@ def episode_datasets(
     every: int = 1,
     min_joint_distance: float | None = None,
     joint_target: str = "measured",
+    max_steps: int | None = None,
 ) -> tuple[Dataset[Item], Dataset[Item] | None]:
     """Datasets for a network; the validation set reuses the training set's normaliser.
 
@@ -82,6 +83,7 @@ def episode_datasets(
         min_joint_distance: Euclidean subsampling of near-duplicate steps (feed-forward only).
         joint_target: ``"measured"`` next joints (the seeds) or the ``"commanded"`` targets
             (see :class:`handsdk.data.datasets.TransitionDataset`).
+        max_steps: the first steps of each trial only (the motion, without its hold).
     """
     from handsdk.data.datasets import JointTarget, SequenceDataset, TransitionDataset
     from handsdk.data.preprocess import Preprocessing
@@ -90,12 +92,13 @@ def episode_datasets(
     train: SequenceDataset | TransitionDataset
     val: SequenceDataset | TransitionDataset | None
     if recurrent:
-        train = SequenceDataset(train_paths, every=every, joint_target=target)
+        train = SequenceDataset(train_paths, every=every, joint_target=target, max_steps=max_steps)
         val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every,
-                              joint_target=target) if val_paths else None
+                              joint_target=target, max_steps=max_steps) if val_paths else None
     else:
         pre = Preprocessing(min_joint_distance=min_joint_distance)
-        train = TransitionDataset(train_paths, preprocessing=pre, joint_target=target)
-        val = TransitionDataset(val_paths, normalizer=train.normalizer, joint_target=target) if val_paths else None
+        train = TransitionDataset(train_paths, preprocessing=pre, joint_target=target, max_steps=max_steps)
+        val = TransitionDataset(val_paths, normalizer=train.normalizer, joint_target=target,
+                                max_steps=max_steps) if val_paths else None
     logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)
     return train, val

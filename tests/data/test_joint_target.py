@@ -37,3 +37,18 @@ def test_sequences_carry_the_commands_under_the_same_mask(recorded):
 def test_an_unknown_joint_target_is_refused(recorded):
     with pytest.raises(ValueError, match="joint_target"):
         TransitionDataset(episode_paths(recorded, include_partial=False), joint_target="wished")
+
+
+def test_max_steps_keeps_the_first_steps_of_each_trial(recorded):
+    paths = episode_paths(recorded, include_partial=False)
+    full = SequenceDataset(paths, joint_target="commanded")
+    n_full = int(full[0]["mask"].sum())
+    short = SequenceDataset(paths, joint_target="commanded", max_steps=10)
+    item = short[0]
+    assert int(item["mask"].sum()) == 9 < n_full  # 10 steps make 9 (step, next) pairs
+    expected = short.normalizer.normalise("joints", sent_targets(paths[0])[:9])
+    np.testing.assert_allclose(item["next_joints"][:9].numpy(), expected, atol=1e-6)
+    steps = TransitionDataset(paths, max_steps=10)
+    assert len(steps) == 9 * len(paths)
+    with pytest.raises(ValueError, match="max_steps"):
+        TransitionDataset(paths, max_steps=1)

@@ -125,11 +125,26 @@ def test_done_after_duration_with_a_typed_reason(speed: float, reason: DoneReaso
     while not skill.done:
         skill.step(obs)
         steps += 1
-    assert steps == 20 and skill.info.reason is reason and skill.info.progress == 1.0
+    assert steps == 25 and skill.info.reason is reason and skill.info.progress == 1.0
 
 
-def test_default_duration_is_the_postures_plus_hold() -> None:
-    assert LearnedSkill(tiny_policy(), hold=0.3).duration == pytest.approx(POSTURES.duration + 0.3)
+def test_the_last_target_is_held_after_the_motion() -> None:
+    policy = _ConstantPolicy(0.01)
+    skill = LearnedSkill(policy, duration=0.2, hold=0.05)
+    obs = observation()
+    skill.reset(obs)
+    targets = []
+    while not skill.done:
+        targets.append(skill.step(obs).positions)
+    assert policy.calls == 20
+    for held in targets[20:]:
+        np.testing.assert_array_equal(held, targets[19])
+
+
+def test_default_duration_is_the_postures_then_the_hold() -> None:
+    skill = LearnedSkill(tiny_policy(), hold=0.3)
+    assert skill.duration == pytest.approx(POSTURES.duration)
+    assert skill.total_duration == pytest.approx(POSTURES.duration + 0.3)
     assert Translate(tiny_policy("seed001-I")).duration == pytest.approx(8.9)
 
 

@@ -52,7 +52,7 @@ def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, 
     assert card["data"]["objects"] and card["data"]["source"] == str(runs)
     assert card["kwargs"]["lstm_size"] == 16 and card["weights_dtype"] == "float16"
     assert card["training"]["part_weights"] == {"joints": 4.0}
-    assert (tmp_path / "checkpoints" / "best.safetensors").exists()
+    assert (tmp_path / "checkpoints" / "seed002-III" / "best.safetensors").exists()
     policy = ControllerPolicy.from_file(tmp_path / "seed002-III")
     assert policy(torch.zeros(8).numpy(), torch.zeros(12).numpy(), torch.zeros(2, 24, 3).numpy()).shape == (8,)
 

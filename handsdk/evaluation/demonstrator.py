@@ -1,0 +1,160 @@
+"""The adaptive demonstrator: posture interpolation whose goal is adapted to the true object
+position, the way a teleoperator who sees the object corrects the motion and tries again.
+
+Plain interpolation carries an off-centre grasp through the motion: the object ends as far off
+the task's final contacts as it started off the centre (about 70% of the stage offset), and the
+trial fails. The demonstrator knows what a learned controller does not, the object's true contacts
+at the end of a try (ground truth from the simulation), and shoots: it runs the trial, measures how
+far each pad's final contact is from the task's, corrects the goal posture through the
+sensitivity of the final contacts to the goal joints, and runs the trial again from the same
+initial offset, until it succeeds or runs out of tries. Only the successful try is recorded
+(:mod:`handsdk.evaluation.collect`), so the demonstrations cover offsets from which
+interpolation fails, with the motion that works from there.
+
+The sensitivity (4 contact coordinates x 8 goal joints, m/rad) is measured once per task by
+finite differences on the centred trial and refined with Broyden updates along each offset's
+tries. The joint space has 8 dimensions for 4 contact coordinates; each correction is the
+smallest joint change (damped least squares), capped per try; a try that drops the object halves
+the last correction.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from handsdk.evaluation.episode import StepCallback, run_episode
+from handsdk.evaluation.outcome import Outcome
+from handsdk.hands import allegro
+from handsdk.rig import Rig
+from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.postures import Postures
+
+logger = logging.getLogger(__name__)
+
+GOAL_JOINTS = np.array(allegro.INDEX + allegro.THUMB)
+
+
+def contact_error(outcome: Outcome, expected: np.ndarray) -> np.ndarray | None:
+    """(4,) m on the pads: index height, index arc, thumb height, thumb arc minus the task's
+    expected final contacts; None when the object was dropped."""
+    if outcome.dropped or any(c is None for c in outcome.final_contacts):
+        return None
+    got = np.array(outcome.final_contacts, dtype=float)
+    diff = got - np.asarray(expected, dtype=float)
+    return np.array([diff[0, 0], diff[0, 1] * PAD_SEMI_AXES[1], diff[1, 0], diff[1, 1] * PAD_SEMI_AXES[1]])
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """What the demonstrator found for one offset: the goal posture that worked (or its last try),
+    the outcome of that try and how many tries it took."""
+
+    goal: np.ndarray
+    outcome: Outcome
+    tries: int
+
+
+class AdaptiveDemonstrator:
+    """Args:
+        postures: the object's start and nominal goal postures, and the tasks' final contacts.
+        tries: trials per offset, the first being plain interpolation.
+        max_correction: rad, largest change of any goal joint per try.
+        probe: rad, finite-difference step of the sensitivity.
+    """
+
+    def __init__(self, postures: Postures, tries: int = 8, max_correction: float = 0.15,
+                 probe: float = 0.04) -> None:
+        self.postures = postures
+        self.tries = tries
+        self.max_correction = max_correction
+        self.probe = probe
+        self._sensitivity: dict[float, np.ndarray] = {}
+
+    def _try(self, rig: Rig, task: float, correction: np.ndarray, offset: npt.ArrayLike,
+             on_step: StepCallback | None = None) -> Outcome:
+        goal = self.postures.goal(task).copy()
+        goal[GOAL_JOINTS] += correction
+        adapted = dataclasses.replace(self.postures, goals={task: goal})
+        skill = InterpolationSkill(adapted, period=rig.period)
+        outcome = run_episode(rig, skill, self.postures, task, offset, on_step=on_step)
+        return dataclasses.replace(outcome, controller="adaptive interpolation",
+                                   extra={**outcome.extra, "goal_correction": correction.tolist()})
+
+    def sensitivity(self, rig: Rig, task: float) -> np.ndarray:
+        """(4, 8) m/rad: final contacts vs goal joints, around the centred trial."""
+        if task not in self._sensitivity:
+            expected = self.postures.final_contact(task)
+            base = contact_error(self._try(rig, task, np.zeros(GOAL_JOINTS.size), (0, 0, 0)), expected)
+            if base is None:
+                raise RuntimeError(f"the centred trial of task {task} drops the object")
+            jac = np.zeros((4, GOAL_JOINTS.size))
+            for k in range(GOAL_JOINTS.size):
+                step = np.zeros(GOAL_JOINTS.size)
+                step[k] = self.probe
+                probed = contact_error(self._try(rig, task, step, (0, 0, 0)), expected)
+                if probed is None:  # this direction drops the object: probe the other way
+                    probed = contact_error(self._try(rig, task, -step, (0, 0, 0)), expected)
+                    jac[:, k] = 0.0 if probed is None else (base - probed) / self.probe
+                else:
+                    jac[:, k] = (probed - base) / self.probe
+            self._sensitivity[task] = jac
+        return self._sensitivity[task]
+
+    def demonstrate(self, rig: Rig, task: float, offset: npt.ArrayLike,
+                    warm_start: npt.ArrayLike | None = None) -> Demonstration:
+        """Shoot for a goal posture that succeeds from ``offset``; returns the last try.
+
+        ``warm_start`` (16,) rad: a goal posture to try first, e.g. what worked from a nearby
+        offset; plain interpolation is tried next if it drops the object.
+        """
+        expected = self.postures.final_contact(task)
+        jac = self.sensitivity(rig, task).copy()
+        first = [np.zeros(GOAL_JOINTS.size)]
+        if warm_start is not None:
+            first.insert(0, (np.asarray(warm_start, dtype=float) - self.postures.goal(task))[GOAL_JOINTS])
+        tries = 0
+        last_good: tuple[np.ndarray, Outcome, np.ndarray] | None = None
+        for correction in first:
+            outcome = self._try(rig, task, correction, offset)
+            error = contact_error(outcome, expected)
+            tries += 1
+            if error is not None:
+                last_good = (correction, outcome, error)
+                break
+        step = np.zeros(GOAL_JOINTS.size)
+        while not outcome.success and tries < self.tries:
+            if last_good is None:
+                break  # dropped from the start: no contacts to correct from
+            base, _, base_error = last_good
+            if error is not None:
+                step = -jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(4), base_error)
+                step = np.clip(step, -self.max_correction, self.max_correction)
+            else:
+                step = step / 2  # the last correction dropped the object: go half as far
+            correction = base + step
+            outcome = self._try(rig, task, correction, offset)
+            error = contact_error(outcome, expected)
+            tries += 1
+            if error is not None:
+                moved = error - base_error
+                jac += np.outer(moved - jac @ step, step) / float(step @ step)  # Broyden
+                last_good = (correction, outcome, error)
+        return Demonstration(self.postures.goal(task) + _embed(correction), outcome, tries)
+
+    def replay(self, rig: Rig, task: float, offset: npt.ArrayLike, demo: Demonstration,
+               on_step: StepCallback | None = None) -> Outcome:
+        """Run a found demonstration again, e.g. to record it (the simulation is deterministic)."""
+        correction = (demo.goal - self.postures.goal(task))[GOAL_JOINTS]
+        return self._try(rig, task, correction, offset, on_step=on_step)
+
+
+def _embed(correction: np.ndarray) -> np.ndarray:
+    full = np.zeros(len(allegro.JOINT_NAMES))
+    full[GOAL_JOINTS] = correction
+    return full

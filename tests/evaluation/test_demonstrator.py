@@ -1,0 +1,81 @@
+"""The adaptive demonstrator and ``handsdk collect`` on the MuJoCo rig."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from handsdk.config import seed_rig_config
+from handsdk.evaluation.collect import collect
+from handsdk.evaluation.demonstrator import AdaptiveDemonstrator, contact_error
+from handsdk.evaluation.episode import run_episode
+from handsdk.evaluation.outcome import Outcome
+from handsdk.rig import Rig
+from handsdk.sim.config import ObjectConfig
+from handsdk.skills.base import PUSH
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.postures import load_postures
+
+POSTURES = load_postures("sphere_40")
+# Towards the base of both pads: plain interpolation ends 3.3 mm off the push's final contacts.
+OFF_CENTRE = (-0.005, 0.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def rig() -> Rig:
+    with Rig.from_config(seed_rig_config(seed=0)) as r:
+        yield r
+
+
+def test_demonstrator_succeeds_where_interpolation_ends_off_the_contacts(rig: Rig) -> None:
+    plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, PUSH, OFF_CENTRE)
+    assert not plain.success and not plain.dropped and not plain.contacts_reached
+
+    demonstrator = AdaptiveDemonstrator(POSTURES)
+    demo = demonstrator.demonstrate(rig, PUSH, OFF_CENTRE)
+    assert demo.outcome.success, demo.outcome.reason
+    assert 1 < demo.tries <= demonstrator.tries
+    # It adapted the goal: the index/thumb joints differ from the nominal goal, the rest do not.
+    change = demo.goal - POSTURES.goal(PUSH)
+    assert np.abs(change[[0, 1, 2, 3, 12, 13, 14, 15]]).max() > 0.05
+    assert np.abs(change[4:12]).max() == 0.0
+    # The simulation is deterministic, so the found motion can be run again to record it.
+    again = demonstrator.replay(rig, PUSH, OFF_CENTRE, demo)
+    assert again.success
+    np.testing.assert_allclose(np.array(again.final_contacts), np.array(demo.outcome.final_contacts), atol=1e-6)
+
+
+def test_a_warm_start_that_already_works_takes_one_try(rig: Rig) -> None:
+    demonstrator = AdaptiveDemonstrator(POSTURES)
+    found = demonstrator.demonstrate(rig, PUSH, OFF_CENTRE)
+    warm = demonstrator.demonstrate(rig, PUSH, OFF_CENTRE, warm_start=found.goal)
+    assert warm.outcome.success and warm.tries == 1
+
+
+def test_contact_error_is_none_when_dropped() -> None:
+    dropped = Outcome(task=PUSH, offset=(0, 0, 0), success=False, dropped=True, posture_reached=True,
+                      contacts_reached=False, posture_error=0.0, contact_errors=(np.inf, np.inf),
+                      final_contacts=(None, None), steps=1, controller="x", reason="dropped")
+    assert contact_error(dropped, POSTURES.final_contact(PUSH)) is None
+
+
+def test_collect_keeps_only_successful_adaptive_trials(tmp_path: Path) -> None:
+    obj = ObjectConfig(shape="sphere", size=0.04)
+    report = collect(tmp_path, POSTURES, "push", obj, trials=2, half_width=0.005, seed=3, progress=False)
+    files = sorted(tmp_path.glob("*.h5"))
+    assert report.kept == len(files) == 2
+    assert report.tries >= report.attempts >= 2
+    for path in files:
+        with h5py.File(path, "r") as f:
+            assert f.attrs["controller"] == "adaptive"
+            assert json.loads(f.attrs["outcome"])["success"] is True
+            assert np.max(np.abs(json.loads(f.attrs["stage_offset"]))) <= 0.005
+
+
+def test_collect_rejects_an_unknown_demonstrator(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="demonstrator"):
+        collect(tmp_path, POSTURES, "push", ObjectConfig(shape="sphere", size=0.04), demonstrator="human")
