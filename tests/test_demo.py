@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
-
 from handsdk.demo import demo_controllers, run_demo
 from handsdk.models.card import shipped_controllers
 from handsdk.skills.postures import load_postures
@@ -25,8 +23,8 @@ def test_demo_runs_every_controller_from_every_offset(tmp_path: Path) -> None:
     assert all(label in table for label in labels) and table.count("\n") == len(offsets) + 2
 
 
-@pytest.mark.skipif("twist_push" not in shipped_controllers(), reason="no shipped twist/push weights")
 def test_the_shipped_learned_twist_is_in_the_demo() -> None:
+    assert "twist_push" in shipped_controllers()  # handsdk/models/weights/twist_push.*
     labels = list(demo_controllers("twist", load_postures("sphere_40")))
     assert labels == ["interpolation", "learned seed002-III"]
 

@@ -66,7 +66,7 @@ def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: f
     interpolation when there are none); returns the first success, or the last try, and the
     trials run."""
     nearest = sorted(found, key=lambda f: float(np.linalg.norm(f[0] - offset)))[:WARM_STARTS]
-    starts = [demo.goal for _, demo in nearest] or [None]
+    starts: list[np.ndarray | None] = [demo.goal for _, demo in nearest] or [None]
     used = 0
     for start in starts:
         demo = demonstrator.demonstrate(rig, task, offset, warm_start=start)
