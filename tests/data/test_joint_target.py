@@ -52,3 +52,14 @@ def test_max_steps_keeps_the_first_steps_of_each_trial(recorded):
     assert len(steps) == 9 * len(paths)
     with pytest.raises(ValueError, match="max_steps"):
         TransitionDataset(paths, max_steps=1)
+
+
+def test_episode_folders_are_searched_with_their_sub_folders(recorded, tmp_path):
+    import shutil
+
+    files = episode_paths(recorded, include_partial=False)
+    nested = tmp_path / "collect" / "twist"
+    nested.mkdir(parents=True)
+    for path in files:
+        shutil.copy(path, nested / path.name)
+    assert [p.name for p in episode_paths(tmp_path / "collect", include_partial=False)] == [p.name for p in files]
