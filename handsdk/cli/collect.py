@@ -19,8 +19,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--size", type=float, default=0.040, help="object size, m")
     p.add_argument("--postures", default=None, help="postures file (default: shipped for the object, or designed)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--demonstrator", default="adaptive", choices=["adaptive", "interpolation"],
+    p.add_argument("--demonstrator", default="adaptive", choices=["adaptive", "servo", "interpolation"],
                    help="adaptive: interpolation whose goal adapts to the true object position (retries);"
+                        " servo: interpolation corrected every step on the true contacts;"
                         " interpolation: the seeds' plain posture interpolation")
     p.add_argument("--keep-failures", action="store_true", help="also keep unsuccessful trials")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

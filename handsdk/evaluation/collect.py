@@ -5,8 +5,11 @@ stage; every trial is recorded at the control rate (100 Hz) with its outcome, an
 successful ones are kept (the seeds: 30 successful trials per task and object). Trials continue
 until ``trials`` successes or ``max_attempts`` offsets.
 
-Two demonstrators:
+Three demonstrators:
 
+- ``servo`` (:class:`~handsdk.evaluation.demonstrator.ContactServo`): interpolation corrected at
+  every step so that the true contacts follow the centred trial's, while the grip holds; one try
+  per offset. What it does at a step follows from the contacts at that step.
 - ``adaptive`` (default): :class:`~handsdk.evaluation.demonstrator.AdaptiveDemonstrator`, which
   uses the true final contacts to adapt its goal posture and tries again from the same offset,
   like a teleoperator who sees the object; each offset starts from the goal that worked at the
@@ -25,12 +28,12 @@ from tqdm import tqdm
 
 from handsdk.config import seed_rig_config
 from handsdk.data.recorder import Recorder
-from handsdk.evaluation.demonstrator import AdaptiveDemonstrator, Demonstration
+from handsdk.evaluation.demonstrator import AdaptiveDemonstrator, ContactServo, Demonstration
 from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.skills.base import task_parameter
+from handsdk.skills.base import Skill, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 
@@ -57,6 +60,7 @@ def random_offsets(rng: np.random.Generator, half_width: float) -> np.ndarray:
     return np.array([*rng.uniform(-half_width, half_width, 2), 0.0])
 
 
+DEMONSTRATORS = ("adaptive", "servo", "interpolation")
 WARM_STARTS = 3  # nearest earlier successes the adaptive demonstrator starts from, in turn
 
 
@@ -85,8 +89,8 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
     Episodes go to ``out`` (one HDF5 file each, :mod:`handsdk.data`), with task, task
     parameter, object, stage offset, controller and outcome as metadata.
     """
-    if demonstrator not in ("adaptive", "interpolation"):
-        raise ValueError(f"unknown demonstrator {demonstrator!r}; known: adaptive, interpolation")
+    if demonstrator not in DEMONSTRATORS:
+        raise ValueError(f"unknown demonstrator {demonstrator!r}; known: {', '.join(DEMONSTRATORS)}")
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)
     limit = max_attempts or trials * 4
@@ -97,6 +101,8 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
                delay=0 if progress else 1)
     with Rig.from_config(seed_rig_config(seed=seed, object=obj.model_dump())) as rig, \
             Recorder(rig, out, progress=False) as recorder:
+        plain: Skill = (ContactServo.for_rig(rig, postures, tau) if demonstrator == "servo"
+                        else InterpolationSkill(postures, period=rig.period))
         while kept < trials and attempts < limit:
             offset = random_offsets(rng, half_width)
             attempts += 1
@@ -115,8 +121,7 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
                     if outcome.success:
                         found.append((offset, demo))
                 else:
-                    outcome = run_episode(rig, InterpolationSkill(postures, period=rig.period),
-                                          postures, tau, offset, on_step=ep.record)
+                    outcome = run_episode(rig, plain, postures, tau, offset, on_step=ep.record)
                 tries += 1
                 ep.outcome = asdict(outcome)
             if outcome.success:

@@ -1,4 +1,12 @@
-"""The adaptive demonstrator: posture interpolation whose goal is adapted to the true object
+"""Demonstrators that know what a learned controller does not: the object's true contacts.
+
+Two of them, both posture interpolation corrected on the 8 index/thumb joints:
+
+- :class:`AdaptiveDemonstrator` adapts the goal posture between tries (below).
+- :class:`ContactServo` corrects every control step, feeding back the true contacts against the
+  centred trial's contact trajectory (a state-feedback policy, further below).
+
+The adaptive demonstrator: posture interpolation whose goal is adapted to the true object
 position, the way a teleoperator who sees the object corrects the motion and tries again.
 
 Plain interpolation carries an off-centre grasp through the motion: the object ends as far off
@@ -27,11 +35,15 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.episode import StepCallback, run_episode
+from handsdk.control.interpolation import interpolate
+from handsdk.evaluation.episode import StepCallback, run_episode, world_of
 from handsdk.evaluation.outcome import Outcome
 from handsdk.hands import allegro
+from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
 from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
+from handsdk.sim.world import World
+from handsdk.skills.base import DoneReason, Skill, SkillInfo, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 
@@ -40,14 +52,31 @@ logger = logging.getLogger(__name__)
 GOAL_JOINTS = np.array(allegro.INDEX + allegro.THUMB)
 
 
+def pad_coordinates(contacts: npt.ArrayLike) -> np.ndarray:
+    """(2, 2) (height m, angle rad) per pad -> (4,) m: index height, index arc, thumb height,
+    thumb arc."""
+    c = np.asarray(contacts, dtype=float)
+    return np.array([c[0, 0], c[0, 1] * PAD_SEMI_AXES[1], c[1, 0], c[1, 1] * PAD_SEMI_AXES[1]])
+
+
+def world_contacts(world: World) -> np.ndarray | None:
+    """The true contacts now as :func:`pad_coordinates`; None unless both pads touch."""
+    index, thumb = world.contact_location("index"), world.contact_location("thumb")
+    return None if index is None or thumb is None else pad_coordinates([index, thumb])
+
+
+def grip_force(world: World) -> float:
+    """N, the summed magnitude of the object's pad contact forces on both fingertips."""
+    return sum(float(np.linalg.norm(c.force)) for f in ("index", "thumb") for c in world.contacts(f)
+               if c.geom == "pad")
+
+
 def contact_error(outcome: Outcome, expected: np.ndarray) -> np.ndarray | None:
     """(4,) m on the pads: index height, index arc, thumb height, thumb arc minus the task's
     expected final contacts; None when the object was dropped."""
     if outcome.dropped or any(c is None for c in outcome.final_contacts):
         return None
-    got = np.array(outcome.final_contacts, dtype=float)
-    diff = got - np.asarray(expected, dtype=float)
-    return np.array([diff[0, 0], diff[0, 1] * PAD_SEMI_AXES[1], diff[1, 0], diff[1, 1] * PAD_SEMI_AXES[1]])
+    return pad_coordinates(np.array(outcome.final_contacts, dtype=float) - np.asarray(expected, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -158,3 +187,109 @@ def _embed(correction: np.ndarray) -> np.ndarray:
     full = np.zeros(len(allegro.JOINT_NAMES))
     full[GOAL_JOINTS] = correction
     return full
+
+
+@dataclass(frozen=True)
+class ServoGains:
+    """Gains of :class:`ContactServo`.
+
+    gain: fraction of the damped-least-squares correction applied per control step.
+    damping: m^2, of the damped least squares (keeps the weak, common-mode directions small).
+    max_correction: rad, bound on each joint's accumulated correction.
+    grip_fraction: below this fraction of the centred trial's grip force at the same instant the
+        correction stops growing and decays (``leak`` per step): correcting must not cost the
+        grasp. Without it the correction winds up where the error cannot be removed (offsets
+        towards the fingertips' tips) and opens the pinch.
+    """
+
+    gain: float = 0.04
+    damping: float = 1e-5
+    max_correction: float = 0.6
+    grip_fraction: float = 0.6
+    leak: float = 0.98
+
+
+@dataclass(frozen=True)
+class ServoReference:
+    """The centred trial of one task: contacts (T, 4) m as :func:`pad_coordinates`, grip (T,) N,
+    and the sensitivity of the final contacts to the goal joints (4, 8) m/rad."""
+
+    contacts: np.ndarray
+    grip: np.ndarray
+    sensitivity: np.ndarray
+
+    @classmethod
+    def measure(cls, rig: Rig, postures: Postures, task: float) -> "ServoReference":
+        world = world_of(rig)
+        contacts: list[np.ndarray] = []
+        grip: list[float] = []
+
+        def record(obs: Observation, sent: JointTarget) -> None:
+            now = world_contacts(world)
+            contacts.append(contacts[-1] if now is None and contacts else
+                            np.zeros(4) if now is None else now)
+            grip.append(grip_force(world))
+
+        run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, on_step=record)
+        return cls(np.array(contacts), np.array(grip), AdaptiveDemonstrator(postures).sensitivity(rig, task))
+
+
+class ContactServo(Skill):
+    """Posture interpolation plus a correction of the index/thumb joints that drives the true
+    contacts onto the centred trial's, step by step (integral action through the damped inverse
+    of the contact sensitivity), while the grip holds. A state-feedback demonstrator: what it
+    does at a step follows from where the object is on the pads then, which the taxels show.
+
+    It reads the simulation's ground truth (``world``), so it is a demonstrator, not a skill for
+    hardware. Build it with :meth:`for_rig`.
+    """
+
+    name = "contact servo"
+
+    def __init__(self, world: World, postures: Postures, reference: ServoReference,
+                 gains: ServoGains = ServoGains(), period: float = 0.01, hold: float = 0.5) -> None:
+        super().__init__()
+        self.world = world
+        self.postures = postures
+        self.reference = reference
+        self.gains = gains
+        self.period = period
+        self.hold = hold
+        jac = reference.sensitivity
+        self._inverse = jac.T @ np.linalg.inv(jac @ jac.T + gains.damping * np.eye(4))
+        self._correction = np.zeros(GOAL_JOINTS.size)
+        self._goal = postures.start
+        self._steps = 0
+
+    @classmethod
+    def for_rig(cls, rig: Rig, postures: Postures, task: float, gains: ServoGains = ServoGains(),
+                reference: ServoReference | None = None) -> "ContactServo":
+        reference = reference or ServoReference.measure(rig, postures, task)
+        return cls(world_of(rig), postures, reference, gains, period=rig.period)
+
+    def reset(self, obs: Observation, task: str | float | None = None) -> None:
+        tau = task_parameter(task)
+        self._goal = self.postures.goal(tau)
+        self._correction = np.zeros(GOAL_JOINTS.size)
+        self._steps = 0
+        self._info = SkillInfo(task=tau)
+
+    def step(self, obs: Observation) -> JointTarget:
+        self._steps += 1
+        k = min(self._steps, len(self.reference.contacts)) - 1
+        moving = self._steps * self.period <= self.postures.duration + 1e-9
+        contacts = world_contacts(self.world)
+        if moving and contacts is not None:
+            g = self.gains
+            if grip_force(self.world) < g.grip_fraction * self.reference.grip[k]:
+                self._correction *= g.leak
+            else:
+                step = g.gain * (self._inverse @ (contacts - self.reference.contacts[k]))
+                self._correction = np.clip(self._correction - step, -g.max_correction, g.max_correction)
+        progress = min(1.0, self._steps * self.period / self.postures.duration)
+        target = interpolate(self.postures.start, self._goal, progress).copy()
+        target[GOAL_JOINTS] += self._correction
+        elapsed = self._steps * self.period
+        reason = DoneReason.GOAL_REACHED if elapsed >= self.postures.duration + self.hold else DoneReason.RUNNING
+        self._info = dataclasses.replace(self._info, steps=self._steps, progress=progress, reason=reason)
+        return JointTarget(target, timestamp=obs.time)

@@ -11,12 +11,18 @@ import pytest
 
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.collect import collect
-from handsdk.evaluation.demonstrator import AdaptiveDemonstrator, contact_error
+from handsdk.evaluation.demonstrator import (
+    AdaptiveDemonstrator,
+    ContactServo,
+    ServoGains,
+    ServoReference,
+    contact_error,
+)
 from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.skills.base import PUSH
+from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
 
@@ -63,15 +69,17 @@ def test_contact_error_is_none_when_dropped() -> None:
     assert contact_error(dropped, POSTURES.final_contact(PUSH)) is None
 
 
-def test_collect_keeps_only_successful_adaptive_trials(tmp_path: Path) -> None:
+@pytest.mark.parametrize("demonstrator", ["adaptive", "servo"])
+def test_collect_keeps_only_successful_trials(tmp_path: Path, demonstrator: str) -> None:
     obj = ObjectConfig(shape="sphere", size=0.04)
-    report = collect(tmp_path, POSTURES, "push", obj, trials=2, half_width=0.005, seed=3, progress=False)
+    report = collect(tmp_path, POSTURES, "push", obj, trials=2, half_width=0.005, seed=3, progress=False,
+                     demonstrator=demonstrator)
     files = sorted(tmp_path.glob("*.h5"))
     assert report.kept == len(files) == 2
     assert report.tries >= report.attempts >= 2
     for path in files:
         with h5py.File(path, "r") as f:
-            assert f.attrs["controller"] == "adaptive"
+            assert f.attrs["controller"] == demonstrator
             assert json.loads(f.attrs["outcome"])["success"] is True
             assert np.max(np.abs(json.loads(f.attrs["stage_offset"]))) <= 0.005
 
@@ -79,3 +87,34 @@ def test_collect_keeps_only_successful_adaptive_trials(tmp_path: Path) -> None:
 def test_collect_rejects_an_unknown_demonstrator(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="demonstrator"):
         collect(tmp_path, POSTURES, "push", ObjectConfig(shape="sphere", size=0.04), demonstrator="human")
+
+
+@pytest.fixture(scope="module")
+def twist_reference(rig: Rig) -> ServoReference:
+    return ServoReference.measure(rig, POSTURES, TWIST)
+
+
+def test_servo_reference_follows_the_centred_trial(twist_reference: ServoReference) -> None:
+    n = twist_reference.contacts.shape[0]
+    assert twist_reference.contacts.shape == (n, 4) and twist_reference.grip.shape == (n,)
+    assert n == pytest.approx((POSTURES.duration + 0.5) / 0.01, abs=2)
+    assert np.all(twist_reference.grip > 0.1)  # the centred twist holds the object throughout
+    assert twist_reference.sensitivity.shape == (4, 8)
+
+
+def test_contact_servo_recovers_an_offset_plain_interpolation_does_not(rig: Rig, twist_reference: ServoReference) -> None:
+    offset = (-0.005, 0.0, 0.0)
+    plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, TWIST, offset)
+    assert not plain.success
+    servo = ContactServo.for_rig(rig, POSTURES, TWIST, reference=twist_reference)
+    outcome = run_episode(rig, servo, POSTURES, TWIST, offset)
+    assert outcome.success, outcome.reason
+    assert outcome.posture_error > 0.1  # it got there by correcting the joints
+
+
+def test_without_the_grip_guard_the_servo_winds_up_and_drops(rig: Rig, twist_reference: ServoReference) -> None:
+    offset = (0.005, 0.0, 0.0)  # towards the tips: the contacts cannot be brought back
+    guarded = ContactServo.for_rig(rig, POSTURES, TWIST, reference=twist_reference)
+    unguarded = ContactServo.for_rig(rig, POSTURES, TWIST, ServoGains(grip_fraction=0.0), twist_reference)
+    assert not run_episode(rig, guarded, POSTURES, TWIST, offset).dropped
+    assert run_episode(rig, unguarded, POSTURES, TWIST, offset).dropped
