@@ -1,5 +1,6 @@
-"""``handsdk collect``: record demonstrations in simulation (the adaptive demonstrator or plain
-interpolation control, random initial positions placed by the stage, successful trials kept)."""
+"""``handsdk collect``: record demonstrations in simulation (the adaptive demonstrator, the contact
+servo or plain interpolation control, random initial positions placed by the stage, successful
+trials kept)."""
 
 from __future__ import annotations
 

@@ -8,7 +8,8 @@ Examples::
     handsdk train --synthetic --arch seed002-IV --epochs 5             # smoke test, no data
 
 Writes ``<out>/<arch>.safetensors`` and ``<out>/<arch>.json`` (best weights) and checkpoints in
-``<out>/checkpoints/<arch>/``, so several architectures can share one ``--out``. The progress bar shows on a terminal unless ``--quiet``.
+``<out>/checkpoints/<arch>/``, so several architectures can share one ``--out``. The progress bar
+shows on a terminal unless ``--quiet``.
 """
 
 from __future__ import annotations

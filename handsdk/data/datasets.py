@@ -16,8 +16,6 @@ indexing (see ``benchmarks/bench_dataset.py``).
 
 from __future__ import annotations
 
-import dataclasses
-
 from pathlib import Path
 from typing import Literal, Sequence
 
@@ -78,7 +76,7 @@ class _EpisodeDataset(Dataset[Sample]):
                  joint_target: JointTarget = "measured", max_steps: int | None = None) -> None:
         if max_steps is not None and max_steps < 2:
             raise ValueError(f"max_steps must be at least 2, not {max_steps}")
-        self.arrays = [_first_steps(a, max_steps) for a in load_step_arrays(episodes)]
+        self.arrays = [a.head(max_steps) for a in load_step_arrays(episodes)]
         if not self.arrays:
             raise ValueError("a dataset needs at least one episode")
         if joint_target not in ("measured", "commanded"):
@@ -215,14 +213,6 @@ class SequenceDataset(_EpisodeDataset):
         out["mask"] = mask
         out["trial"] = torch.tensor(self.arrays[e].trial, dtype=torch.int64)
         return out
-
-
-def _first_steps(arrays: StepArrays, n: int | None) -> StepArrays:
-    if n is None or len(arrays) <= n:
-        return arrays
-    return dataclasses.replace(
-        arrays, joints=arrays.joints[:n], wrench=arrays.wrench[:n], tactile=arrays.tactile[:n],
-        task=arrays.task[:n], commands=None if arrays.commands is None else arrays.commands[:n])
 
 
 def _padded(t: torch.Tensor, length: int) -> torch.Tensor:

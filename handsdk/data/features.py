@@ -16,6 +16,8 @@ no action, the measured joints stand in.
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -54,6 +56,14 @@ class StepArrays:
 
     def as_dict(self) -> dict[str, npt.NDArray[np.float64]]:
         return {"joints": self.joints, "wrench": self.wrench, "tactile": self.tactile, "task": self.task}
+
+    def head(self, n: int | None) -> "StepArrays":
+        """The first ``n`` steps (all of them for None)."""
+        if n is None or len(self) <= n:
+            return self
+        return dataclasses.replace(
+            self, joints=self.joints[:n], wrench=self.wrench[:n], tactile=self.tactile[:n], task=self.task[:n],
+            commands=None if self.commands is None else self.commands[:n])
 
 
 def step_arrays(

@@ -33,7 +33,7 @@ from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.skills.base import Skill, task_parameter
+from handsdk.skills.base import task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 
@@ -101,8 +101,8 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
                delay=0 if progress else 1)
     with Rig.from_config(seed_rig_config(seed=seed, object=obj.model_dump())) as rig, \
             Recorder(rig, out, progress=False) as recorder:
-        plain: Skill = (ContactServo.for_rig(rig, postures, tau) if demonstrator == "servo"
-                        else InterpolationSkill(postures, period=rig.period))
+        one_try = (ContactServo.for_rig(rig, postures, tau) if demonstrator == "servo"
+                   else InterpolationSkill(postures, period=rig.period))
         while kept < trials and attempts < limit:
             offset = random_offsets(rng, half_width)
             attempts += 1
@@ -116,12 +116,12 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
             with recorder.episode(task=task, task_parameter=tau, object=obj, stage_offset=offset.tolist(),
                                   controller=demonstrator, postures=postures.name) as ep:
                 outcome: Outcome
-                if adaptive is not None and demo is not None:
+                if adaptive is not None and demo is not None:  # record the try that worked
                     outcome = adaptive.replay(rig, tau, offset, demo, on_step=ep.record)
                     if outcome.success:
                         found.append((offset, demo))
                 else:
-                    outcome = run_episode(rig, plain, postures, tau, offset, on_step=ep.record)
+                    outcome = run_episode(rig, one_try, postures, tau, offset, on_step=ep.record)
                 tries += 1
                 ep.outcome = asdict(outcome)
             if outcome.success:

@@ -35,7 +35,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.control.interpolation import interpolate
 from handsdk.evaluation.episode import StepCallback, run_episode, world_of
 from handsdk.evaluation.outcome import Outcome
 from handsdk.hands import allegro
@@ -43,7 +42,6 @@ from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
 from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
 from handsdk.sim.world import World
-from handsdk.skills.base import DoneReason, Skill, SkillInfo, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 
@@ -225,16 +223,15 @@ class ServoReference:
         grip: list[float] = []
 
         def record(obs: Observation, sent: JointTarget) -> None:
-            now = world_contacts(world)
-            contacts.append(contacts[-1] if now is None and contacts else
-                            np.zeros(4) if now is None else now)
+            now = world_contacts(world)  # a step without both contacts repeats the last one
+            contacts.append(now if now is not None else contacts[-1] if contacts else np.zeros(4))
             grip.append(grip_force(world))
 
         run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, on_step=record)
         return cls(np.array(contacts), np.array(grip), AdaptiveDemonstrator(postures).sensitivity(rig, task))
 
 
-class ContactServo(Skill):
+class ContactServo(InterpolationSkill):
     """Posture interpolation plus a correction of the index/thumb joints that drives the true
     contacts onto the centred trial's, step by step (integral action through the damped inverse
     of the contact sensitivity), while the grip holds. A state-feedback demonstrator: what it
@@ -248,18 +245,13 @@ class ContactServo(Skill):
 
     def __init__(self, world: World, postures: Postures, reference: ServoReference,
                  gains: ServoGains = ServoGains(), period: float = 0.01, hold: float = 0.5) -> None:
-        super().__init__()
+        super().__init__(postures, period, hold)
         self.world = world
-        self.postures = postures
         self.reference = reference
         self.gains = gains
-        self.period = period
-        self.hold = hold
         jac = reference.sensitivity
         self._inverse = jac.T @ np.linalg.inv(jac @ jac.T + gains.damping * np.eye(4))
         self._correction = np.zeros(GOAL_JOINTS.size)
-        self._goal = postures.start
-        self._steps = 0
 
     @classmethod
     def for_rig(cls, rig: Rig, postures: Postures, task: float, gains: ServoGains = ServoGains(),
@@ -268,14 +260,11 @@ class ContactServo(Skill):
         return cls(world_of(rig), postures, reference, gains, period=rig.period)
 
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
-        tau = task_parameter(task)
-        self._goal = self.postures.goal(tau)
+        super().reset(obs, task)
         self._correction = np.zeros(GOAL_JOINTS.size)
-        self._steps = 0
-        self._info = SkillInfo(task=tau)
 
     def step(self, obs: Observation) -> JointTarget:
-        self._steps += 1
+        nominal = super().step(obs)
         k = min(self._steps, len(self.reference.contacts)) - 1
         moving = self._steps * self.period <= self.postures.duration + 1e-9
         contacts = world_contacts(self.world)
@@ -286,10 +275,6 @@ class ContactServo(Skill):
             else:
                 step = g.gain * (self._inverse @ (contacts - self.reference.contacts[k]))
                 self._correction = np.clip(self._correction - step, -g.max_correction, g.max_correction)
-        progress = min(1.0, self._steps * self.period / self.postures.duration)
-        target = interpolate(self.postures.start, self._goal, progress).copy()
+        target = np.array(nominal.positions, dtype=float)
         target[GOAL_JOINTS] += self._correction
-        elapsed = self._steps * self.period
-        reason = DoneReason.GOAL_REACHED if elapsed >= self.postures.duration + self.hold else DoneReason.RUNNING
-        self._info = dataclasses.replace(self._info, steps=self._steps, progress=progress, reason=reason)
-        return JointTarget(target, timestamp=obs.time)
+        return JointTarget(target, timestamp=nominal.timestamp)
