@@ -42,9 +42,13 @@ def load_step_arrays(episodes: Sequence[str | Path | Episode]) -> list[StepArray
     return out
 
 
-def fit_normalizer(arrays: Sequence[StepArrays]) -> Normalizer:
-    """Min/max over every step of every episode given (fit it on the training split only)."""
-    return Normalizer.fit({k: np.concatenate([a.as_dict()[k] for a in arrays]) for k in KEYS})
+def fit_normalizer(arrays: Sequence[StepArrays], corrections: bool = False) -> Normalizer:
+    """Min/max over every step of every episode given (fit it on the training split only);
+    with ``corrections``, also of the demonstrators' corrections to posture interpolation."""
+    data = {k: np.concatenate([a.as_dict()[k] for a in arrays]) for k in KEYS}
+    if corrections:
+        data["correction"] = np.concatenate([a.corrections() for a in arrays])
+    return Normalizer.fit(data)
 
 
 def normalised_tensors(arrays: StepArrays, normalizer: Normalizer) -> dict[str, torch.Tensor]:
@@ -59,7 +63,8 @@ def normalised_tensors(arrays: StepArrays, normalizer: Normalizer) -> dict[str, 
     return {k: torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32)) for k, v in out.items()}
 
 
-JointTarget = Literal["measured", "commanded"]
+JointTarget = Literal["measured", "commanded", "correction"]
+JOINT_TARGETS: tuple[JointTarget, ...] = ("measured", "commanded", "correction")
 
 
 class _EpisodeDataset(Dataset[Sample]):
@@ -67,7 +72,11 @@ class _EpisodeDataset(Dataset[Sample]):
     at the next step. ``"commanded"``: the targets the demonstrator sent at this step, normalised
     like the joints; a controller trained on them outputs commands, squeeze included (under PD
     position control a pinched object holds the measured joints short of the commanded ones, so
-    commanding predicted measured joints lets the grip go).
+    commanding predicted measured joints lets the grip go). ``"correction"``: the commanded
+    targets minus posture interpolation's at the same step (``StepArrays.corrections``),
+    normalised as ``correction``; a controller trained on them outputs how far to deviate from the
+    designed motion, and its skill adds the motion back (not in the seeds: the demonstrators'
+    corrections are small beside the motion, and learned as part of it they drown in its error).
 
     ``max_steps``: keep only the first steps of each trial, e.g. the motion without the hold
     recorded after it (seed 002's trials are the motion's 400 steps); None keeps all."""
@@ -79,17 +88,21 @@ class _EpisodeDataset(Dataset[Sample]):
         self.arrays = [a.head(max_steps) for a in load_step_arrays(episodes)]
         if not self.arrays:
             raise ValueError("a dataset needs at least one episode")
-        if joint_target not in ("measured", "commanded"):
-            raise ValueError(f"joint_target must be 'measured' or 'commanded', not {joint_target!r}")
+        if joint_target not in JOINT_TARGETS:
+            raise ValueError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
         self.joint_target = joint_target
-        self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays)
+        corrections = joint_target == "correction"
+        self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays, corrections)
         self.per_episode = [normalised_tensors(a, self.normalizer) for a in self.arrays]
-        self.per_episode_commands = [
-            torch.from_numpy(np.ascontiguousarray(
-                self.normalizer.normalise("joints", a.commands if a.commands is not None else a.joints),
-                dtype=np.float32))
-            for a in self.arrays
-        ]
+        self.per_episode_targets = [self._joint_targets(a) for a in self.arrays]
+
+    def _joint_targets(self, arrays: StepArrays) -> torch.Tensor:
+        """(K, 8) normalised targets that replace ``next_joints`` (unused for ``"measured"``)."""
+        if self.joint_target == "correction":
+            raw, key = arrays.corrections(), "correction"
+        else:
+            raw, key = arrays.commands if arrays.commands is not None else arrays.joints, "joints"
+        return torch.from_numpy(np.ascontiguousarray(self.normalizer.normalise(key, raw), dtype=np.float32))
 
     @property
     def n_episodes(self) -> int:
@@ -137,7 +150,7 @@ class TransitionDataset(_EpisodeDataset):
         self.steps = torch.from_numpy(np.concatenate(current))
         self.next_steps = torch.from_numpy(np.concatenate(following))
         self.tensors = {key: torch.cat([e[key] for e in self.per_episode]) for key in KEYS}
-        self.commands = torch.cat(self.per_episode_commands)
+        self.targets = torch.cat(self.per_episode_targets)
         self.trial = torch.cat([torch.full((len(a),), a.trial, dtype=torch.int64) for a in self.arrays])
 
     def __len__(self) -> int:
@@ -152,8 +165,8 @@ class TransitionDataset(_EpisodeDataset):
         k, n = self.steps[idx], self.next_steps[idx]
         out = {key: t[k] for key, t in self.tensors.items()}
         out.update({f"next_{key}": t[n] for key, t in self.tensors.items()})
-        if self.joint_target == "commanded":
-            out["next_joints"] = self.commands[k]
+        if self.joint_target != "measured":
+            out["next_joints"] = self.targets[k]
         return out
 
     def __getitems__(self, indices: Sequence[int]) -> list[Sample]:
@@ -186,7 +199,7 @@ class SequenceDataset(_EpisodeDataset):
         if every < 1 or (length is not None and length < 1):
             raise ValueError("length and every must be positive")
         self.sequences = [{k: v[::every] for k, v in e.items()} for e in self.per_episode]
-        self.sequence_commands = [c[::every] for c in self.per_episode_commands]
+        self.sequence_targets = [c[::every] for c in self.per_episode_targets]
         usable = [int(s["joints"].shape[0]) - 1 for s in self.sequences]  # the last has no next
         self.length = length if length is not None else max(usable)
         step = stride if stride is not None else self.length
@@ -206,8 +219,8 @@ class SequenceDataset(_EpisodeDataset):
         for key, t in seq.items():
             out[key] = _padded(t[start:start + n], self.length)
             out[f"next_{key}"] = _padded(t[start + 1:start + 1 + n], self.length)
-        if self.joint_target == "commanded":
-            out["next_joints"] = _padded(self.sequence_commands[e][start:start + n], self.length)
+        if self.joint_target != "measured":
+            out["next_joints"] = _padded(self.sequence_targets[e][start:start + n], self.length)
         mask = torch.zeros(self.length)
         mask[:n] = 1.0
         out["mask"] = mask

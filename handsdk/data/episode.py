@@ -145,6 +145,14 @@ class Episode:
         return float(self.attrs.get("task_parameter", 0.0))
 
     @property
+    def postures(self) -> str:
+        """The name of the postures the episode's motion was designed with ("" if none)."""
+        value = self.attrs.get("postures", "")
+        if isinstance(value, str) and value[:1] == '"':
+            value = json.loads(value)  # written JSON-encoded by the recorder
+        return str(value or "")
+
+    @property
     def outcome(self) -> dict[str, Any]:
         value = self.attrs.get("outcome")
         return value if isinstance(value, dict) else {}

@@ -11,20 +11,23 @@ task       (1,)             the episode's task parameter (twist -1, push +1)
 
 Everything is what the controller saw at step k (the observation before action k), plus
 ``commands`` (8,) rad: the index and thumb targets action k sent (after safety); where a step sent
-no action, the measured joints stand in.
+no action, the measured joints stand in; and ``nominal`` (8,) rad: what posture interpolation
+would have commanded at action k (from the postures the episode names), so ``commands - nominal``
+is the demonstrator's correction to the designed motion.
 """
 
 from __future__ import annotations
 
 import dataclasses
-
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 import numpy.typing as npt
 
 from handsdk.data.episode import Episode
+from handsdk.hands.allegro import JOINT_NAMES as HAND_JOINTS  # the order postures are stored in
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.layout import TactileLayout
 
@@ -50,6 +53,7 @@ class StepArrays:
     trial: int
     path: str
     commands: npt.NDArray[np.float64] | None = None
+    nominal: npt.NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.joints.shape[0])
@@ -63,7 +67,20 @@ class StepArrays:
             return self
         return dataclasses.replace(
             self, joints=self.joints[:n], wrench=self.wrench[:n], tactile=self.tactile[:n], task=self.task[:n],
-            commands=None if self.commands is None else self.commands[:n])
+            commands=None if self.commands is None else self.commands[:n],
+            nominal=None if self.nominal is None else self.nominal[:n])
+
+    def corrections(self) -> npt.NDArray[np.float64]:
+        """(K, 8) rad: the commands minus posture interpolation's, step by step.
+
+        Raises:
+            ConfigurationError: the episode names no postures, or sent no commands.
+        """
+        if self.commands is None or self.nominal is None:
+            raise ConfigurationError(
+                f"episode {Path(self.path).name} has no designed motion to correct (it names no"
+                " shipped postures), so it cannot give correction targets")
+        return self.commands - self.nominal
 
 
 def step_arrays(
@@ -101,7 +118,28 @@ def step_arrays(
     commands = np.array(steps.action[: joints.shape[0], cols], dtype=np.float64)
     sent = np.asarray(steps.has_action[: joints.shape[0]], dtype=bool)
     commands[~sent] = joints[~sent]
-    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands)
+    nominal = nominal_commands(episode, joints.shape[0], joint_names)
+    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal)
+
+
+def nominal_commands(episode: Episode, n_steps: int,
+                     joint_names: Sequence[str] = JOINT_NAMES) -> npt.NDArray[np.float64] | None:
+    """(K, len(joint_names)) rad: posture interpolation's target at each step of ``episode`` (action k
+    is the (k+1)-th control step, as :class:`~handsdk.skills.interpolation.InterpolationSkill`
+    counts), or None when the episode names no postures that load."""
+    from handsdk.skills.postures import load_postures  # postures are data; no skill code runs
+
+    if not episode.postures or any(j not in HAND_JOINTS for j in joint_names):
+        return None
+    try:
+        postures = load_postures(episode.postures)
+    except ConfigurationError:
+        return None
+    period = float(episode.attrs.get("control_period", 0.01))
+    tau = episode.task_parameter
+    cols = [HAND_JOINTS.index(j) for j in joint_names]
+    rows = [postures.interpolated(tau, (k + 1) * period)[cols] for k in range(n_steps)]
+    return np.array(rows, dtype=np.float64).reshape(n_steps, len(cols))
 
 
 def resultant_force(arrays: StepArrays) -> npt.NDArray[np.float64]:

@@ -2,7 +2,8 @@
 
 ``x_norm = 2 (x - low) / max(high - low, eps) - 1`` per element of each quantity, in raw units:
 ``joints`` (8,) rad, ``wrench`` (12,) N and N*m, ``tactile`` (2, 24, 3) N per taxel (index then
-thumb, x y z). A constant element (a dead taxel) maps to -1. The task parameter is already in
+thumb, x y z), and for controllers that learn corrections to posture interpolation
+``correction`` (8,) rad. A constant element (a dead taxel) maps to -1. The task parameter is already in
 [-1, 1] and is passed through. ``to_dict()`` is plain JSON, the same form as
 ``handsdk.models.normalisation.Normalisation`` (``{"ranges": {key: {"low": .., "high": ..}}}``),
 so a model card can embed it and either class can read it.
@@ -24,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 EPS = 1e-9
-NORMALISED_KEYS = ("joints", "wrench", "tactile")
+NORMALISED_KEYS = ("joints", "wrench", "tactile", "correction")
 
 
 @dataclass(frozen=True, eq=False)

@@ -60,6 +60,10 @@ class InputLayout(BaseModel):
     recurrent: bool
     output_parts: list[str]
     output_slices: dict[str, list[int]]
+    # What the joint outputs mean: the next "measured" joints (the seeds), the "commanded"
+    # targets, or the "correction" to posture interpolation's target at the same step (the skill
+    # adds the designed motion back; see handsdk.data.datasets).
+    joint_output: Literal["measured", "commanded", "correction"] = "measured"
 
 
 class DataSummary(BaseModel):
@@ -113,8 +117,9 @@ class ModelCard(BaseModel):
     versions: dict[str, str] = Field(default_factory=lambda: _versions())
 
     @classmethod
-    def for_model(cls, name: str, model: Controller, **fields: Any) -> "ModelCard":
-        """A card describing ``model`` (built as architecture ``name``), plus any other fields."""
+    def for_model(cls, name: str, model: Controller, joint_output: str = "measured", **fields: Any) -> "ModelCard":
+        """A card describing ``model`` (built as architecture ``name``, its joint outputs meaning
+        ``joint_output``), plus any other fields."""
         keys = list(model.input_keys)
         inputs = InputLayout(
             keys=keys,
@@ -122,6 +127,7 @@ class ModelCard(BaseModel):
             recurrent=model.is_recurrent,
             output_parts=list(model.output_parts),
             output_slices={k: [s.start, s.stop] for k, s in part_slices(model.output_parts).items()},
+            joint_output=joint_output,
         )
         return cls(architecture=name, class_name=type(model).__name__, kwargs=model.config(), inputs=inputs, **fields)
 

@@ -43,6 +43,11 @@ class ControllerPolicy:
         self.card = card
         self.device = torch.device(device)
         self.norm = card.normalisation
+        self._joint_key = "correction" if self.predicts_correction else "joints"
+        if self.norm.bounds(self._joint_key) is None and self.norm.bounds("joints") is not None:
+            raise ConfigurationError(
+                f"{card.architecture}: the card says its joint outputs are corrections but holds no"
+                " 'correction' normalisation")
         self._state: State = None
 
     @classmethod
@@ -59,6 +64,12 @@ class ControllerPolicy:
             ConfigurationError: none of that name ships (the message lists those that do).
         """
         return cls.from_file(shipped_path(name), device)
+
+    @property
+    def predicts_correction(self) -> bool:
+        """True when the joint outputs are corrections to posture interpolation's targets (the
+        skill adds the designed motion), False when they are joint angles."""
+        return self.card.inputs.joint_output == "correction"
 
     @property
     def is_recurrent(self) -> bool:
@@ -109,7 +120,9 @@ class ControllerPolicy:
             task: task parameter, twist -1, push +1, values between for motions between.
 
         Returns:
-            (8,) rad, the predicted joint angles one control period ahead.
+            (8,) rad, the predicted joint angles one control period ahead (or, for a controller
+            that :attr:`predicts_correction`, how far they should differ from posture
+            interpolation's).
 
         Raises:
             ConfigurationError: on a wrong shape or a non-finite value (nothing is predicted).
@@ -119,4 +132,4 @@ class ControllerPolicy:
         if self.is_recurrent:
             self._state = state
         joints_norm = joint_part(prediction).reshape(-1).double().cpu().numpy()
-        return self.norm.denormalise("joints", joints_norm)
+        return self.norm.denormalise(self._joint_key, joints_norm)

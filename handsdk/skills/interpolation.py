@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 
-from handsdk.control.interpolation import interpolate
 from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.skills.base import DoneReason, Skill, SkillInfo, task_parameter
 from handsdk.skills.postures import Postures
@@ -34,12 +33,10 @@ class InterpolationSkill(Skill):
         self.postures = postures
         self.period = period
         self.hold = hold
-        self._goal = postures.start
         self._steps = 0
 
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         tau = task_parameter(task)
-        self._goal = self.postures.goal(tau)
         self._steps = 0
         self._info = SkillInfo(task=tau)
 
@@ -47,7 +44,7 @@ class InterpolationSkill(Skill):
         self._steps += 1
         elapsed = self._steps * self.period
         progress = min(1.0, elapsed / self.postures.duration)
-        target = interpolate(self.postures.start, self._goal, progress)
+        target = self.postures.interpolated(self._info.task, elapsed)
         reason = DoneReason.GOAL_REACHED if elapsed >= self.postures.duration + self.hold else DoneReason.RUNNING
         self._info = dataclasses.replace(self._info, steps=self._steps, progress=progress, reason=reason)
         return JointTarget(target, timestamp=obs.time)

@@ -17,7 +17,10 @@ output are used for control", seed 002 Sec. V-A; seed 001 Sec. IV-B).
 - :class:`LearnedSkill`: any controller and any task parameter in [-1, 1] (the seed 002 Table III
   sweep).
 
-A learned skill knows no goal. Like :class:`~handsdk.skills.interpolation.InterpolationSkill` it
+A learned skill knows no goal, unless its controller was trained to correct posture interpolation
+(``handsdk train --joint-target correction``): then each prediction is added to interpolation's
+target at the same step, from ``postures``, so the object's postures must be designed.
+Like :class:`~handsdk.skills.interpolation.InterpolationSkill` it
 drives the hand for ``duration`` s (by default the postures' duration, the length of the
 demonstrated motion: seed 002's trials are its 400 steps) and then holds its last target for
 ``hold`` s. It is done then, with reason ``GOAL_REACHED`` when its targets had settled over the
@@ -164,6 +167,8 @@ class LearnedSkill(Skill):
         if elapsed <= self.duration + 1e-9:
             joints, wrench, taxels = self.inputs(obs)
             predicted = self.policy(joints, wrench, taxels, task=self._info.task)
+            if self.policy.predicts_correction:
+                predicted = predicted + self.postures.interpolated(self._info.task, elapsed)[self._active]
             self._last = self.park.copy()
             self._last[self._active] = predicted + self._squeeze
             self._recent.append(predicted)

@@ -12,13 +12,16 @@ import json
 import logging
 from collections import Counter
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence, cast
 
 import h5py
 from torch.utils.data import Dataset
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.training.batches import Item
+
+if TYPE_CHECKING:
+    from handsdk.data.datasets import JointTarget
 
 logger = logging.getLogger(__name__)
 
@@ -81,14 +84,17 @@ def episode_datasets(
         recurrent: whole trials (seed 002) instead of steps (seed 001).
         every: keep every n-th step of a trial (recurrent only; 1 keeps 100 Hz).
         min_joint_distance: Euclidean subsampling of near-duplicate steps (feed-forward only).
-        joint_target: ``"measured"`` next joints (the seeds) or the ``"commanded"`` targets
-            (see :class:`handsdk.data.datasets.TransitionDataset`).
+        joint_target: ``"measured"`` next joints (the seeds), the ``"commanded"`` targets, or
+            the ``"correction"`` of the commanded targets to posture interpolation (see
+            :class:`handsdk.data.datasets.TransitionDataset`).
         max_steps: the first steps of each trial only (the motion, without its hold).
     """
-    from handsdk.data.datasets import JointTarget, SequenceDataset, TransitionDataset
+    from handsdk.data.datasets import JOINT_TARGETS, SequenceDataset, TransitionDataset
     from handsdk.data.preprocess import Preprocessing
 
-    target: JointTarget = "commanded" if joint_target == "commanded" else "measured"
+    if joint_target not in JOINT_TARGETS:
+        raise ConfigurationError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
+    target = cast("JointTarget", joint_target)
     train: SequenceDataset | TransitionDataset
     val: SequenceDataset | TransitionDataset | None
     if recurrent:

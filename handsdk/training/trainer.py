@@ -253,7 +253,8 @@ def fit(
     _check_trials(model, train)
     train_loader, val_loader = run.loaders(train, val)
     card = ModelCard.for_model(
-        architecture, model, normalisation=_normalisation(normalisation, train),
+        architecture, model, joint_output=getattr(train, "joint_target", "measured"),
+        normalisation=_normalisation(normalisation, train),
         data=data or summarise(train, val), training=config.model_dump(mode="json"),
     )
     out = Path(out_dir) if out_dir is not None else None

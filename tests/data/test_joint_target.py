@@ -63,3 +63,33 @@ def test_episode_folders_are_searched_with_their_sub_folders(recorded, tmp_path)
     for path in files:
         shutil.copy(path, nested / path.name)
     assert [p.name for p in episode_paths(tmp_path / "collect", include_partial=False)] == [p.name for p in files]
+
+
+def test_corrections_are_the_commands_minus_posture_interpolation(tmp_path):
+    from handsdk.data.features import step_arrays
+    from handsdk.skills.postures import load_postures
+    from tests.data.data_rigs import fake_rig, sine_policy
+    from handsdk.data.recorder import Recorder
+
+    with fake_rig() as rig, Recorder(rig, tmp_path, progress=False) as rec:
+        path = rec.run_episode(sine_policy(), 30, task="twist", task_parameter=-1.0, postures="sphere_40",
+                               controller="sine")
+    arrays = step_arrays(Episode.open(path))
+    postures = load_postures("sphere_40")
+    active = [0, 1, 2, 3, 12, 13, 14, 15]
+    # action k is the (k+1)-th control step of 10 ms
+    np.testing.assert_allclose(arrays.nominal[4], postures.interpolated(-1.0, 0.05)[active])
+    np.testing.assert_allclose(arrays.corrections(), arrays.commands - arrays.nominal)
+    seq = SequenceDataset([path], joint_target="correction")
+    item = seq[0]
+    n = int(item["mask"].sum())
+    expected = seq.normalizer.normalise("correction", arrays.corrections()[:n])
+    np.testing.assert_allclose(item["next_joints"][:n].numpy(), expected, atol=1e-6)
+    assert "correction" in seq.normalizer.ranges
+
+
+def test_episodes_without_designed_postures_give_no_corrections(recorded):
+    from handsdk.interfaces.errors import ConfigurationError
+
+    with pytest.raises(ConfigurationError, match="names no"):
+        TransitionDataset(episode_paths(recorded, include_partial=False), joint_target="correction")

@@ -191,3 +191,37 @@ def test_keep_squeeze_adds_the_start_grasps_offset() -> None:
         skill.reset(obs)
     np.testing.assert_allclose(plain.step(obs).positions[list(ACTIVE_JOINTS)], 0.5)
     np.testing.assert_allclose(squeezing.step(obs).positions[list(ACTIVE_JOINTS)], 0.5 + offset)
+
+
+def correction_policy(bound: float = 0.1, **norm: tuple[np.ndarray, np.ndarray]) -> ControllerPolicy:
+    """A seed002-III whose every weight is zero: it predicts a zero correction."""
+    from handsdk.models.normalisation import Normalisation
+
+    net = build("seed002-III", **TINY)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+    ranges = norm or {"correction": (-bound * np.ones(8), bound * np.ones(8))}
+    card = ModelCard.for_model("seed002-III", net, joint_output="correction",
+                               normalisation=Normalisation.from_arrays(**ranges))
+    return ControllerPolicy(net, card)
+
+
+def test_a_correction_controller_adds_posture_interpolation_back() -> None:
+    from handsdk.skills.interpolation import InterpolationSkill
+
+    policy = correction_policy()
+    assert policy.predicts_correction
+    learned, interpolation = Push(policy, POSTURES), InterpolationSkill(POSTURES)
+    obs = observation()
+    learned.reset(obs)
+    interpolation.reset(obs, "push")
+    for k in range(int(POSTURES.duration / 0.01)):
+        a, b = learned.step(observation(0.01 * k)), interpolation.step(observation(0.01 * k))
+        np.testing.assert_allclose(a.positions[list(ACTIVE_JOINTS)], b.positions[list(ACTIVE_JOINTS)], atol=1e-12)
+    np.testing.assert_allclose(a.positions[list(ACTIVE_JOINTS)], POSTURES.goal(1.0)[list(ACTIVE_JOINTS)])
+
+
+def test_a_correction_card_without_its_statistics_is_refused() -> None:
+    with pytest.raises(ConfigurationError, match="correction"):
+        correction_policy(joints=(np.zeros(8), np.ones(8)))

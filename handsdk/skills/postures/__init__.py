@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handsdk.control.interpolation import blend
+from handsdk.control.interpolation import blend, interpolate
 from handsdk.interfaces.errors import ConfigurationError
 
 
@@ -42,6 +42,11 @@ class Postures:
 
     def goal(self, task: float) -> np.ndarray:
         return blend(self.goals, task)
+
+    def interpolated(self, task: float, elapsed: float) -> np.ndarray:
+        """(16,) the posture interpolation target ``elapsed`` s into the motion of ``task``
+        (the start posture at 0, the goal from ``duration`` on)."""
+        return interpolate(self.start, self.goal(task), elapsed / self.duration)
 
     def final_contact(self, task: float) -> np.ndarray:
         """(2, 2): index (height, angle), thumb (height, angle) expected at the end."""
