@@ -93,12 +93,18 @@ class AdaptiveDemonstrator:
         tries: trials per offset, the first being plain interpolation.
         max_correction: rad, largest change of any goal joint per try.
         probe: rad, finite-difference step of the sensitivity.
+        aim: m, keep correcting until every pad's final contact is this close to the task's,
+            not only within the success tolerance (2.5 mm): a demonstration that stopped at the
+            first success would leave each offset's correction anywhere inside the tolerance, and
+            the corrections would not be a smooth function of the offset for a network to learn.
+            The closest successful try is returned.
     """
 
     def __init__(self, postures: Postures, tries: int = 8, max_correction: float = 0.15,
-                 probe: float = 0.04) -> None:
+                 probe: float = 0.04, aim: float = 0.0007) -> None:
         self.postures = postures
         self.tries = tries
+        self.aim = aim
         self.max_correction = max_correction
         self.probe = probe
         self._sensitivity: dict[float, np.ndarray] = {}
@@ -135,7 +141,8 @@ class AdaptiveDemonstrator:
 
     def demonstrate(self, rig: Rig, task: float, offset: npt.ArrayLike,
                     warm_start: npt.ArrayLike | None = None) -> Demonstration:
-        """Shoot for a goal posture that succeeds from ``offset``; returns the last try.
+        """Shoot for a goal posture that succeeds from ``offset``, as close as ``aim``; returns
+        the closest successful try, or the last try when none succeeded.
 
         ``warm_start`` (16,) rad: a goal posture to try first, e.g. what worked from a nearby
         offset; plain interpolation is tried next if it drops the object.
@@ -154,8 +161,9 @@ class AdaptiveDemonstrator:
             if error is not None:
                 last_good = (correction, outcome, error)
                 break
+        best = (correction, outcome) if outcome.success else None
         step = np.zeros(GOAL_JOINTS.size)
-        while not outcome.success and tries < self.tries:
+        while tries < self.tries and (best is None or max(best[1].contact_errors) > self.aim):
             if last_good is None:
                 break  # dropped from the start: no contacts to correct from
             base, _, base_error = last_good
@@ -172,6 +180,10 @@ class AdaptiveDemonstrator:
                 moved = error - base_error
                 jac += np.outer(moved - jac @ step, step) / float(step @ step)  # Broyden
                 last_good = (correction, outcome, error)
+            if outcome.success and (best is None or max(outcome.contact_errors) < max(best[1].contact_errors)):
+                best = (correction, outcome)
+        if best is not None:
+            correction, outcome = best
         return Demonstration(self.postures.goal(task) + _embed(correction), outcome, tries)
 
     def replay(self, rig: Rig, task: float, offset: npt.ArrayLike, demo: Demonstration,

@@ -22,6 +22,9 @@ from handsdk.sim.grasp_postures import PadContact, PinchGoal, PinchSolver
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.postures import Postures
 
+# Bumped whenever designs change, so cached designs of an older version are not reused.
+DESIGN_VERSION = 2
+
 # A natural index-thumb pinch to start the solver from (index flexed at the MCP, thumb opposed).
 NATURAL = allegro.HOME.copy()
 NATURAL[list(allegro.INDEX + allegro.THUMB)] = [0.0, 1.3, 0.5, 0.0, 1.3, 0.0, 0.4, -0.1]
@@ -40,6 +43,12 @@ class TaskDesign:
     twist: tuple[PadContact, PadContact] = (PadContact(0.002, 1.0), PadContact(0.0, 0.0))
     push: tuple[PadContact, PadContact] = (PadContact(-0.002, 0.0), PadContact(-0.002, 0.0))
     squeeze: float = 0.004  # m past touching, shared by both pads: about 0.3 N of grip
+    # rad kept inside every index/thumb joint limit. The pinch pulls the solution onto the limits
+    # (index MCP flexed, distal joints stretched); a goal on a limit leaves a controller no room to
+    # correct an off-centre grasp in that direction (objects towards the fingertips' tips could
+    # not be brought back with no margin; with 0.3 rad the adaptive demonstrator brings back 33 of
+    # 40 offsets within +-5 mm, against 28 with none).
+    joint_margin: float = 0.3
     pregrasp_open: float = 0.25  # rad each on index j1 and thumb j2
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
 
@@ -51,11 +60,12 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
     solver = PinchSolver(World(SimConfig.ideal(object=obj)).model)
     radius = obj.size / 2
     start_goal = PinchGoal(*design.start, radius=radius, squeeze=design.squeeze, index_normal=(0, 0, -1))
-    start, _ = solver.solve(start_goal, NATURAL, regularise=0.05)
+    start, _ = solver.solve(start_goal, NATURAL, regularise=0.05, margin=design.joint_margin)
     goals = {}
     for tau, contacts in ((TWIST, design.twist), (PUSH, design.push)):
         goal = PinchGoal(*contacts, radius=radius, squeeze=design.squeeze)
-        goals[tau], _ = solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal))
+        goals[tau], _ = solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal),
+                                     margin=design.joint_margin)
     pregrasp = start.copy()
     pregrasp[1] -= design.pregrasp_open
     pregrasp[14] -= design.pregrasp_open

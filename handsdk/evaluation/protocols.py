@@ -128,10 +128,11 @@ class PostureCache:
             return load_postures(obj.name)
         except ConfigurationError:
             pass
-        path = None if self.folder is None else self.folder / f"{obj.name}.json"
+        from handsdk.evaluation.posture_design import DESIGN_VERSION, design
+
+        path = None if self.folder is None else self.folder / f"{obj.name}.v{DESIGN_VERSION}.json"
         if path is not None and path.exists():
             return load_postures(str(path))
-        from handsdk.evaluation.posture_design import design
 
         logger.info("designing postures for %s", obj.name)
         postures = design(obj.config())

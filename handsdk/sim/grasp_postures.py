@@ -104,19 +104,22 @@ class PinchSolver:
 
     def solve(self, goal: PinchGoal, q0: npt.ArrayLike, iterations: int = 200,
               regularise: float = 0.02, path_from: tuple[np.ndarray, PinchGoal] | None = None,
-              ) -> tuple[np.ndarray, float]:
+              margin: float = 0.0) -> tuple[np.ndarray, float]:
         """Joint angles (16,) that meet ``goal`` starting from ``q0``; returns (q, residual norm).
 
         Only index and thumb joints move; ``regularise`` pulls them gently towards ``q0``. With
         ``path_from=(q_start, start_goal)`` the straight path from ``q_start`` must keep the pinch
         too (so posture interpolation between the two rolls the object rather than dropping it). The
         joint limits are kept by solving for ``u`` with ``q = centre + half_range * sin(u)``, so
-        the Gauss-Newton steps never stall on a clipped bound.
+        the Gauss-Newton steps never stall on a clipped bound; ``margin`` (rad) keeps the solution
+        that far inside them.
         """
         q = np.array(q0, dtype=float)
         idx = np.array(SOLVED_JOINTS)
-        centre = (allegro.LOWER[idx] + allegro.UPPER[idx]) / 2
-        half = (allegro.UPPER[idx] - allegro.LOWER[idx]) / 2
+        lower, upper = allegro.LOWER[idx] + margin, allegro.UPPER[idx] - margin
+        if np.any(lower >= upper):
+            raise ValueError(f"a margin of {margin} rad leaves no range for some joints")
+        centre, half = (lower + upper) / 2, (upper - lower) / 2
         u = np.arcsin(np.clip((q[idx] - centre) / half, -0.999, 0.999))
         q_ref = q[idx].copy()
 

@@ -55,11 +55,19 @@ def test_demonstrator_succeeds_where_interpolation_ends_off_the_contacts(rig: Ri
     np.testing.assert_allclose(np.array(again.final_contacts), np.array(demo.outcome.final_contacts), atol=1e-6)
 
 
-def test_a_warm_start_that_already_works_takes_one_try(rig: Rig) -> None:
-    demonstrator = AdaptiveDemonstrator(POSTURES)
-    found = demonstrator.demonstrate(rig, PUSH, OFF_CENTRE)
-    warm = demonstrator.demonstrate(rig, PUSH, OFF_CENTRE, warm_start=found.goal)
+def test_a_warm_start_that_already_reaches_the_aim_takes_one_try(rig: Rig) -> None:
+    found = AdaptiveDemonstrator(POSTURES).demonstrate(rig, PUSH, OFF_CENTRE)
+    reached = max(found.outcome.contact_errors)
+    warm = AdaptiveDemonstrator(POSTURES, aim=reached + 1e-4).demonstrate(rig, PUSH, OFF_CENTRE, warm_start=found.goal)
     assert warm.outcome.success and warm.tries == 1
+
+
+def test_it_keeps_correcting_past_success_towards_the_aim(rig: Rig) -> None:
+    loose = AdaptiveDemonstrator(POSTURES, aim=0.0025).demonstrate(rig, PUSH, OFF_CENTRE)
+    tight = AdaptiveDemonstrator(POSTURES, aim=0.0005).demonstrate(rig, PUSH, OFF_CENTRE)
+    assert loose.outcome.success and tight.outcome.success
+    assert tight.tries > loose.tries
+    assert max(tight.outcome.contact_errors) < max(loose.outcome.contact_errors)
 
 
 def test_contact_error_is_none_when_dropped() -> None:
@@ -103,7 +111,7 @@ def test_servo_reference_follows_the_centred_trial(twist_reference: ServoReferen
 
 
 def test_contact_servo_recovers_an_offset_plain_interpolation_does_not(rig: Rig, twist_reference: ServoReference) -> None:
-    offset = (-0.005, 0.0, 0.0)
+    offset = (0.005, 0.0, 0.0)  # towards the tips: interpolation ends 3 mm off
     plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, TWIST, offset)
     assert not plain.success
     servo = ContactServo.for_rig(rig, POSTURES, TWIST, reference=twist_reference)
@@ -113,8 +121,8 @@ def test_contact_servo_recovers_an_offset_plain_interpolation_does_not(rig: Rig,
 
 
 def test_without_the_grip_guard_the_servo_winds_up_and_drops(rig: Rig, twist_reference: ServoReference) -> None:
-    offset = (0.005, 0.0, 0.0)  # towards the tips: the contacts cannot be brought back
+    offset = (0.0, 0.005, 0.0)  # sideways: correcting it at full gain opens the pinch
     guarded = ContactServo.for_rig(rig, POSTURES, TWIST, reference=twist_reference)
     unguarded = ContactServo.for_rig(rig, POSTURES, TWIST, ServoGains(grip_fraction=0.0), twist_reference)
-    assert not run_episode(rig, guarded, POSTURES, TWIST, offset).dropped
+    assert run_episode(rig, guarded, POSTURES, TWIST, offset).success
     assert run_episode(rig, unguarded, POSTURES, TWIST, offset).dropped

@@ -98,10 +98,15 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
 
     monkeypatch.setattr(posture_design, "design", counted)
     first = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
-    assert (tmp_path / "sphere_30.json").exists() and len(calls) == 1
+    cached = tmp_path / f"sphere_30.v{posture_design.DESIGN_VERSION}.json"
+    assert cached.exists() and len(calls) == 1
     again = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
     assert len(calls) == 1
     np.testing.assert_allclose(again.goal(TWIST), first.goal(TWIST))
+    # A design of another version is not reused.
+    cached.rename(tmp_path / "sphere_30.v1.json")
+    PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
+    assert len(calls) == 2
 
 
 def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
