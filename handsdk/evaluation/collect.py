@@ -12,8 +12,9 @@ Three demonstrators:
   per offset. What it does at a step follows from the contacts at that step.
 - ``adaptive`` (default): :class:`~handsdk.evaluation.demonstrator.AdaptiveDemonstrator`, which
   uses the true final contacts to adapt its goal posture and tries again from the same offset,
-  like a teleoperator who sees the object; each offset starts from the goal that worked at the
-  nearest offset so far. Only the successful try is recorded.
+  like a teleoperator who sees the object; each offset starts from the goal fitted (affine in
+  the offset) to those that worked so far, then from those of the nearest offsets. Only the
+  successful try is recorded.
 - ``interpolation``: plain posture interpolation, the seeds' demonstrator.
 """
 
@@ -64,13 +65,31 @@ DEMONSTRATORS = ("adaptive", "servo", "interpolation")
 WARM_STARTS = 3  # nearest earlier successes the adaptive demonstrator starts from, in turn
 
 
+MIN_FIT = 8  # earlier successes before their goals are fitted as a function of the offset
+
+
+def fitted_goal(found: list[tuple[np.ndarray, Demonstration]], offset: np.ndarray) -> np.ndarray | None:
+    """The goal posture predicted at ``offset`` by a least-squares fit, affine in the x-y offset,
+    of the goals that worked so far (None with fewer than ``MIN_FIT``). The corrections an offset
+    needs grow about linearly with it, so the fit extrapolates to corners where plain
+    interpolation drops the object and the nearest success is far away."""
+    if len(found) < MIN_FIT:
+        return None
+    design = np.array([[o[0], o[1], 1.0] for o, _ in found])
+    goals = np.array([demo.goal for _, demo in found])
+    coef, *_ = np.linalg.lstsq(design, goals, rcond=None)
+    return np.asarray(np.array([offset[0], offset[1], 1.0]) @ coef, dtype=float)
+
+
 def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: float, offset: np.ndarray,
                            found: list[tuple[np.ndarray, Demonstration]]) -> tuple[Demonstration, int]:
-    """Shoot from the goals that worked at the nearest offsets so far (or from plain
-    interpolation when there are none); returns the first success, or the last try, and the
-    trials run."""
+    """Shoot from the goal fitted to the successes so far, then from the goals that worked at
+    the nearest offsets (or from plain interpolation when there are none); returns the first
+    success, or the last try, and the trials run."""
     nearest = sorted(found, key=lambda f: float(np.linalg.norm(f[0] - offset)))[:WARM_STARTS]
-    starts: list[np.ndarray | None] = [demo.goal for _, demo in nearest] or [None]
+    fitted = fitted_goal(found, offset)
+    starts: list[np.ndarray | None] = ([] if fitted is None else [fitted]) + [demo.goal for _, demo in nearest]
+    starts = starts or [None]
     used = 0
     for start in starts:
         demo = demonstrator.demonstrate(rig, task, offset, warm_start=start)

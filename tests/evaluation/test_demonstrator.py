@@ -126,3 +126,21 @@ def test_without_the_grip_guard_the_servo_winds_up_and_drops(rig: Rig, twist_ref
     unguarded = ContactServo.for_rig(rig, POSTURES, TWIST, ServoGains(grip_fraction=0.0), twist_reference)
     assert run_episode(rig, guarded, POSTURES, TWIST, offset).success
     assert run_episode(rig, unguarded, POSTURES, TWIST, offset).dropped
+
+
+def test_the_fitted_goal_extrapolates_an_affine_trend_of_earlier_successes() -> None:
+    from handsdk.evaluation.collect import MIN_FIT, fitted_goal
+    from handsdk.evaluation.demonstrator import Demonstration
+
+    rng = np.random.default_rng(0)
+    slope = rng.normal(size=(2, 16))
+    dummy = Outcome(task=PUSH, offset=(0, 0, 0), success=True, dropped=False, posture_reached=True,
+                    contacts_reached=True, posture_error=0.0, contact_errors=(0.0, 0.0),
+                    final_contacts=((0.0, 0.0), (0.0, 0.0)), steps=1, controller="adaptive")
+    found = []
+    for _ in range(MIN_FIT):
+        offset = np.array([*rng.uniform(-0.005, 0.005, 2), 0.0])
+        found.append((offset, Demonstration(POSTURES.goal(PUSH) + offset[:2] @ slope, dummy, 1)))
+    corner = np.array([-0.0075, -0.0075, 0.0])  # outside every earlier offset
+    np.testing.assert_allclose(fitted_goal(found, corner), POSTURES.goal(PUSH) + corner[:2] @ slope, atol=1e-9)
+    assert fitted_goal(found[:-1], corner) is None
