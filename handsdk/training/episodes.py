@@ -12,16 +12,13 @@ import json
 import logging
 from collections import Counter
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence, cast
+from typing import Sequence
 
 import h5py
 from torch.utils.data import Dataset
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.training.batches import Item
-
-if TYPE_CHECKING:
-    from handsdk.data.datasets import JointTarget
 
 logger = logging.getLogger(__name__)
 
@@ -94,7 +91,7 @@ def episode_datasets(
 
     if joint_target not in JOINT_TARGETS:
         raise ConfigurationError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
-    target = cast("JointTarget", joint_target)
+    target = joint_target  # narrowed to a JointTarget by the check
     train: SequenceDataset | TransitionDataset
     val: SequenceDataset | TransitionDataset | None
     if recurrent:
