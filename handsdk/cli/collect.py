@@ -30,6 +30,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from handsdk.data.features import POSTURES_FOLDER
     from handsdk.evaluation.collect import collect
     from handsdk.evaluation.posture_design import design
     from handsdk.interfaces import ConfigurationError
@@ -44,6 +45,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
               file=sys.stderr)
         postures = design(obj)
+        # Kept with the episodes: training on correction targets needs the designed motion.
+        saved = args.out / POSTURES_FOLDER / f"{postures.name}.json"
+        saved.parent.mkdir(parents=True, exist_ok=True)
+        saved.write_text(json.dumps(postures.to_dict(), indent=1) + "\n")
     reports = []
     for k, task in enumerate(args.tasks):
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,

@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +30,9 @@ from handsdk.data.episode import Episode
 from handsdk.hands.allegro import JOINT_NAMES as HAND_JOINTS  # the order postures are stored in
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.layout import TactileLayout
+
+if TYPE_CHECKING:
+    from handsdk.skills.postures import Postures
 
 FINGERTIPS = ("index", "thumb")
 JOINT_NAMES = tuple(f"{finger}_{j}" for finger in FINGERTIPS for j in range(4))
@@ -79,7 +82,8 @@ class StepArrays:
         if self.commands is None or self.nominal is None:
             raise ConfigurationError(
                 f"episode {Path(self.path).name} has no designed motion to correct (it names no"
-                " shipped postures), so it cannot give correction targets")
+                " shipped postures, and no postures/<name>.json lies in its folder or the two above),"
+                " so it cannot give correction targets")
         return self.commands - self.nominal
 
 
@@ -122,18 +126,34 @@ def step_arrays(
     return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal)
 
 
+POSTURES_FOLDER = "postures"  # where `handsdk collect` keeps postures it designed, beside the tasks
+
+
+def find_postures(episode: Episode) -> "Postures | None":
+    """The postures an episode names: shipped ones, else ``postures/<name>.json`` in the episode's
+    folder or one of the two above it (where ``handsdk collect`` writes those it designed)."""
+    from handsdk.skills.postures import load_postures  # postures are data; no skill code runs
+
+    name = episode.postures
+    candidates = [name] + [str(folder / POSTURES_FOLDER / f"{name}.json")
+                           for folder in list(episode.path.resolve().parents)[:3]]
+    for candidate in candidates:
+        try:
+            return load_postures(candidate)
+        except ConfigurationError:
+            continue
+    return None
+
+
 def nominal_commands(episode: Episode, n_steps: int,
                      joint_names: Sequence[str] = JOINT_NAMES) -> npt.NDArray[np.float64] | None:
     """(K, len(joint_names)) rad: posture interpolation's target at each step of ``episode`` (action k
     is the (k+1)-th control step, as :class:`~handsdk.skills.interpolation.InterpolationSkill`
     counts), or None when the episode names no postures that load."""
-    from handsdk.skills.postures import load_postures  # postures are data; no skill code runs
-
     if not episode.postures or any(j not in HAND_JOINTS for j in joint_names):
         return None
-    try:
-        postures = load_postures(episode.postures)
-    except ConfigurationError:
+    postures = find_postures(episode)
+    if postures is None:
         return None
     period = float(episode.attrs.get("control_period", 0.01))
     tau = episode.task_parameter

@@ -93,3 +93,23 @@ def test_episodes_without_designed_postures_give_no_corrections(recorded):
 
     with pytest.raises(ConfigurationError, match="names no"):
         TransitionDataset(episode_paths(recorded, include_partial=False), joint_target="correction")
+
+
+def test_postures_designed_by_collect_are_found_beside_the_episodes(tmp_path):
+    import json
+
+    from handsdk.data.features import POSTURES_FOLDER, step_arrays
+    from handsdk.data.recorder import Recorder
+    from handsdk.skills.postures import load_postures
+    from tests.data.data_rigs import fake_rig, sine_policy
+
+    with fake_rig() as rig, Recorder(rig, tmp_path / "collect" / "push", progress=False) as rec:
+        path = rec.run_episode(sine_policy(), 20, task="push", task_parameter=1.0, postures="egg_41",
+                               controller="sine")
+    assert step_arrays(Episode.open(path)).nominal is None  # not shipped, not saved yet
+    designed = load_postures("sphere_40").to_dict() | {"name": "egg_41"}
+    (tmp_path / "collect" / POSTURES_FOLDER).mkdir()
+    (tmp_path / "collect" / POSTURES_FOLDER / "egg_41.json").write_text(json.dumps(designed))
+    arrays = step_arrays(Episode.open(path))
+    np.testing.assert_allclose(arrays.nominal[0], load_postures("sphere_40").interpolated(1.0, 0.01)[
+        [0, 1, 2, 3, 12, 13, 14, 15]])

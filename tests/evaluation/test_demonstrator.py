@@ -144,3 +144,20 @@ def test_the_fitted_goal_extrapolates_an_affine_trend_of_earlier_successes() -> 
     corner = np.array([-0.0075, -0.0075, 0.0])  # outside every earlier offset
     np.testing.assert_allclose(fitted_goal(found, corner), POSTURES.goal(PUSH) + corner[:2] @ slope, atol=1e-9)
     assert fitted_goal(found[:-1], corner) is None
+
+
+def test_collect_keeps_the_postures_it_designed_for_correction_training(tmp_path: Path) -> None:
+    from handsdk.cli import main
+    from handsdk.data.datasets import SequenceDataset
+    from handsdk.data.episode import episode_paths
+
+    out = tmp_path / "collect"
+    assert main(["collect", "--out", str(out), "--tasks", "push", "--trials", "1", "--size", "0.045",
+                 "--demonstrator", "interpolation", "--quiet"]) == 0
+    assert (out / "postures" / "sphere_45.json").exists()
+    dataset = SequenceDataset(episode_paths(out, include_partial=False), joint_target="correction")
+    item = dataset[0]
+    n = int(item["mask"].sum())
+    # Plain interpolation's correction to itself is nothing.
+    corrections = dataset.normalizer.denormalise("correction", item["next_joints"][:n].numpy())
+    assert np.abs(corrections).max() < 1e-6
