@@ -3,6 +3,8 @@
 1. The hand opens to the pre-grasp; the stage brings the object to ``offset`` (m, stage frame:
    from the centre between the fingertips, seed 002 Fig. 5) and holds it.
 2. The fingers close to the start posture (``close_time``), the stage lets go, the grasp settles.
+   If the object is not held then (an offset too far out for the start grasp), the trial ends
+   with reason ``"no grasp"`` and the skill never runs.
 3. The skill runs closed loop: observe, ``skill.step``, ``hand.command`` (through the safety
    layer), ``rig.tick``, until it is done.
 4. The outcome is judged from the simulation's ground truth.
@@ -14,6 +16,7 @@ filmstrip can follow the motion.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Callable
 
 import numpy as np
@@ -71,6 +74,9 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
     """
     tau = task_parameter(task)
     grasp(rig, postures, offset)
+    at_start = judge(world_of(rig), postures, tau, np.asarray(offset, dtype=float), 0, skill.name)
+    if at_start.dropped:  # nothing to manipulate: the offset is not a grasp
+        return dataclasses.replace(at_start, success=False, grasped=False, reason="no grasp")
     obs = rig.observe()
     if on_start is not None:
         on_start(obs)

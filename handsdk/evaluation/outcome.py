@@ -5,6 +5,8 @@ reached. Seed 002 Sec. V-A says what the grasping posture is: where the object e
 fingertips (push, at the bottom of both fingertips; twist, at the side of the index fingertip and
 the middle of the thumb). We judge:
 
+* no grasp: the fingers closed at the start posture do not hold the object at this offset, so
+  the trial never starts (``grasped`` False; the protocols do not count it: no controller runs);
 * dropped: the object fell (below the drop height) or is no longer touched by both pads;
 * contacts reached: each pad's final contact within ``contact_tolerance`` (m on the pad surface)
   of where the task should leave it (the centred reference trial, stored with the postures).
@@ -51,6 +53,7 @@ class Outcome:
     controller: str
     reason: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    grasped: bool = True  # False: the start grasp did not hold the object, the skill never ran
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))

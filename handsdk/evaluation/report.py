@@ -60,9 +60,7 @@ def success_summary(results: Results) -> list[dict[str, Any]]:
                 rows.append({
                     "controller": c.label, "task": task, "task_name": task_label(task), "object": obj,
                     "trained_object": (obj in c.trained_objects) if c.trained_objects else None,
-                    "trials": len(got),
-                    "successes": sum(o.success for o in got), "dropped": sum(o.dropped for o in got),
-                    "reasons": _count(o.reason for o in got),
+                    **_tally(got), "reasons": _count(o.reason for o in got),
                 })
     return rows
 
@@ -73,8 +71,7 @@ def sweep_summary(results: Results) -> list[dict[str, Any]]:
         for task in results.config.sweep:
             got = results.select("sweep", controller=c.label, task=float(task))
             if got:
-                rows.append({"controller": c.label, "task": float(task), "trials": len(got),
-                             "successes": sum(o.success for o in got), "dropped": sum(o.dropped for o in got)})
+                rows.append({"controller": c.label, "task": float(task), **_tally(got)})
     return rows
 
 
@@ -92,15 +89,30 @@ def grid_summary(results: Results) -> list[dict[str, Any]]:
             if not got:
                 continue
             counts = np.zeros((len(axis), len(axis)), dtype=int)
+            grasped = np.ones_like(counts, dtype=bool)
             for o in got:
-                counts[index[round(o.offset[1] * 1e4)], index[round(o.offset[0] * 1e4)]] += int(o.success)
+                cell = index[round(o.offset[1] * 1e4)], index[round(o.offset[0] * 1e4)]
+                counts[cell] += int(o.success)
+                grasped[cell] &= o.grasped
+            counts[~grasped] = NO_GRASP
             rows.append({
                 "controller": c.label, "task": task, "task_name": task_label(task), "object": got[0].extra["object"],
                 "axis_mm": [round(v * 1e3, 2) for v in axis], "repeats": cfg.grid_repeats,
-                "successes": counts.tolist(), "positions": int(counts.size),
+                "successes": counts.tolist(), "positions": int(grasped.sum()), "no_grasp": int((~grasped).sum()),
                 "all_succeeded": int(np.sum(counts == cfg.grid_repeats)),
             })
     return rows
+
+
+NO_GRASP = -1  # a grid cell where the start grasp did not hold the object (not counted)
+
+
+def _tally(got: Sequence[Outcome]) -> dict[str, int]:
+    """Trials that started from a grasp, their successes and drops, and those with no grasp
+    (not counted: no controller ran)."""
+    held = [o for o in got if o.grasped]
+    return {"trials": len(held), "successes": sum(o.success for o in held),
+            "dropped": sum(o.dropped for o in held), "no_grasp": len(got) - len(held)}
 
 
 def _count(items: Any) -> dict[str, int]:
@@ -115,7 +127,8 @@ def draw_grid(successes: npt.ArrayLike, axis_mm: Sequence[float], repeats: int, 
     """The heat map of one grid: a cell per position, coloured by successes (red: all of them).
 
     Args:
-        successes: (ny, nx) counts, row 0 at the most negative y.
+        successes: (ny, nx) counts, row 0 at the most negative y; ``NO_GRASP`` where the start
+            grasp did not hold the object (drawn grey, "none").
         axis_mm: the grid coordinates, mm (the same for x and y).
         repeats: trials per position.
         title: drawn above the map.
@@ -134,10 +147,12 @@ def draw_grid(successes: npt.ArrayLike, axis_mm: Sequence[float], repeats: int, 
     for r in range(ny):
         for col in range(nx):
             k = int(counts[ny - 1 - r, col])  # +y drawn up
-            color = red if k == repeats else light + (np.array([120, 170, 255]) - light) * (k / repeats)
+            color = red if k == repeats else light + (np.array([120, 170, 255]) - light) * (max(k, 0) / repeats)
+            if k == NO_GRASP:
+                color = np.array([160, 160, 160])
             x0, y0 = left + col * cell, top + r * cell
             cv2.rectangle(image, (x0, y0), (x0 + cell - 2, y0 + cell - 2), tuple(int(v) for v in color), -1)
-            text = f"{k}/{repeats}"
+            text = "none" if k == NO_GRASP else f"{k}/{repeats}"
             (w, h), _ = cv2.getTextSize(text, font, 0.45, 1)
             ink = (255, 255, 255) if k == repeats else (40, 40, 40)
             cv2.putText(image, text, (x0 + (cell - w) // 2, y0 + (cell + h) // 2), font, 0.45, ink, 1, cv2.LINE_AA)
@@ -179,6 +194,12 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
                   markdown_table(["controller", *columns], rows)]
         if any(r["trained_object"] is False for r in success):
             parts.append("`*`: an object the controller was not trained on (according to its card).")
+        missing = {f"{r['task_name']} {r['object']}": r["no_grasp"] for r in success if r["no_grasp"]}
+        if missing:
+            parts.append("Counted over the trials that started from a grasp. At some offsets the fingers"
+                         " closed on the start posture do not hold the object, so no controller runs;"
+                         " those trials are left out (" + ", ".join(f"{k}: {v}" for k, v in missing.items())
+                         + " of each controller's).")
     if grids:
         rows = [[g["controller"], g["task_name"], g["object"], f"{g['all_succeeded']}/{g['positions']}",
                  str(SEED002_GRID_33.get(g["task_name"], "-"))] for g in grids]
@@ -186,6 +207,9 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
                   f" {cfg.grid_step * 1e3:.1f} mm grid (seed 002 Fig. 6)",
                   markdown_table(["controller", "task", "object", "all succeeded / positions",
                                   "seed 002 CNN-LSTM"], rows)]
+        if any(g["no_grasp"] for g in grids):
+            parts.append(f"Positions: those where the start grasp holds the object ({grids[0]['no_grasp']} of"
+                         f" {grids[0]['no_grasp'] + grids[0]['positions']} do not; grey in the pictures).")
     if sweep:
         values = sorted({r["task"] for r in sweep})
         by: dict[str, dict[float, str]] = {}

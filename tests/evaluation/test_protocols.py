@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -177,3 +178,35 @@ def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
                  "--out", str(out), "--postures-cache", str(tmp_path), "--quiet"]) == 0
     labels = [r["controller"] for r in json.loads((out / "results.json").read_text())["success"]]
     assert labels == ["interpolation", "net", "net +squeeze"]
+
+
+def test_offsets_without_a_start_grasp_are_reported_not_counted(tmp_path: Path) -> None:
+    from handsdk.config import seed_rig_config
+    from handsdk.evaluation.episode import run_episode
+    from handsdk.evaluation.protocols import Results, interpolation_controller
+    from handsdk.evaluation.report import NO_GRASP
+    from handsdk.rig import Rig
+    from handsdk.skills.interpolation import InterpolationSkill
+    from handsdk.skills.postures import load_postures
+
+    postures = load_postures("sphere_40")
+    corner = (-0.0075, -0.0075, 0.0)  # beyond the start grasp's reach: the object falls
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        skill = InterpolationSkill(postures)
+        none = run_episode(rig, skill, postures, TWIST, corner)
+        held = run_episode(rig, skill, postures, TWIST, (0.0, 0.0, 0.0))
+    assert not none.grasped and none.reason == "no grasp" and none.steps == 0 and not none.success
+    assert held.grasped and held.success
+    config = EvalConfig(tasks=(TWIST,), trials=2, grid_half_width=0.0075, grid_repeats=1)
+    tagged = [dataclasses.replace(o, controller="interpolation", extra={"protocol": p, "object": "sphere_40"})
+              for o in (none, held) for p in ("success",)]
+    grid = [dataclasses.replace(o, controller="interpolation", extra={"protocol": "grid", "object": "sphere_40"})
+            for o in (none, held)]
+    results = Results(config, [interpolation_controller()], tagged + grid)
+    row = success_summary(results)[0]
+    assert (row["trials"], row["successes"], row["no_grasp"]) == (1, 1, 1)
+    cells = grid_summary(results)[0]
+    assert cells["successes"][0][0] == NO_GRASP and cells["successes"][3][3] == 1
+    assert cells["positions"] == 48 and cells["no_grasp"] == 1
+    write_report(results, tmp_path)
+    assert "no controller runs" in (tmp_path / "report.md").read_text()
