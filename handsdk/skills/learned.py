@@ -168,10 +168,15 @@ class LearnedSkill(Skill):
             joints, wrench, taxels = self.inputs(obs)
             predicted = self.policy(joints, wrench, taxels, task=self._info.task)
             if self.policy.predicts_correction:
+                # Settling is judged on the goal the correction implies: the designed motion moves
+                # until its last step, and a correction of the goal grows with it.
+                progress = min(1.0, elapsed / self.postures.duration)
+                self._recent.append(predicted / progress)
                 predicted = predicted + self.postures.interpolated(self._info.task, elapsed)[self._active]
+            else:
+                self._recent.append(predicted)
             self._last = self.park.copy()
             self._last[self._active] = predicted + self._squeeze
-            self._recent.append(predicted)
         reason = DoneReason.RUNNING
         if elapsed >= self.total_duration - 1e-9:
             spread = float(np.max(np.ptp(np.stack(self._recent), axis=0)))

@@ -225,3 +225,12 @@ def test_a_correction_controller_adds_posture_interpolation_back() -> None:
 def test_a_correction_card_without_its_statistics_is_refused() -> None:
     with pytest.raises(ConfigurationError, match="correction"):
         correction_policy(joints=(np.zeros(8), np.ones(8)))
+
+
+def test_a_correction_controller_settles_on_its_correction() -> None:
+    skill = Twist(correction_policy(), POSTURES)
+    skill.reset(observation())
+    while not skill.done:
+        skill.step(observation())
+    # the designed motion moves to its last step, the (zero) correction never does
+    assert skill.info.reason is DoneReason.GOAL_REACHED
