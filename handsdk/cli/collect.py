@@ -46,9 +46,7 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         postures = design(obj)
         # Kept with the episodes: training on correction targets needs the designed motion.
-        saved = args.out / POSTURES_FOLDER / f"{postures.name}.json"
-        saved.parent.mkdir(parents=True, exist_ok=True)
-        saved.write_text(json.dumps(postures.to_dict(), indent=1) + "\n")
+        postures.save(args.out / POSTURES_FOLDER / f"{postures.name}.json")
     reports = []
     for k, task in enumerate(args.tasks):
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,

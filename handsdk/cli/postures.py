@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -21,10 +20,8 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.sim.config import ObjectConfig
 
     postures = design(ObjectConfig(shape=args.shape, size=args.size))
-    text = json.dumps(postures.to_dict(), indent=1)
     if args.out is None:
-        sys.stdout.write(text + "\n")
+        sys.stdout.write(postures.to_json())
     else:
-        args.out.write_text(text + "\n")
-        print(f"wrote {args.out}", file=sys.stderr)
+        print(f"wrote {postures.save(args.out)}", file=sys.stderr)
     return 0

@@ -88,8 +88,9 @@ def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: f
     success, or the last try, and the trials run."""
     nearest = sorted(found, key=lambda f: float(np.linalg.norm(f[0] - offset)))[:WARM_STARTS]
     fitted = fitted_goal(found, offset)
-    goals = ([] if fitted is None else [fitted]) + [demo.goal for _, demo in nearest]
-    starts: list[np.ndarray | None] = list(goals) or [None]
+    starts: list[np.ndarray | None] = [] if fitted is None else [fitted]
+    starts += [demo.goal for _, demo in nearest]
+    starts = starts or [None]
     used = 0
     for start in starts:
         demo = demonstrator.demonstrate(rig, task, offset, warm_start=start)

@@ -46,8 +46,8 @@ class TaskDesign:
     # rad kept inside every index/thumb joint limit. The pinch pulls the solution onto the limits
     # (index MCP flexed, distal joints stretched); a goal on a limit leaves a controller no room to
     # correct an off-centre grasp in that direction (objects towards the fingertips' tips could
-    # not be brought back with no margin; with 0.3 rad the adaptive demonstrator brings back 33 of
-    # 40 offsets within +-5 mm, against 28 with none).
+    # not be brought back with no margin; with 0.3 rad the adaptive demonstrator, 0.7 mm aim and
+    # 12 tries, brings back 33 of 40 offsets within +-5 mm, against 28 with none).
     joint_margin: float = 0.3
     pregrasp_open: float = 0.25  # rad each on index j1 and thumb j2
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz

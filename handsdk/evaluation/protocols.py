@@ -137,10 +137,7 @@ class PostureCache:
         logger.info("designing postures for %s", obj.name)
         postures = design(obj.config())
         if path is not None:
-            import json
-
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(postures.to_dict(), indent=1) + "\n")
+            postures.save(path)
         return postures
 
 

@@ -199,10 +199,8 @@ def test_offsets_without_a_start_grasp_are_reported_not_counted(tmp_path: Path) 
     assert held.grasped and held.success
     config = EvalConfig(tasks=(TWIST,), trials=2, grid_half_width=0.0075, grid_repeats=1)
     tagged = [dataclasses.replace(o, controller="interpolation", extra={"protocol": p, "object": "sphere_40"})
-              for o in (none, held) for p in ("success",)]
-    grid = [dataclasses.replace(o, controller="interpolation", extra={"protocol": "grid", "object": "sphere_40"})
-            for o in (none, held)]
-    results = Results(config, [interpolation_controller()], tagged + grid)
+              for p in ("success", "grid") for o in (none, held)]
+    results = Results(config, [interpolation_controller()], tagged)
     row = success_summary(results)[0]
     assert (row["trials"], row["successes"], row["no_grasp"]) == (1, 1, 1)
     cells = grid_summary(results)[0]

@@ -60,6 +60,17 @@ class Postures:
             "final_contacts": {str(k): v.tolist() for k, v in self.final_contacts.items()},
         }
 
+    def to_json(self) -> str:
+        """The JSON text of a postures file (what :func:`load_postures` reads)."""
+        return json.dumps(self.to_dict(), indent=1) + "\n"
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`to_json` to ``path`` (its folder is made); returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.to_json())
+        return path
+
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Postures":
         return cls(
