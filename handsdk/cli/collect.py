@@ -8,12 +8,17 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from handsdk.sim.config import ObjectConfig
+    from handsdk.skills.postures import Postures
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("collect", help="record demonstrations in simulation (successful trials)")
     p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
-    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push, translate or numbers in [-1, 1]")
     p.add_argument("--trials", type=int, default=30, help="successful trials per task (seeds: 30)")
     p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
     p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
@@ -30,25 +35,15 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.data.features import POSTURES_FOLDER
     from handsdk.evaluation.collect import collect
-    from handsdk.evaluation.posture_design import design
-    from handsdk.interfaces import ConfigurationError
     from handsdk.sim.config import ObjectConfig
-    from handsdk.skills.postures import load_postures
+    from handsdk.skills.postures import Postures
 
     obj = ObjectConfig(shape=args.shape, size=args.size)
-    name = args.postures or f"{obj.shape}_{round(obj.size * 1000)}"
-    try:
-        postures = load_postures(name)
-    except ConfigurationError:
-        print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
-              file=sys.stderr)
-        postures = design(obj)
-        # Kept with the episodes: training on correction targets needs the designed motion.
-        postures.save(args.out / POSTURES_FOLDER / f"{postures.name}.json")
     reports = []
+    designed: dict[str, Postures] = {}  # twist and push share theirs
     for k, task in enumerate(args.tasks):
+        postures = _postures(args, obj, task, designed)
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,
                          half_width=args.offset_mm / 1000, seed=args.seed + 1000 * k,
                          keep_failures=args.keep_failures, progress=False if args.quiet else None,
@@ -58,3 +53,24 @@ def run(args: argparse.Namespace) -> int:
               f"({report.success_rate:.0%}; {report.tries} trials run) in {report.folder}")
     (args.out / "collection.json").write_text(json.dumps([r.__dict__ for r in reports], indent=1))
     return 0
+
+
+def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str, designed: "dict[str, Postures]") -> "Postures":
+    """``--postures``, else the shipped postures ``task`` runs on for the object, else designed
+    (and saved with the episodes: training on correction targets needs the designed motion)."""
+    from handsdk.data.features import POSTURES_FOLDER
+    from handsdk.evaluation.posture_design import design
+    from handsdk.interfaces import ConfigurationError
+    from handsdk.skills.postures import load_postures, postures_name
+
+    name = args.postures or postures_name(f"{obj.shape}_{round(obj.size * 1000)}", task)
+    if name in designed:
+        return designed[name]
+    try:
+        return load_postures(name)
+    except ConfigurationError:
+        print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
+              file=sys.stderr)
+    postures = designed[name] = design(obj, translate=task == "translate")
+    postures.save(args.out / POSTURES_FOLDER / f"{postures.name}.json")
+    return postures

@@ -6,7 +6,8 @@ Examples::
     handsdk eval --controller out/train --tasks twist push --grid --sweep   # every net in a folder
     handsdk eval --controller pretrained --objects sphere_40 sphere_50 egg_40 --out out/eval
 
-Each ``--controller`` is ``interpolation``, ``pretrained`` (the shipped twist/push controller),
+Each ``--controller`` is ``interpolation``, ``pretrained`` (every shipped controller: twist/push,
+translate),
 a saved controller (``out/train/seed002-III`` or its ``.safetensors``) or a folder of them.
 Interpolation control is added for comparison unless ``--no-baseline``. Writes ``report.md``,
 ``results.json``, ``outcomes.jsonl`` and one ``grid_*.png`` per grid under ``--out``.
@@ -35,7 +36,7 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
                    help="learned skills add the start grasp's PD offset to their predictions (not in the"
                         " seeds); 'both' evaluates each learned controller with and without")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
-    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
     p.add_argument("--objects", nargs="+", default=["sphere_40"],
                    help="<shape>_<mm> (sphere, cylinder, egg, cube; 20-60 mm); the first is the grid's"
                         " and the sweep's")
@@ -61,7 +62,6 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.evaluation.protocols import SWEEP, EvalConfig, PostureCache, evaluate, resolve_controllers
     from handsdk.evaluation.report import write_report
     from handsdk.interfaces.errors import ConfigurationError
-    from handsdk.skills.base import task_parameter
 
     torch.set_num_threads(max(1, args.threads))
     specs = list(args.controller or ["pretrained"])
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
             learned = [s for s in specs if s != "interpolation"]
             controllers += resolve_controllers(learned, keep_squeeze=True)
         config = EvalConfig.model_validate({
-            "tasks": tuple(task_parameter(_number_or_name(t)) for t in args.tasks),
+            "tasks": tuple(_number_or_name(t) for t in args.tasks),
             "objects": tuple(args.objects), "trials": args.trials, "half_width": args.half_width / 1000,
             "grid_half_width": None if args.grid is None else args.grid / 1000, "grid_repeats": args.grid_repeats,
             "sweep": SWEEP if args.sweep else (), "sweep_trials": args.sweep_trials, "seed": args.seed,

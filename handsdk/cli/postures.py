@@ -1,4 +1,5 @@
-"""``handsdk postures``: design start and goal postures for an object and write them as JSON."""
+"""``handsdk postures``: design start and goal postures for an object and write them as JSON
+(twist and push, or with ``--translate`` seed 001's translate)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ from pathlib import Path
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
-    p = sub.add_parser("postures", help="solve start/twist/push postures for an object (JSON)")
+    p = sub.add_parser("postures", help="solve start/twist/push (or translate) postures for an object (JSON)")
     p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
     p.add_argument("--size", type=float, default=0.040, help="m (default 0.040)")
+    p.add_argument("--translate", action="store_true",
+                   help="the translate postures (<object>_translate) instead of twist and push")
     p.add_argument("--out", type=Path, default=None, help="file to write (default: stdout)")
     p.set_defaults(handler=run)
 
@@ -19,7 +22,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.evaluation.posture_design import design
     from handsdk.sim.config import ObjectConfig
 
-    postures = design(ObjectConfig(shape=args.shape, size=args.size))
+    postures = design(ObjectConfig(shape=args.shape, size=args.size), translate=args.translate)
     if args.out is None:
         sys.stdout.write(postures.to_json())
     else:

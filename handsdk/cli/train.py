@@ -126,7 +126,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]:
-    from handsdk.training.episodes import episode_datasets, episode_objects, find_episodes, split_episodes
+    from handsdk.training.episodes import (
+        episode_datasets, episode_objects, episode_tasks, find_episodes, split_episodes,
+    )
     from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
     from handsdk.training.trainer import summarise
 
@@ -145,6 +147,7 @@ def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]
     )
     data = summarise(train, val).model_copy(
         update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths),
+                "tasks": episode_tasks(train_paths),
                 "notes": f"joint outputs: {args.joint_target} joints"}
     )
     return train, val, data

@@ -19,8 +19,8 @@ from handsdk.hands import allegro
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig, SimConfig
 from handsdk.sim.grasp_postures import PadContact, PinchGoal, PinchSolver
-from handsdk.skills.base import PUSH, TWIST
-from handsdk.skills.postures import Postures
+from handsdk.skills.base import PUSH, TRANSLATE, TWIST
+from handsdk.skills.postures import Postures, postures_name
 
 # Bumped whenever designs change, so cached designs of an older version are not reused.
 DESIGN_VERSION = 2
@@ -37,11 +37,18 @@ class TaskDesign:
     start: object at the top (tip end) of both pads, index above it (seed 002 Fig. 4).
     twist: rolled to the side of the index pad, thumb from below to its side (seed 001 Fig. 5 b-1).
     push: rolled from the top of both pads to their bottom (seed 002 Sec. IV-A).
+    translate: moved sideways across both pads (the object's own postures, from the same start):
+        seed 001 Fig. 5 b-2 keeps both pads perpendicular to gravity throughout. This hand's
+        index and thumb cannot pinch with horizontal pads (the solver leaves 0.5-0.8 of residual
+        for any horizontal normal, against 0.25-0.4 for the seed 002 goals), so here the pads keep
+        the start's orientation (index from above) and the contacts roll around them, index
+        towards +y of its pad and thumb towards -y: the object moves about 8 mm sideways.
     """
 
     start: tuple[PadContact, PadContact] = (PadContact(0.007, 0.0), PadContact(0.005, 0.0))
     twist: tuple[PadContact, PadContact] = (PadContact(0.002, 1.0), PadContact(0.0, 0.0))
     push: tuple[PadContact, PadContact] = (PadContact(-0.002, 0.0), PadContact(-0.002, 0.0))
+    translate: tuple[PadContact, PadContact] = (PadContact(0.007, 0.5), PadContact(0.005, -0.3))
     squeeze: float = 0.004  # m past touching, shared by both pads: about 0.3 N of grip
     # rad kept inside every index/thumb joint limit. The pinch pulls the solution onto the limits
     # (index MCP flexed, distal joints stretched); a goal on a limit leaves a controller no room to
@@ -53,24 +60,31 @@ class TaskDesign:
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
 
 
-def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: str = "") -> Postures:
-    """Solve start, twist and push postures (final contacts not yet measured)."""
+def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: str = "",
+                   translate: bool = False) -> Postures:
+    """Solve start, twist and push postures (or, with ``translate``, the start and the translate
+    goal at task parameter 0); final contacts not yet measured."""
     from handsdk.sim.world import World
 
     solver = PinchSolver(World(SimConfig.ideal(object=obj)).model)
     radius = obj.size / 2
-    start_goal = PinchGoal(*design.start, radius=radius, squeeze=design.squeeze, index_normal=(0, 0, -1))
+    down = (0.0, 0.0, -1.0)  # the index pad faces down at the start: the index is above the object
+    start_goal = PinchGoal(*design.start, radius=radius, squeeze=design.squeeze, index_normal=down)
     start, _ = solver.solve(start_goal, NATURAL, regularise=0.05, margin=design.joint_margin)
-    goals = {}
-    for tau, contacts in ((TWIST, design.twist), (PUSH, design.push)):
-        goal = PinchGoal(*contacts, radius=radius, squeeze=design.squeeze)
-        goals[tau], _ = solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal),
-                                     margin=design.joint_margin)
+    tasks = ({TRANSLATE: PinchGoal(*design.translate, radius=radius, squeeze=design.squeeze, index_normal=down)}
+             if translate else
+             {tau: PinchGoal(*contacts, radius=radius, squeeze=design.squeeze)
+              for tau, contacts in ((TWIST, design.twist), (PUSH, design.push))})
+    goals = {tau: solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal),
+                               margin=design.joint_margin)[0]
+             for tau, goal in tasks.items()}
     pregrasp = start.copy()
     pregrasp[1] -= design.pregrasp_open
     pregrasp[14] -= design.pregrasp_open
     pregrasp = np.clip(pregrasp, allegro.LOWER, allegro.UPPER)
-    return Postures(name=name or f"{obj.shape}_{round(obj.size * 1000)}", pregrasp=pregrasp, start=start,
+    object_name = name or f"{obj.shape}_{round(obj.size * 1000)}"
+    return Postures(name=postures_name(object_name, "translate" if translate else "twist"),
+                    pregrasp=pregrasp, start=start,
                     goals=goals, final_contacts={t: np.zeros((2, 2)) for t in goals},
                     duration=design.duration,
                     source="handsdk.evaluation.posture_design (pinch goals solved on the MuJoCo "
@@ -93,5 +107,6 @@ def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:
     return replace(postures, final_contacts=finals)
 
 
-def design(obj: ObjectConfig, task_design: TaskDesign = TaskDesign()) -> Postures:
-    return measure_final_contacts(solve_postures(obj, task_design), obj)
+def design(obj: ObjectConfig, task_design: TaskDesign = TaskDesign(), translate: bool = False) -> Postures:
+    """The object's twist-push postures (or its translate postures), solved and measured."""
+    return measure_final_contacts(solve_postures(obj, task_design, translate=translate), obj)

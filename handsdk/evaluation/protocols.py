@@ -33,7 +33,7 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 from tqdm import tqdm
 
 from handsdk.config import seed_rig_config
@@ -42,9 +42,9 @@ from handsdk.evaluation.outcome import Outcome
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.skills.base import PUSH, TWIST, Skill
+from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
-from handsdk.skills.postures import Postures, load_postures
+from handsdk.skills.postures import Postures, load_postures, postures_name
 
 logger = logging.getLogger(__name__)
 
@@ -54,9 +54,13 @@ GRID_REPEATS = 3  # seed 002 Fig. 6: "three out of three times"
 MIN_TRIALS = 10  # seed 001 and 002 Table II: 10 trials per cell
 TASK_NAMES = {TWIST: "twist", PUSH: "push"}
 
+# A task of the success and grid protocols: a task parameter on the twist-push axis, or
+# "translate" (seed 001's motion, on the object's translate postures).
+TaskSpec = float | str
 
-def task_label(task: float) -> str:
-    return TASK_NAMES.get(task, f"{task:+.1f}")
+
+def task_label(task: TaskSpec) -> str:
+    return task if isinstance(task, str) else TASK_NAMES.get(task, f"{task:+.1f}")
 
 
 # ---------------------------------------------------------------------------------- objects
@@ -113,29 +117,30 @@ class PostureCache:
         self.folder = folder
         self._memory: dict[str, Postures] = {}
 
-    def get(self, obj: ObjectSpec) -> Postures:
-        """Raises:
+    def get(self, obj: ObjectSpec, task: TaskSpec = TWIST) -> Postures:
+        """The postures ``task`` runs on for ``obj`` (:func:`postures_name`).
+
+        Raises:
             RuntimeError: the design's centred reference trial dropped the object.
         """
-        if obj.name in self._memory:
-            return self._memory[obj.name]
-        postures = self._load(obj)
-        self._memory[obj.name] = postures
-        return postures
+        name = postures_name(obj.name, task)
+        if name not in self._memory:
+            self._memory[name] = self._load(obj, name, translate=task == "translate")
+        return self._memory[name]
 
-    def _load(self, obj: ObjectSpec) -> Postures:
+    def _load(self, obj: ObjectSpec, name: str, translate: bool) -> Postures:
         try:
-            return load_postures(obj.name)
+            return load_postures(name)
         except ConfigurationError:
             pass
         from handsdk.evaluation.posture_design import DESIGN_VERSION, design
 
-        path = None if self.folder is None else self.folder / f"{obj.name}.v{DESIGN_VERSION}.json"
+        path = None if self.folder is None else self.folder / f"{name}.v{DESIGN_VERSION}.json"
         if path is not None and path.exists():
             return load_postures(str(path))
 
-        logger.info("designing postures for %s", obj.name)
-        postures = design(obj.config())
+        logger.info("designing postures %s", name)
+        postures = design(obj.config(), translate=translate)
         if path is not None:
             postures.save(path)
         return postures
@@ -163,8 +168,12 @@ class EvalController:
     trained_tasks: tuple[str, ...] = ()
     trained_objects: tuple[str, ...] = ()
 
-    def runs(self, task: float) -> bool:
-        return self.reads_task or not self.trained_tasks or task_label(task) in self.trained_tasks
+    def runs(self, task: TaskSpec) -> bool:
+        """Translate is its own motion: only controllers trained on it (or on nothing named,
+        like interpolation) run it; a task-reading network runs any task parameter."""
+        if not self.trained_tasks or task_label(task) in self.trained_tasks:
+            return True
+        return self.reads_task and task != "translate" and "translate" not in self.trained_tasks
 
 
 def interpolation_controller() -> EvalController:
@@ -172,25 +181,27 @@ def interpolation_controller() -> EvalController:
 
 
 def learned_controller(path: str | Path | None = None, label: str | None = None,
-                       keep_squeeze: bool = False) -> EvalController:
-    """A saved controller (``path``: a stem or either file), or the shipped one (``None``).
+                       keep_squeeze: bool = False, shipped: str | None = None) -> EvalController:
+    """A saved controller (``path``: a stem or either file), or one shipped in the package
+    (``shipped``: its name, e.g. ``"twist_push"``; labelled ``pretrained <name> (<arch>)``).
 
     ``keep_squeeze`` is :class:`~handsdk.skills.learned.LearnedSkill`'s option (the label gets
     ``+squeeze``).
 
     Raises:
-        ConfigurationError: nothing loadable there, or no shipped weights.
+        ConfigurationError: nothing loadable there, or no such shipped weights.
     """
     from handsdk.models.policy import ControllerPolicy
-    from handsdk.skills.learned import LearnedSkill, Twist
+    from handsdk.skills.learned import LearnedSkill
 
-    if path is None:
-        Twist.pretrained()  # raises the "how to train them" error when none ship
-        policy = ControllerPolicy.pretrained(Twist.shipped_name)
-        label = label or f"pretrained ({policy.card.architecture})"
-    else:
+    if shipped is not None:
+        policy = ControllerPolicy.pretrained(shipped)
+        label = label or f"pretrained {shipped} ({policy.card.architecture})"
+    elif path is not None:
         policy = ControllerPolicy.from_file(path)
         label = label or Path(path).with_suffix("").name
+    else:
+        raise ConfigurationError("learned_controller needs a path or a shipped name")
     card = policy.card
     if keep_squeeze:
         label += " +squeeze"
@@ -204,8 +215,23 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
     )
 
 
+def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
+    """Every controller shipped in the package (``twist_push``, and ``translate`` when it ships).
+
+    Raises:
+        ConfigurationError: none ships; the message says how to train one.
+    """
+    from handsdk.models.card import shipped_controllers
+    from handsdk.skills.learned import Twist
+
+    names = shipped_controllers()
+    if not names:
+        Twist.pretrained()  # raises the "how to train them" error
+    return [learned_controller(shipped=n, keep_squeeze=keep_squeeze) for n in names]
+
+
 def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
-    """``"interpolation"``, ``"pretrained"``, a controller file or stem, or a folder holding
+    """``"interpolation"``, ``"pretrained"`` (every shipped controller), a controller file or stem, or a folder holding
     several (``handsdk train --out`` folders; each ``*.safetensors`` directly inside counts).
 
     Raises:
@@ -216,7 +242,7 @@ def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> lis
         if spec == "interpolation":
             out.append(interpolation_controller())
         elif spec == "pretrained":
-            out.append(learned_controller(keep_squeeze=keep_squeeze))
+            out.extend(pretrained_controllers(keep_squeeze))
         elif Path(spec).is_dir():
             stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
             if not stems:
@@ -238,7 +264,8 @@ class EvalConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    tasks: tuple[float, ...] = Field((TWIST, PUSH), description="task parameters of success and grid")
+    tasks: tuple[TaskSpec, ...] = Field((TWIST, PUSH), description="task parameters of success and grid, "
+                                        "or 'translate'")
     objects: tuple[str, ...] = Field(("sphere_40",), description="<shape>_<mm>; the first is the grid's "
                                      "and the sweep's object")
     trials: int = Field(MIN_TRIALS, ge=0, description="success trials per controller, task and object")
@@ -251,6 +278,12 @@ class EvalConfig(BaseModel):
     sweep: tuple[float, ...] = Field((), description="task parameters of the sweep; empty: no sweep")
     sweep_trials: int = Field(MIN_TRIALS, ge=1)
     seed: int = Field(0, description="draws the offsets and seeds every trial's simulation")
+
+    @field_validator("tasks")
+    @classmethod
+    def _known_tasks(cls, tasks: tuple[TaskSpec, ...]) -> tuple[TaskSpec, ...]:
+        """Names become task parameters, except translate (its own postures)."""
+        return tuple(t if t == "translate" else task_parameter(t) for t in tasks)
 
 
 def random_offsets(n: int, half_width: float, seed: int) -> npt.NDArray[np.float64]:
@@ -276,7 +309,7 @@ class Trial:
 
     protocol: str  # "success", "grid" or "sweep"
     controller: str
-    task: float
+    task: TaskSpec
     object: str
     offset: tuple[float, float, float]
     seed: int
@@ -334,9 +367,11 @@ def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -
     protocol, object and seed in ``extra``."""
     with Rig.from_config(seed_rig_config(object=obj.config().model_dump(), seed=trial.seed)) as rig:
         outcome = run_episode(rig, skill, postures, trial.task, trial.offset)
+    # extra["task"] names the task as planned (select() matches it before Outcome.task, which is
+    # the task parameter: 0 for translate and for the sweep's midpoint alike)
     return dataclasses.replace(
         outcome, controller=trial.controller,
-        extra={"protocol": trial.protocol, "object": trial.object, "seed": trial.seed},
+        extra={"protocol": trial.protocol, "object": trial.object, "seed": trial.seed, "task": trial.task},
     )
 
 
@@ -364,24 +399,27 @@ def evaluate(
     cache = postures or PostureCache()
     results = Results(config, list(controllers))
     trials, results.skipped = plan(config, controllers)
-    designed: dict[str, Postures | None] = {}
+    designed: dict[str, Postures | None] = {}  # by postures name
     for name, obj in objects.items():
-        try:
-            designed[name] = cache.get(obj)
-        except RuntimeError as err:
-            designed[name] = None
-            results.skipped.append(f"{name}: no postures ({err})")
-            logger.warning("%s: no postures, its trials are skipped (%s)", name, err)
+        motions = {"translate" if t == "translate" else TWIST for t in config.tasks}
+        for task in motions | ({TWIST} if config.sweep else set()):
+            postures_key = postures_name(name, task)
+            try:
+                designed[postures_key] = cache.get(obj, task)
+            except RuntimeError as err:
+                designed[postures_key] = None
+                results.skipped.append(f"{postures_key}: no postures ({err})")
+                logger.warning("%s: no postures, its trials are skipped (%s)", postures_key, err)
     by_label = {c.label: c for c in controllers}
-    runnable = [t for t in trials if designed[t.object] is not None]
+    runnable = [t for t in trials if designed[postures_name(t.object, t.task)] is not None]
     bar = tqdm(total=len(runnable), desc="handsdk eval", unit="ep",
                disable=quiet or not sys.stderr.isatty())
     try:
         skills: dict[tuple[str, str], Skill] = {}
         for trial in runnable:
-            p = designed[trial.object]
+            p = designed[postures_name(trial.object, trial.task)]
             assert p is not None
-            key = (trial.controller, trial.object)
+            key = (trial.controller, p.name)
             if key not in skills:
                 skills[key] = by_label[trial.controller].make_skill(p)
             outcome = run_trial(trial, skills[key], p, objects[trial.object])

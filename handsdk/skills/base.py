@@ -7,7 +7,9 @@ import only interfaces, control and models: a skill never knows whether its hand
 a MuJoCo model.
 
 Tasks are the seeds' task parameter (seed 002): twist = -1, push = +1, values in between give
-motions in between.
+motions in between. Seed 001's translate is a motion of its own: it runs on its own postures
+(``<object>_translate``, :func:`~handsdk.skills.postures.postures_name`), whose one goal sits at
+task parameter 0.
 """
 
 from __future__ import annotations
@@ -20,11 +22,12 @@ from handsdk.interfaces.samples import JointTarget, Observation
 
 TWIST = -1.0
 PUSH = 1.0
-TASKS = {"twist": TWIST, "push": PUSH}
+TRANSLATE = 0.0  # on the translate postures only (see above)
+TASKS = {"twist": TWIST, "push": PUSH, "translate": TRANSLATE}
 
 
 def task_parameter(task: str | float | None, default: float = TWIST) -> float:
-    """``"twist"`` -> -1, ``"push"`` -> +1, a number in [-1, 1] as it is."""
+    """``"twist"`` -> -1, ``"push"`` -> +1, ``"translate"`` -> 0, a number in [-1, 1] as it is."""
     if task is None:
         return default
     if isinstance(task, str):

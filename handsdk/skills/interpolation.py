@@ -36,6 +36,7 @@ class InterpolationSkill(Skill):
         self._steps = 0
 
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
+        self.postures.check_task(task)
         tau = task_parameter(task)
         self._steps = 0
         self._info = SkillInfo(task=tau)

@@ -53,10 +53,12 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.models.card import shipped_controllers
 from handsdk.models.policy import ControllerPolicy
-from handsdk.skills.base import PUSH, TWIST, DoneReason, Skill, SkillInfo, task_parameter
-from handsdk.skills.postures import Postures, load_postures
+from handsdk.skills.base import PUSH, TRANSLATE, TWIST, DoneReason, Skill, SkillInfo, task_parameter
+from handsdk.skills.postures import Postures, load_postures, postures_name
 
 logger = logging.getLogger(__name__)
+
+DEFAULT_OBJECT = "sphere_40"  # the postures a skill runs on unless given others
 
 ACTIVE_JOINTS = allegro.INDEX + allegro.THUMB  # the 8 joints the seeds' networks read and predict
 FINGERTIPS = ("index", "thumb")  # sensor names, in the networks' input order
@@ -92,7 +94,7 @@ class LearnedSkill(Skill):
     def __init__(
         self,
         policy: ControllerPolicy,
-        postures: Postures | str = "sphere_40",
+        postures: Postures | str | None = None,
         *,
         task: str | float | None = None,
         duration: float | None = None,
@@ -106,7 +108,10 @@ class LearnedSkill(Skill):
         super().__init__()
         self.name = name or type(self).name
         self.policy = policy
+        if postures is None:
+            postures = postures_name(DEFAULT_OBJECT, task if isinstance(task, str) else "twist")
         self.postures = load_postures(postures) if isinstance(postures, str) else postures
+        self.postures.check_task(task)
         self.task = task_parameter(task)
         self.hold = hold
         self.period = period
@@ -141,6 +146,7 @@ class LearnedSkill(Skill):
             ConfigurationError: a fingertip's tactile array or F/T sensor is missing, or its
                 taxel layout is not the one the controller was trained on.
         """
+        self.postures.check_task(task)
         tau = self._task_for(task)
         self._check_sensors(obs)
         self.policy.reset()
@@ -223,7 +229,7 @@ class LearnedSkill(Skill):
 
     @classmethod
     def from_checkpoint(
-        cls, path: str | Path, postures: Postures | str = "sphere_40", device: str | torch.device = "cpu",
+        cls, path: str | Path, postures: Postures | str | None = None, device: str | torch.device = "cpu",
         **kwargs: object,
     ) -> "LearnedSkill":
         """A skill from a saved controller (``out/train/seed002-III`` or either of its files).
@@ -242,16 +248,16 @@ class _FixedTaskSkill(LearnedSkill):
     shipped_name: ClassVar[str]
     architecture_hint: ClassVar[str]
 
-    def __init__(self, policy: ControllerPolicy, postures: Postures | str = "sphere_40", **kwargs: object) -> None:
+    def __init__(self, policy: ControllerPolicy, postures: Postures | str | None = None, **kwargs: object) -> None:
         if "task" in kwargs:
             raise ConfigurationError(f"{type(self).__name__} fixes its task parameter at {self.task_value}")
         kwargs.setdefault("name", self.task_name)
-        super().__init__(policy, postures, task=self.task_value, **kwargs)  # type: ignore[arg-type]
+        if postures is None:
+            postures = postures_name(DEFAULT_OBJECT, self.task_name)
+        super().__init__(policy, postures, task=self.task_name, **kwargs)  # type: ignore[arg-type]
         card = policy.card
         trained = [t.split()[0] for t in card.data.tasks]
-        # Only twist and push have task labels in a card (the trainer names -1 and +1).
-        named = self.task_name in ("twist", "push")
-        if named and "task" not in card.inputs.keys and trained and self.task_name not in trained:
+        if "task" not in card.inputs.keys and trained and self.task_name not in trained:
             raise ConfigurationError(
                 f"{card.architecture} reads no task parameter and was trained on {trained} only,"
                 f" not {self.task_name!r}; train it on {self.task_name} episodes"
@@ -267,7 +273,7 @@ class _FixedTaskSkill(LearnedSkill):
 
     @classmethod
     def pretrained(
-        cls, postures: Postures | str = "sphere_40", device: str | torch.device = "cpu", **kwargs: object
+        cls, postures: Postures | str | None = None, device: str | torch.device = "cpu", **kwargs: object
     ) -> "LearnedSkill":
         """The controller shipped in the package (``handsdk/models/weights/<shipped_name>.*``).
 
@@ -307,17 +313,14 @@ class Push(_FixedTaskSkill):
 
 
 class Translate(_FixedTaskSkill):
-    """Seed 001's translating motion (Fig. 5 b-2: both fingertips perpendicular to gravity
-    throughout), a separate seed 001 network. Seed 001 networks read no task parameter; 0 is
-    passed and ignored. Its default length is seed 001's trial, 890 steps of 10 ms (Sec. III-C).
+    """Seed 001's translating motion (Fig. 5 b-2): the object moved sideways across both pads,
+    which keep facing each other as they were (the index from above), the contacts rolling
+    around the pads; its own postures (``sphere_40_translate``) and a separate seed 001 network
+    (``seed001-I``, shipped as ``translate``). Seed 001 networks read no task parameter; the
+    translate postures' goal sits at 0.
     """
 
     task_name = "translate"
-    task_value = 0.0
+    task_value = TRANSLATE
     shipped_name = "translate"
     architecture_hint = "seed001-I"
-    TRIAL_DURATION: ClassVar[float] = 8.9  # s, seed 001 Sec. III-C: 890 time steps at 10 ms
-
-    def __init__(self, policy: ControllerPolicy, postures: Postures | str = "sphere_40", **kwargs: object) -> None:
-        kwargs.setdefault("duration", self.TRIAL_DURATION)
-        super().__init__(policy, postures, **kwargs)

@@ -61,6 +61,18 @@ def episode_objects(paths: Sequence[Path]) -> list[str]:
         size = obj.get("size")
         label = f"{obj.get('shape', '?')} {size * 1000:.0f} mm" if isinstance(size, (int, float)) else str(obj.get("shape", "?"))
         counts[label] += 1
+    return _counted(counts)
+
+
+def episode_tasks(paths: Sequence[Path]) -> list[str]:
+    """The episodes' task names with counts (``"translate x30"``, for the card): unlike the task
+    parameter, a name tells translate (parameter 0 on its own postures) from the sweep's midpoint."""
+    from handsdk.data.preprocess import task_labels
+
+    return _counted(Counter(task_labels(paths)))
+
+
+def _counted(counts: "Counter[str]") -> list[str]:
     return [f"{k} x{v}" for k, v in sorted(counts.items())]
 
 

@@ -151,13 +151,18 @@ def test_collect_keeps_the_postures_it_designed_for_correction_training(tmp_path
     from handsdk.data.datasets import SequenceDataset
     from handsdk.data.episode import episode_paths
 
+    from handsdk.training.episodes import episode_tasks
+
     out = tmp_path / "collect"
-    assert main(["collect", "--out", str(out), "--tasks", "push", "--trials", "1", "--size", "0.045",
+    assert main(["collect", "--out", str(out), "--tasks", "push", "translate", "--trials", "1", "--size", "0.045",
                  "--demonstrator", "interpolation", "--quiet"]) == 0
     assert (out / "postures" / "sphere_45.json").exists()
-    dataset = SequenceDataset(episode_paths(out, include_partial=False), joint_target="correction")
-    item = dataset[0]
-    n = int(item["mask"].sum())
-    # Plain interpolation's correction to itself is nothing.
-    corrections = dataset.normalizer.denormalise("correction", item["next_joints"][:n].numpy())
-    assert np.abs(corrections).max() < 1e-6
+    assert (out / "postures" / "sphere_45_translate.json").exists()
+    paths = episode_paths(out, include_partial=False)
+    assert episode_tasks(paths) == ["push x1", "translate x1"]
+    dataset = SequenceDataset(paths, joint_target="correction")
+    for item in (dataset[0], dataset[1]):
+        n = int(item["mask"].sum())
+        # Plain interpolation's correction to itself is nothing, on either motion's postures.
+        corrections = dataset.normalizer.denormalise("correction", item["next_joints"][:n].numpy())
+        assert np.abs(corrections).max() < 1e-6

@@ -72,6 +72,20 @@ def test_plan_pairs_offsets_and_skips_what_a_controller_cannot_run(tmp_path: Pat
     assert len(grid) == 9 * 2 and len({t.seed for t in grid}) == 2
 
 
+def test_translate_runs_on_controllers_trained_on_it_or_on_nothing_named(tmp_path: Path) -> None:
+    interp = protocols.interpolation_controller()
+    translate = protocols.learned_controller(
+        save_tiny(tmp_path / "t", "seed002-II", data=DataSummary(tasks=["translate x3"])))
+    twist_push = protocols.learned_controller(save_tiny(tmp_path / "tp", data=DataSummary(tasks=["twist", "push"])))
+    config = EvalConfig.model_validate({"tasks": ["twist", "translate", 0.5], "trials": 1})
+    assert config.tasks == (TWIST, "translate", 0.5)
+    ran = {(t.controller, t.task) for t in plan(config, [interp, translate, twist_push])[0]}
+    assert ran == {("interpolation", TWIST), ("interpolation", "translate"), ("interpolation", 0.5),
+                   ("t", "translate"), ("tp", TWIST), ("tp", 0.5)}
+    with pytest.raises(ValueError, match="unknown task 'roll'"):
+        EvalConfig.model_validate({"tasks": ["roll"]})
+
+
 def test_controllers_from_names_files_and_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from handsdk.models import card as card_module
 
@@ -90,12 +104,13 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
     from handsdk.evaluation import posture_design
 
     assert PostureCache().get(ObjectSpec("sphere", 0.04)).name == "sphere_40"  # shipped
+    assert PostureCache().get(ObjectSpec("sphere", 0.04), "translate").name == "sphere_40_translate"
     calls = []
     real = posture_design.design
 
-    def counted(obj):  # type: ignore[no-untyped-def]
+    def counted(obj, **kwargs):  # type: ignore[no-untyped-def]
         calls.append(obj)
-        return real(obj)
+        return real(obj, **kwargs)
 
     monkeypatch.setattr(posture_design, "design", counted)
     first = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
@@ -108,6 +123,9 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
     cached.rename(tmp_path / "sphere_30.v1.json")
     PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
     assert len(calls) == 2
+    translate = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03), "translate")
+    assert translate.translate and list(translate.goals) == [0.0] and len(calls) == 3
+    assert (tmp_path / f"sphere_30_translate.v{posture_design.DESIGN_VERSION}.json").exists()
 
 
 def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -116,10 +134,10 @@ def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypa
                         grid_repeats=1, sweep=(-1.0, 1.0), sweep_trials=1)
     real_get = PostureCache.get
 
-    def no_cube(self, obj):  # type: ignore[no-untyped-def]
+    def no_cube(self, obj, task=TWIST):  # type: ignore[no-untyped-def]
         if obj.shape == "cube":
             raise RuntimeError("the centred reference trial of task -1.0 dropped the object")
-        return real_get(self, obj)
+        return real_get(self, obj, task)
 
     monkeypatch.setattr(PostureCache, "get", no_cube)
     seen = []

@@ -145,7 +145,20 @@ def test_default_duration_is_the_postures_then_the_hold() -> None:
     skill = LearnedSkill(tiny_policy(), hold=0.3)
     assert skill.duration == pytest.approx(POSTURES.duration)
     assert skill.total_duration == pytest.approx(POSTURES.duration + 0.3)
-    assert Translate(tiny_policy("seed001-I")).duration == pytest.approx(8.9)
+    translate = Translate(tiny_policy("seed001-I", data=DataSummary(tasks=["translate x3"])))
+    assert translate.postures.name == "sphere_40_translate" and translate.task == 0.0
+    assert translate.duration == pytest.approx(load_postures("sphere_40_translate").duration)
+
+
+def test_translate_runs_only_on_translate_postures() -> None:
+    policy = tiny_policy("seed001-I", data=DataSummary(tasks=["translate x3"]))
+    with pytest.raises(ConfigurationError, match="does not run on postures 'sphere_40'.*sphere_40_translate"):
+        Translate(policy, "sphere_40")
+    with pytest.raises(ConfigurationError, match="trained on \\['translate'\\] only"):
+        Twist(policy)
+    with pytest.raises(ConfigurationError, match="does not run on postures 'sphere_40_translate'"):
+        LearnedSkill(tiny_policy(), "sphere_40_translate", task="twist")
+    assert LearnedSkill(tiny_policy(), task="translate").postures.name == "sphere_40_translate"
 
 
 def test_missing_sensor_or_wrong_layout_is_refused() -> None:

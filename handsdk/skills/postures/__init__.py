@@ -3,6 +3,9 @@
 Each file holds the start posture (the grasp both tasks share, seed 002 Fig. 4), the goal posture
 of each task, the pre-grasp the fingers close from, and the final contact each task should
 reach on each pad (from the centred reference trial), with how they were made.
+
+Seed 001's translate has a file of its own, ``<object>_translate.json``: the same start and
+pre-grasp, and one goal at task parameter 0 (:func:`postures_name` says which file a task runs on).
 """
 
 from __future__ import annotations
@@ -17,6 +20,15 @@ import numpy as np
 
 from handsdk.control.interpolation import blend, interpolate
 from handsdk.interfaces.errors import ConfigurationError
+
+
+TRANSLATE_SUFFIX = "_translate"
+
+
+def postures_name(object_name: str, task: str | float) -> str:
+    """The postures a task runs on: ``"sphere_40_translate"`` for ``"translate"``, else the
+    object's own (``"sphere_40"``: the twist-push axis)."""
+    return f"{object_name}{TRANSLATE_SUFFIX}" if task == "translate" else object_name
 
 
 @dataclass(frozen=True)
@@ -39,6 +51,20 @@ class Postures:
     final_contacts: dict[float, np.ndarray]
     duration: float
     source: str
+
+    @property
+    def translate(self) -> bool:
+        """Whether these are seed 001's translate postures (:func:`postures_name`)."""
+        return self.name.endswith(TRANSLATE_SUFFIX)
+
+    def check_task(self, task: str | float | None) -> None:
+        """Raises ConfigurationError when a named task does not run on these postures
+        (``"translate"`` on twist-push postures or ``"twist"``/``"push"`` on translate ones),
+        which would otherwise run whatever motion sits at its task parameter."""
+        if isinstance(task, str) and (task == "translate") != self.translate:
+            raise ConfigurationError(
+                f"task {task!r} does not run on postures {self.name!r}; load"
+                f" {postures_name(self.name.removesuffix(TRANSLATE_SUFFIX), task)!r}")
 
     def goal(self, task: float) -> np.ndarray:
         return blend(self.goals, task)
