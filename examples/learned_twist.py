@@ -1,11 +1,13 @@
 """The learned twist on the simulated seeds' rig, beside interpolation control, from application code.
 
-    python examples/learned_twist.py [x_mm y_mm] [--work DIR]
+    python examples/learned_twist.py [x_mm y_mm] [--task twist|push|translate] [--work DIR]
 
-1. If the package ships twist/push weights, ``Twist.pretrained()`` runs them.
+1. If the package ships weights for the task, ``Twist.pretrained()`` (``Push``, ``Translate``)
+   runs them.
 2. Otherwise it collects a few demonstrations (``handsdk collect``), trains a tiny controller for
-   a few epochs (``handsdk train``) and runs that; a network trained for seconds on a handful of
-   trials shows the loop working, not a skill that succeeds.
+   a few epochs (``handsdk train``: a CNN-LSTM for twist and push, seed 001's CNN for translate)
+   and runs that; a network trained for seconds on a handful of trials shows the loop working,
+   not a skill that succeeds.
 3. If that is not possible either, it runs interpolation control and says why.
 
 The skill loop is the same on hardware: only the rig configuration and the grasp phase (the stage
@@ -26,49 +28,58 @@ from handsdk.evaluation.episode import grasp, world_of
 from handsdk.evaluation.outcome import judge
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
-from handsdk.skills.base import Skill
+from handsdk.skills.base import Skill, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
-from handsdk.skills.learned import Twist
-from handsdk.skills.postures import Postures, load_postures
+from handsdk.skills.learned import LearnedSkill, Push, Translate, Twist
+from handsdk.skills.postures import Postures, load_postures, postures_name
 
 
-def tiny_twist(work: Path, postures: Postures) -> Twist:
-    """Collect 4 demonstrations per task and train a small CNN-LSTM on them for a few epochs."""
+SKILLS: dict[str, type[Twist | Push | Translate]] = {"twist": Twist, "push": Push, "translate": Translate}
+# small networks that train in seconds
+TINY = {"seed002-III": ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]", "lstm_size=32"],
+        "seed001-I": ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]"]}
+
+
+def tiny_skill(work: Path, task: str, postures: Postures) -> LearnedSkill:
+    """Collect 4 demonstrations of the task (twist and push for the CNN-LSTM, which serves both)
+    and train a small network on them for a few epochs."""
+    cls = SKILLS[task]
     episodes, trained = work / "episodes", work / "train"
+    tasks = ["translate"] if task == "translate" else ["twist", "push"]
     print(f"collecting demonstrations into {episodes} ...")
-    if handsdk(["collect", "--out", str(episodes), "--tasks", "twist", "push", "--trials", "4", "--quiet"]) != 0:
+    if handsdk(["collect", "--out", str(episodes), "--tasks", *tasks, "--trials", "4", "--quiet"]) != 0:
         raise ConfigurationError("handsdk collect failed")
-    print(f"training a tiny seed002-III into {trained} ...")
-    small = ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]", "lstm_size=32"]
-    argv = ["train", "--data", str(episodes / "twist"), str(episodes / "push"), "--arch", "seed002-III", "--epochs", "3", "--val-fraction", "0.25",
-            "--out", str(trained), "--quiet", "--threads", "1"]
-    for arg in small:
+    arch = cls.architecture_hint
+    print(f"training a tiny {arch} into {trained} ...")
+    argv = ["train", "--data", *(str(episodes / t) for t in tasks), "--arch", arch, "--epochs", "3",
+            "--val-fraction", "0.25", "--out", str(trained), "--quiet", "--threads", "1"]
+    for arg in TINY[arch]:
         argv += ["--model-arg", arg]
     if handsdk(argv) != 0:
         raise ConfigurationError("handsdk train failed")
-    return Twist.from_checkpoint(trained / "seed002-III", postures)  # type: ignore[return-value]
+    return cls.from_checkpoint(trained / arch, postures)
 
 
-def choose_skill(work: Path, postures: Postures) -> Skill:
+def choose_skill(work: Path, task: str, postures: Postures) -> Skill:
     try:
-        skill = Twist.pretrained(postures)
+        skill = SKILLS[task].pretrained(postures)
         print(f"using the shipped controller ({skill.architecture})")
         return skill
     except ConfigurationError as err:
         print(f"no shipped weights: {err}")
     try:
-        return tiny_twist(work, postures)
+        return tiny_skill(work, task, postures)
     except (ConfigurationError, OSError, RuntimeError) as err:
         print(f"could not train a controller here ({err}); falling back to interpolation control")
         return InterpolationSkill(postures)
 
 
-def run(skill: Skill, postures: Postures, offset: tuple[float, float, float]) -> str:
+def run(skill: Skill, task: str, postures: Postures, offset: tuple[float, float, float]) -> str:
     """One trial: the stage places the object, the fingers close, the skill runs closed loop."""
     with Rig.from_config(seed_rig_config(seed=1)) as rig:
         grasp(rig, postures, offset)
         obs = rig.observe()
-        skill.reset(obs, task="twist")
+        skill.reset(obs, task=task)
         while not skill.done:
             sent = rig.hand.command(skill.step(obs))  # every target goes through the safety layer
             rig.tick()
@@ -77,21 +88,23 @@ def run(skill: Skill, postures: Postures, offset: tuple[float, float, float]) ->
                 print(f"  {skill.name:>13} t={skill.info.steps * 0.01:4.1f} s  index j1 target"
                       f" {sent.positions[1]:+.3f} rad  index normal force"
                       f" {obs.tactile['index'].forces[:, 2].sum():5.2f} N")
-        outcome = judge(world_of(rig), postures, -1.0, offset, skill.info.steps, skill.name)
+        outcome = judge(world_of(rig), postures, task_parameter(task), offset, skill.info.steps, skill.name)
     return f"{outcome.reason} (skill says: {skill.info.reason.value})"
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("offset_mm", nargs="*", type=float, default=[2.5, 0.0], help="x y, mm")
+    parser.add_argument("--task", choices=sorted(SKILLS), default="twist")
     parser.add_argument("--work", type=Path, default=None, help="folder for episodes and weights")
     args = parser.parse_args()
     torch.set_num_threads(1)
     offset = (args.offset_mm[0] / 1000, args.offset_mm[1] / 1000 if len(args.offset_mm) > 1 else 0.0, 0.0)
-    postures = load_postures("sphere_40")
-    work = args.work or Path(tempfile.mkdtemp(prefix="handsdk_learned_twist_"))
-    learned = choose_skill(work, postures)
-    results = [(skill.name, run(skill, postures, offset)) for skill in (learned, InterpolationSkill(postures))]
+    postures = load_postures(postures_name("sphere_40", args.task))
+    work = args.work or Path(tempfile.mkdtemp(prefix=f"handsdk_learned_{args.task}_"))
+    learned = choose_skill(work, args.task, postures)
+    results = [(skill.name, run(skill, args.task, postures, offset))
+               for skill in (learned, InterpolationSkill(postures))]
     print(f"offset {offset[0] * 1e3:+.1f}, {offset[1] * 1e3:+.1f} mm:")
     for name, result in results:
         print(f"  {name:>13}: {result}")
