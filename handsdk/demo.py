@@ -25,7 +25,7 @@ from handsdk.interfaces import ConfigurationError, JointTarget, Observation
 from handsdk.rig import Rig
 from handsdk.skills.base import Skill
 from handsdk.skills.interpolation import InterpolationSkill
-from handsdk.skills.postures import Postures, load_postures
+from handsdk.skills.postures import Postures, load_postures, postures_name
 
 if TYPE_CHECKING:
     from handsdk.sim.render import Filmstrip
@@ -79,9 +79,9 @@ def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dic
     controllers: dict[str, SkillFactory] = {
         "interpolation": lambda rig: InterpolationSkill(postures, period=rig.period)}
     if learned:
-        from handsdk.skills.learned import Push, Twist
+        from handsdk.skills.learned import Push, Translate, Twist
 
-        kind = Twist if task == "twist" else Push
+        kind = {"twist": Twist, "push": Push, "translate": Translate}[task]
         try:
             skill = kind.pretrained(postures)
         except ConfigurationError as err:
@@ -91,19 +91,19 @@ def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dic
     return controllers
 
 
-def run_demo(out: Path, task: str = "twist", postures_name: str = "sphere_40",
+def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
              offsets: list[tuple[float, float]] = DEMO_OFFSETS, seed: int = 0,
              learned: bool = True) -> list[list[Outcome]]:
     """Run every controller from every offset; returns one row of outcomes per offset."""
     from handsdk.sim.render import Filmstrip, write_png
 
     out.mkdir(parents=True, exist_ok=True)
-    postures = load_postures(postures_name)
+    postures = load_postures(postures_name(object_name, task))
     controllers = demo_controllers(task, postures, learned)
     rows: list[list[Outcome]] = []
     strips: list[np.ndarray] = []
     start = time.perf_counter()
-    print(f"handsdk demo: {task} of a 40 mm sphere in MuJoCo by {', '.join(controllers)};"
+    print(f"handsdk demo: {task} of {object_name} in MuJoCo by {', '.join(controllers)};"
           f" {len(offsets)} stage offsets")
     head = table_head(list(controllers))
     print(head)

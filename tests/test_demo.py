@@ -31,3 +31,8 @@ def test_the_shipped_learned_twist_is_in_the_demo() -> None:
 
 def test_no_learned_column_when_asked(tmp_path: Path) -> None:
     assert list(demo_controllers("push", load_postures("sphere_40"), learned=False)) == ["interpolation"]
+
+
+def test_the_translate_demo_runs_on_the_translate_postures(tmp_path: Path) -> None:
+    rows = run_demo(tmp_path, task="translate", offsets=[(0.0, 0.0)], learned=False)
+    assert rows[0][0].success and (tmp_path / "translate_filmstrip.png").exists()

@@ -11,7 +11,7 @@ from pathlib import Path
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("demo", help="run the twist in simulation, interpolation and learned; table + filmstrip")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
-    p.add_argument("--task", default="twist", choices=["twist", "push"])
+    p.add_argument("--task", default="twist", choices=["twist", "push", "translate"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-learned", action="store_true", help="interpolation control only")
     p.set_defaults(handler=run)
