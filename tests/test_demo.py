@@ -35,4 +35,4 @@ def test_no_learned_column_when_asked(tmp_path: Path) -> None:
 
 def test_the_translate_demo_runs_on_the_translate_postures(tmp_path: Path) -> None:
     rows = run_demo(tmp_path, task="translate", offsets=[(0.0, 0.0)], learned=False)
-    assert rows[0][0].success and (tmp_path / "translate_filmstrip.png").exists()
+    assert rows[0][0].success and rows[0][0].task == 0.0
