@@ -40,11 +40,12 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="train on the first steps of each trial only, e.g. 400 = the 4 s motion"
                         " without the hold after it (seed 002's trials are 400 steps)")
     p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
-    p.add_argument("--joint-target", default="measured", choices=["measured", "commanded", "correction"],
+    p.add_argument("--joint-target", default="measured", choices=["measured", "commanded", "correction", "goal_correction"],
                    help="what the joint outputs learn: the next measured joints (the seeds), the "
                         "targets the demonstrator commanded (keeps the grasp's squeeze), or the "
                         "demonstrator's correction to posture interpolation at the same step (the "
-                        "skill adds the designed motion back)")
+                        "skill adds the designed motion back), or the correction of the goal it "
+                        "implies (the skill interpolates towards the corrected goal)")
     p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON",
                    help="network kwarg, e.g. dropout=0.1 or residual_joints=true")
     p.add_argument("--part-weight", action="append", default=[], metavar="PART=W",

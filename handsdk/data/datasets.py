@@ -42,13 +42,18 @@ def load_step_arrays(episodes: Sequence[str | Path | Episode]) -> list[StepArray
     return out
 
 
-def fit_normalizer(arrays: Sequence[StepArrays], corrections: bool = False) -> Normalizer:
+def fit_normalizer(arrays: Sequence[StepArrays], joint_target: str = "measured") -> Normalizer:
     """Min/max over every step of every episode given (fit it on the training split only);
-    with ``corrections``, also of the demonstrators' corrections to posture interpolation."""
+    for a correction ``joint_target``, also of those corrections (normalised under its name)."""
     data = {k: np.concatenate([a.as_dict()[k] for a in arrays]) for k in KEYS}
-    if corrections:
-        data["correction"] = np.concatenate([a.corrections() for a in arrays])
+    if joint_target in CORRECTIONS:
+        data[joint_target] = np.concatenate([correction_targets(a, joint_target) for a in arrays])
     return Normalizer.fit(data)
+
+
+def correction_targets(arrays: StepArrays, joint_target: str) -> npt.NDArray[np.float64]:
+    """(K, 8) rad: ``"correction"`` or ``"goal_correction"`` targets of one episode."""
+    return arrays.goal_corrections() if joint_target == "goal_correction" else arrays.corrections()
 
 
 def normalised_tensors(arrays: StepArrays, normalizer: Normalizer) -> dict[str, torch.Tensor]:
@@ -63,8 +68,9 @@ def normalised_tensors(arrays: StepArrays, normalizer: Normalizer) -> dict[str, 
     return {k: torch.from_numpy(np.ascontiguousarray(v, dtype=np.float32)) for k, v in out.items()}
 
 
-JointTarget = Literal["measured", "commanded", "correction"]
-JOINT_TARGETS: tuple[JointTarget, ...] = ("measured", "commanded", "correction")
+JointTarget = Literal["measured", "commanded", "correction", "goal_correction"]
+JOINT_TARGETS: tuple[JointTarget, ...] = ("measured", "commanded", "correction", "goal_correction")
+CORRECTIONS = ("correction", "goal_correction")  # targets relative to posture interpolation
 
 
 class _EpisodeDataset(Dataset[Sample]):
@@ -77,6 +83,10 @@ class _EpisodeDataset(Dataset[Sample]):
     normalised as ``correction``; a controller trained on them outputs how far to deviate from the
     designed motion, and its skill adds the motion back (not in the seeds: the demonstrators'
     corrections are small beside the motion, and learned as part of it they drown in its error).
+    ``"goal_correction"``: the correction of the goal posture that each step's correction implies
+    (``StepArrays.goal_corrections``, normalised as ``goal_correction``); its skill interpolates
+    towards the corrected goal, so a prediction acts in proportion to the motion's progress and a
+    wrong one early in the motion moves the fingers little.
 
     ``max_steps``: keep only the first steps of each trial, e.g. the motion without the hold
     recorded after it (seed 002's trials are the motion's 400 steps); None keeps all."""
@@ -91,15 +101,14 @@ class _EpisodeDataset(Dataset[Sample]):
         if joint_target not in JOINT_TARGETS:
             raise ValueError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
         self.joint_target = joint_target
-        corrections = joint_target == "correction"
-        self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays, corrections)
+        self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays, joint_target)
         self.per_episode = [normalised_tensors(a, self.normalizer) for a in self.arrays]
         self.per_episode_targets = [self._joint_targets(a) for a in self.arrays]
 
     def _joint_targets(self, arrays: StepArrays) -> torch.Tensor:
         """(K, 8) normalised targets that replace ``next_joints`` (unused for ``"measured"``)."""
-        if self.joint_target == "correction":
-            raw, key = arrays.corrections(), "correction"
+        if self.joint_target in CORRECTIONS:
+            raw, key = correction_targets(arrays, self.joint_target), self.joint_target
         else:
             raw, key = arrays.commands if arrays.commands is not None else arrays.joints, "joints"
         return torch.from_numpy(np.ascontiguousarray(self.normalizer.normalise(key, raw), dtype=np.float32))

@@ -13,7 +13,9 @@ Everything is what the controller saw at step k (the observation before action k
 ``commands`` (8,) rad: the index and thumb targets action k sent (after safety); where a step sent
 no action, the measured joints stand in; and ``nominal`` (8,) rad: what posture interpolation
 would have commanded at action k (from the postures the episode names), so ``commands - nominal``
-is the demonstrator's correction to the designed motion.
+is the demonstrator's correction to the designed motion; and ``progress`` (K,): how far the
+designed motion is at action k (0 to 1), so ``(commands - nominal) / progress`` is the correction
+of the goal that the correction at that step implies.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ class StepArrays:
     path: str
     commands: npt.NDArray[np.float64] | None = None
     nominal: npt.NDArray[np.float64] | None = None
+    progress: npt.NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.joints.shape[0])
@@ -71,7 +74,8 @@ class StepArrays:
         return dataclasses.replace(
             self, joints=self.joints[:n], wrench=self.wrench[:n], tactile=self.tactile[:n], task=self.task[:n],
             commands=None if self.commands is None else self.commands[:n],
-            nominal=None if self.nominal is None else self.nominal[:n])
+            nominal=None if self.nominal is None else self.nominal[:n],
+            progress=None if self.progress is None else self.progress[:n])
 
     def corrections(self) -> npt.NDArray[np.float64]:
         """(K, 8) rad: the commands minus posture interpolation's, step by step.
@@ -85,6 +89,18 @@ class StepArrays:
                 " shipped postures, and no postures/<name>.json lies in its folder or the two above),"
                 " so it cannot give correction targets")
         return self.commands - self.nominal
+
+    def goal_corrections(self) -> npt.NDArray[np.float64]:
+        """(K, 8) rad: the correction of the goal posture each step's correction implies
+        (:meth:`corrections` over the motion's progress). For a demonstrator that interpolates to
+        an adapted goal it is that goal's correction at every step, one constant per trial.
+
+        Raises:
+            ConfigurationError: as :meth:`corrections`.
+        """
+        corrections = self.corrections()
+        assert self.progress is not None  # set together with nominal
+        return corrections / self.progress[:, None]
 
 
 def step_arrays(
@@ -122,8 +138,8 @@ def step_arrays(
     commands = np.array(steps.action[: joints.shape[0], cols], dtype=np.float64)
     sent = np.asarray(steps.has_action[: joints.shape[0]], dtype=bool)
     commands[~sent] = joints[~sent]
-    nominal = nominal_commands(episode, joints.shape[0], joint_names)
-    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal)
+    nominal, progress = designed_motion(episode, joints.shape[0], joint_names)
+    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal, progress)
 
 
 POSTURES_FOLDER = "postures"  # where `handsdk collect` keeps postures it designed, beside the tasks
@@ -145,21 +161,25 @@ def find_postures(episode: Episode) -> "Postures | None":
     return None
 
 
-def nominal_commands(episode: Episode, n_steps: int,
-                     joint_names: Sequence[str] = JOINT_NAMES) -> npt.NDArray[np.float64] | None:
+def designed_motion(
+    episode: Episode, n_steps: int, joint_names: Sequence[str] = JOINT_NAMES,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | tuple[None, None]:
     """(K, len(joint_names)) rad: posture interpolation's target at each step of ``episode`` (action k
     is the (k+1)-th control step, as :class:`~handsdk.skills.interpolation.InterpolationSkill`
-    counts), or None when the episode names no postures that load."""
+    counts), and (K,) its progress then (0 to 1); (None, None) when the episode names no postures
+    that load."""
     if not episode.postures or any(j not in HAND_JOINTS for j in joint_names):
-        return None
+        return None, None
     postures = find_postures(episode)
     if postures is None:
-        return None
+        return None, None
     period = float(episode.attrs.get("control_period", 0.01))
     tau = episode.task_parameter
     cols = [HAND_JOINTS.index(j) for j in joint_names]
-    rows = [postures.interpolated(tau, (k + 1) * period)[cols] for k in range(n_steps)]
-    return np.array(rows, dtype=np.float64).reshape(n_steps, len(cols))
+    elapsed = (np.arange(n_steps) + 1) * period
+    rows = [postures.interpolated(tau, t)[cols] for t in elapsed]
+    nominal = np.array(rows, dtype=np.float64).reshape(n_steps, len(cols))
+    return nominal, np.minimum(1.0, elapsed / postures.duration)
 
 
 def resultant_force(arrays: StepArrays) -> npt.NDArray[np.float64]:

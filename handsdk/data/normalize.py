@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 EPS = 1e-9
-NORMALISED_KEYS = ("joints", "wrench", "tactile", "correction")
+NORMALISED_KEYS = ("joints", "wrench", "tactile", "correction", "goal_correction")
 
 
 @dataclass(frozen=True, eq=False)

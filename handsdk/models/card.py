@@ -63,7 +63,7 @@ class InputLayout(BaseModel):
     # What the joint outputs mean: the next "measured" joints (the seeds), the "commanded"
     # targets, or the "correction" to posture interpolation's target at the same step (the skill
     # adds the designed motion back; see handsdk.data.datasets).
-    joint_output: Literal["measured", "commanded", "correction"] = "measured"
+    joint_output: Literal["measured", "commanded", "correction", "goal_correction"] = "measured"
 
 
 class DataSummary(BaseModel):

@@ -3,7 +3,7 @@
 ``x_norm = 2 (x - low) / (high - low) - 1`` per quantity, with ``low``/``high`` in raw units
 broadcastable to the raw shape: ``joints`` (8,) rad, ``wrench`` (12,) N and N*m, ``tactile``
 (2, 24, 3) N per taxel (index then thumb, x y z); ``correction`` (8,) rad for a controller whose
-joint outputs are corrections to posture interpolation. The task parameter is already in [-1, 1] and is
+joint outputs are corrections to posture interpolation (``goal_correction`` (8,) rad: to its goal). The task parameter is already in [-1, 1] and is
 never rescaled. The statistics travel in a model's card, so the controller normalises exactly as
 its training data was normalised.
 
@@ -23,7 +23,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from handsdk.interfaces.errors import ConfigurationError
 
-RAW_SHAPES: dict[str, tuple[int, ...]] = {"joints": (8,), "wrench": (12,), "tactile": (2, 24, 3), "correction": (8,)}
+RAW_SHAPES: dict[str, tuple[int, ...]] = {"joints": (8,), "wrench": (12,), "tactile": (2, 24, 3), "correction": (8,),
+                                          "goal_correction": (8,)}
 _EPS = 1e-9  # a constant channel (a dead taxel) maps to -1 instead of dividing by zero
 
 

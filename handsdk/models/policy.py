@@ -43,11 +43,11 @@ class ControllerPolicy:
         self.card = card
         self.device = torch.device(device)
         self.norm = card.normalisation
-        self._joint_key = "correction" if self.predicts_correction else "joints"
+        self._joint_key = card.inputs.joint_output if self.predicts_correction else "joints"
         if self.norm.bounds(self._joint_key) is None and self.norm.bounds("joints") is not None:
             raise ConfigurationError(
-                f"{card.architecture}: the card says its joint outputs are corrections but holds no"
-                " 'correction' normalisation")
+                f"{card.architecture}: the card says its joint outputs are {self._joint_key} but holds"
+                f" no {self._joint_key!r} normalisation")
         self._state: State = None
 
     @classmethod
@@ -68,8 +68,15 @@ class ControllerPolicy:
     @property
     def predicts_correction(self) -> bool:
         """True when the joint outputs are corrections to posture interpolation's targets (the
-        skill adds the designed motion), False when they are joint angles."""
-        return self.card.inputs.joint_output == "correction"
+        skill adds the designed motion), or to its goal (:attr:`predicts_goal_correction`); False
+        when they are joint angles."""
+        return self.card.inputs.joint_output in ("correction", "goal_correction")
+
+    @property
+    def predicts_goal_correction(self) -> bool:
+        """True when the joint outputs correct the goal posture: the skill interpolates towards
+        the corrected goal, so a prediction acts in proportion to the motion's progress."""
+        return self.card.inputs.joint_output == "goal_correction"
 
     @property
     def is_recurrent(self) -> bool:

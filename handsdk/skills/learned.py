@@ -19,7 +19,9 @@ output are used for control", seed 002 Sec. V-A; seed 001 Sec. IV-B).
 
 A learned skill knows no goal, unless its controller was trained to correct posture interpolation
 (``handsdk train --joint-target correction``): then each prediction is added to interpolation's
-target at the same step, from ``postures``, so the object's postures must be designed.
+target at the same step, from ``postures``, so the object's postures must be designed. A
+controller trained on ``goal_correction`` predicts the correction of the goal posture, and the
+skill interpolates towards the corrected goal (the prediction times the motion's progress).
 Like :class:`~handsdk.skills.interpolation.InterpolationSkill` it
 drives the hand for ``duration`` s (by default the postures' duration, the length of the
 demonstrated motion: seed 002's trials are its 400 steps) and then holds its last target for
@@ -177,8 +179,9 @@ class LearnedSkill(Skill):
                 # Settling is judged on the goal the correction implies: the designed motion moves
                 # until its last step, and a correction of the goal grows with it.
                 progress = min(1.0, elapsed / self.postures.duration)
-                self._recent.append(predicted / progress)
-                predicted = predicted + self.postures.interpolated(self._info.task, elapsed)[self._active]
+                goal_correction = predicted if self.policy.predicts_goal_correction else predicted / progress
+                self._recent.append(goal_correction)
+                predicted = goal_correction * progress + self.postures.interpolated(self._info.task, elapsed)[self._active]
             else:
                 self._recent.append(predicted)
             self._last = self.park.copy()

@@ -86,6 +86,13 @@ def test_corrections_are_the_commands_minus_posture_interpolation(tmp_path):
     expected = seq.normalizer.normalise("correction", arrays.corrections()[:n])
     np.testing.assert_allclose(item["next_joints"][:n].numpy(), expected, atol=1e-6)
     assert "correction" in seq.normalizer.ranges
+    # the goal's correction implied at each step: the correction over the motion's progress
+    np.testing.assert_allclose(arrays.progress[:3], np.array([1, 2, 3]) * 0.01 / postures.duration)
+    np.testing.assert_allclose(arrays.goal_corrections(), arrays.corrections() / arrays.progress[:, None])
+    goal = SequenceDataset([path], joint_target="goal_correction")[0]
+    expected = SequenceDataset([path], joint_target="goal_correction").normalizer.normalise(
+        "goal_correction", arrays.goal_corrections()[:n])
+    np.testing.assert_allclose(goal["next_joints"][:n].numpy(), expected, atol=1e-6)
 
 
 def test_episodes_without_designed_postures_give_no_corrections(recorded):

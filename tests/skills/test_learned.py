@@ -206,16 +206,18 @@ def test_keep_squeeze_adds_the_start_grasps_offset() -> None:
     np.testing.assert_allclose(squeezing.step(obs).positions[list(ACTIVE_JOINTS)], 0.5 + offset)
 
 
-def correction_policy(bound: float = 0.1, **norm: tuple[np.ndarray, np.ndarray]) -> ControllerPolicy:
-    """A seed002-III whose every weight is zero: it predicts a zero correction."""
+def correction_policy(bound: float = 0.1, joint_output: str = "correction", centre: float = 0.0,
+                      **norm: tuple[np.ndarray, np.ndarray]) -> ControllerPolicy:
+    """A seed002-III whose every weight is zero: it predicts the middle of its output range,
+    ``centre`` (a zero correction by default)."""
     from handsdk.models.normalisation import Normalisation
 
     net = build("seed002-III", **TINY)
     with torch.no_grad():
         for p in net.parameters():
             p.zero_()
-    ranges = norm or {"correction": (-bound * np.ones(8), bound * np.ones(8))}
-    card = ModelCard.for_model("seed002-III", net, joint_output="correction",
+    ranges = norm or {joint_output: ((centre - bound) * np.ones(8), (centre + bound) * np.ones(8))}
+    card = ModelCard.for_model("seed002-III", net, joint_output=joint_output,
                                normalisation=Normalisation.from_arrays(**ranges))
     return ControllerPolicy(net, card)
 
@@ -233,6 +235,23 @@ def test_a_correction_controller_adds_posture_interpolation_back() -> None:
         a, b = learned.step(observation(0.01 * k)), interpolation.step(observation(0.01 * k))
         np.testing.assert_allclose(a.positions[list(ACTIVE_JOINTS)], b.positions[list(ACTIVE_JOINTS)], atol=1e-12)
     np.testing.assert_allclose(a.positions[list(ACTIVE_JOINTS)], POSTURES.goal(1.0)[list(ACTIVE_JOINTS)])
+
+
+def test_a_goal_correction_acts_in_proportion_to_the_motions_progress() -> None:
+    from handsdk.skills.interpolation import InterpolationSkill
+
+    policy = correction_policy(joint_output="goal_correction", centre=0.05)
+    assert policy.predicts_correction and policy.predicts_goal_correction
+    learned, interpolation = Push(policy, POSTURES), InterpolationSkill(POSTURES)
+    obs = observation()
+    learned.reset(obs)
+    interpolation.reset(obs, "push")
+    active = list(ACTIVE_JOINTS)
+    for k in range(int(POSTURES.duration / 0.01)):
+        a, b = learned.step(observation(0.01 * k)), interpolation.step(observation(0.01 * k))
+        progress = (k + 1) * 0.01 / POSTURES.duration
+        np.testing.assert_allclose(a.positions[active], b.positions[active] + 0.05 * progress, atol=1e-9)
+    np.testing.assert_allclose(a.positions[active], POSTURES.goal(1.0)[active] + 0.05, atol=1e-9)
 
 
 def test_a_correction_card_without_its_statistics_is_refused() -> None:
