@@ -36,3 +36,13 @@ def test_no_learned_column_when_asked(tmp_path: Path) -> None:
 def test_the_translate_demo_runs_on_the_translate_postures(tmp_path: Path) -> None:
     rows = run_demo(tmp_path, task="translate", offsets=[(0.0, 0.0)], learned=False)
     assert rows[0][0].success and rows[0][0].task == 0.0
+
+
+def test_the_shipped_translate_runs_on_its_postures() -> None:
+    from handsdk.skills.learned import Translate
+
+    assert "translate" in shipped_controllers()  # handsdk/models/weights/translate.*
+    labels = list(demo_controllers("translate", load_postures("sphere_40_translate")))
+    assert labels[0] == "interpolation" and labels[1].startswith("learned seed001-")
+    skill = Translate.pretrained()
+    assert skill.postures.name == "sphere_40_translate" and skill.policy.predicts_goal_correction
