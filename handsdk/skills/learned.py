@@ -12,8 +12,8 @@ output are used for control", seed 002 Sec. V-A; seed 001 Sec. IV-B).
 - :class:`Twist` and :class:`Push`: the task parameter fixed to -1 and +1 (seed 002 abstract).
   One CNN-LSTM with the task parameter (``seed002-III``) serves both; its shipped weights are
   ``twist_push``.
-- :class:`Translate`: seed 001's translating motion, a separate (feed-forward) network, weights
-  ``translate`` if they ship.
+- :class:`Translate`: seed 001's translating motion on its own postures (``<object>_translate``),
+  a separate seed 001 (feed-forward) network; its shipped weights are ``translate``.
 - :class:`LearnedSkill`: any controller and any task parameter in [-1, 1] (the seed 002 Table III
   sweep).
 
@@ -319,7 +319,7 @@ class Translate(_FixedTaskSkill):
     """Seed 001's translating motion (Fig. 5 b-2): the object moved sideways across both pads,
     which keep facing each other as they were (the index from above), the contacts rolling
     around the pads; its own postures (``sphere_40_translate``) and a separate seed 001 network
-    (``seed001-I``, shipped as ``translate``). Seed 001 networks read no task parameter; the
+    (shipped as ``translate``: seed001-IV, which did best in closed loop). Seed 001 networks read no task parameter; the
     translate postures' goal sits at 0.
     """
 
