@@ -18,7 +18,8 @@ if TYPE_CHECKING:
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("collect", help="record demonstrations in simulation (successful trials)")
     p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
-    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push, translate or numbers in [-1, 1]")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"],
+                   help="twist, push, translate or numbers in [-1, 1]")
     p.add_argument("--trials", type=int, default=30, help="successful trials per task (seeds: 30)")
     p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
     p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
@@ -55,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str, designed: "dict[str, Postures]") -> "Postures":
+def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,
+              designed: "dict[str, Postures]") -> "Postures":
     """``--postures``, else the shipped postures ``task`` runs on for the object, else designed
     (and saved with the episodes: training on correction targets needs the designed motion)."""
     from handsdk.data.features import POSTURES_FOLDER

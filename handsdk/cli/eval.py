@@ -36,7 +36,8 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
                    help="learned skills add the start grasp's PD offset to their predictions (not in the"
                         " seeds); 'both' evaluates each learned controller with and without")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
-    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"],
+                   help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
     p.add_argument("--objects", nargs="+", default=["sphere_40"],
                    help="<shape>_<mm> (sphere, cylinder, egg, cube; 20-60 mm); the first is the grid's"
                         " and the sweep's")

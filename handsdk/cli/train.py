@@ -40,7 +40,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="train on the first steps of each trial only, e.g. 400 = the 4 s motion"
                         " without the hold after it (seed 002's trials are 400 steps)")
     p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
-    p.add_argument("--joint-target", default="measured", choices=["measured", "commanded", "correction", "goal_correction"],
+    p.add_argument("--joint-target", default="measured",
+                   choices=["measured", "commanded", "correction", "goal_correction"],
                    help="what the joint outputs learn: the next measured joints (the seeds), the "
                         "targets the demonstrator commanded (keeps the grasp's squeeze), or the "
                         "demonstrator's correction to posture interpolation at the same step (the "

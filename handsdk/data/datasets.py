@@ -107,10 +107,11 @@ class _EpisodeDataset(Dataset[Sample]):
 
     def _joint_targets(self, arrays: StepArrays) -> torch.Tensor:
         """(K, 8) normalised targets that replace ``next_joints`` (unused for ``"measured"``)."""
-        if self.joint_target in CORRECTIONS:
-            raw, key = correction_targets(arrays, self.joint_target), self.joint_target
+        key: str = self.joint_target if self.joint_target in CORRECTIONS else "joints"
+        if key == "joints":
+            raw = arrays.commands if arrays.commands is not None else arrays.joints
         else:
-            raw, key = arrays.commands if arrays.commands is not None else arrays.joints, "joints"
+            raw = correction_targets(arrays, key)
         return torch.from_numpy(np.ascontiguousarray(self.normalizer.normalise(key, raw), dtype=np.float32))
 
     @property

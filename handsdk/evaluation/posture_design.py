@@ -42,7 +42,8 @@ class TaskDesign:
         index and thumb cannot pinch with horizontal pads (the solver leaves 0.5-0.8 of residual
         for any horizontal normal, against 0.25-0.4 for the seed 002 goals), so here the pads keep
         the start's orientation (index from above) and the contacts roll around them, index
-        towards +y of its pad and thumb towards -y: the object moves about 8 mm sideways.
+        towards +y of its pad and thumb towards -y: the object moves sideways (16 mm in the
+        centred reference trial).
     """
 
     start: tuple[PadContact, PadContact] = (PadContact(0.007, 0.0), PadContact(0.005, 0.0))

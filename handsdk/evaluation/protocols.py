@@ -231,8 +231,9 @@ def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
 
 
 def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
-    """``"interpolation"``, ``"pretrained"`` (every shipped controller), a controller file or stem, or a folder holding
-    several (``handsdk train --out`` folders; each ``*.safetensors`` directly inside counts).
+    """``"interpolation"``, ``"pretrained"`` (every shipped controller), a controller file or
+    stem, or a folder holding several (``handsdk train --out`` folders; each ``*.safetensors``
+    directly inside counts).
 
     Raises:
         ConfigurationError: a path with no controller.
@@ -400,9 +401,11 @@ def evaluate(
     results = Results(config, list(controllers))
     trials, results.skipped = plan(config, controllers)
     designed: dict[str, Postures | None] = {}  # by postures name
+    # one task per postures file the plan needs: translate's, and the twist-push axis's
+    motions = {"translate" if t == "translate" else TWIST for t in config.tasks}
+    motions |= {TWIST} if config.sweep else set()
     for name, obj in objects.items():
-        motions = {"translate" if t == "translate" else TWIST for t in config.tasks}
-        for task in motions | ({TWIST} if config.sweep else set()):
+        for task in motions:
             postures_key = postures_name(name, task)
             try:
                 designed[postures_key] = cache.get(obj, task)

@@ -3,9 +3,9 @@
 ``x_norm = 2 (x - low) / (high - low) - 1`` per quantity, with ``low``/``high`` in raw units
 broadcastable to the raw shape: ``joints`` (8,) rad, ``wrench`` (12,) N and N*m, ``tactile``
 (2, 24, 3) N per taxel (index then thumb, x y z); ``correction`` (8,) rad for a controller whose
-joint outputs are corrections to posture interpolation (``goal_correction`` (8,) rad: to its goal). The task parameter is already in [-1, 1] and is
-never rescaled. The statistics travel in a model's card, so the controller normalises exactly as
-its training data was normalised.
+joint outputs are corrections to posture interpolation (``goal_correction`` (8,) rad: to its
+goal). The task parameter is already in [-1, 1] and is never rescaled. The statistics travel in
+a model's card, so the controller normalises exactly as its training data was normalised.
 
 >>> import numpy as np
 >>> n = Normalisation.from_arrays(joints=(np.zeros(8), np.ones(8)))

@@ -181,7 +181,8 @@ class LearnedSkill(Skill):
                 progress = min(1.0, elapsed / self.postures.duration)
                 goal_correction = predicted if self.policy.predicts_goal_correction else predicted / progress
                 self._recent.append(goal_correction)
-                predicted = goal_correction * progress + self.postures.interpolated(self._info.task, elapsed)[self._active]
+                nominal = self.postures.interpolated(self._info.task, elapsed)[self._active]
+                predicted = nominal + goal_correction * progress
             else:
                 self._recent.append(predicted)
             self._last = self.park.copy()
@@ -319,8 +320,8 @@ class Translate(_FixedTaskSkill):
     """Seed 001's translating motion (Fig. 5 b-2): the object moved sideways across both pads,
     which keep facing each other as they were (the index from above), the contacts rolling
     around the pads; its own postures (``sphere_40_translate``) and a separate seed 001 network
-    (shipped as ``translate``: seed001-IV, which did best in closed loop). Seed 001 networks read no task parameter; the
-    translate postures' goal sits at 0.
+    (shipped as ``translate``: seed001-IV, which did best in closed loop). Seed 001 networks read
+    no task parameter; the translate postures' goal sits at 0.
     """
 
     task_name = "translate"
