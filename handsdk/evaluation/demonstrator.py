@@ -22,8 +22,13 @@ interpolation fails, with the motion that works from there.
 The sensitivity (4 contact coordinates x 8 goal joints, m/rad) is measured once per task by
 finite differences on the centred trial and refined with Broyden updates along each offset's
 tries. The joint space has 8 dimensions for 4 contact coordinates; each correction is the
-smallest joint change (damped least squares), capped per try; a try that drops the object halves
-the last correction.
+smallest joint change (damped least squares), scaled as a whole (clipping joints one by one would
+turn it) to a trust radius: ``max_correction`` at first, halved from the same base when a try
+drops the object and doubled after one that holds it. Near the edge of the grasp only small
+steps hold, and a step that is cut back must stay cut back. Steps (and Broyden's rank-one updates
+along them) stay in the row space of the centred sensitivity, so a collection that starts from
+plain interpolation finds one correction per offset, not one anywhere along the 4 joint
+directions the contacts do not respond to: labels that vary smoothly with the offset.
 """
 
 from __future__ import annotations
@@ -91,7 +96,7 @@ class AdaptiveDemonstrator:
     """Args:
         postures: the object's start and nominal goal postures, and the tasks' final contacts.
         tries: trials per offset, the first being plain interpolation.
-        max_correction: rad, largest change of any goal joint per try.
+        max_correction: rad, largest change of any goal joint per try (the trust radius's cap).
         probe: rad, finite-difference step of the sensitivity.
         aim: m, keep correcting until every pad's final contact is this close to the task's,
             not only within the success tolerance (2.5 mm): a demonstration that stopped at the
@@ -162,24 +167,26 @@ class AdaptiveDemonstrator:
                 last_good = (correction, outcome, error)
                 break
         best = (correction, outcome) if outcome.success else None
-        step = np.zeros(GOAL_JOINTS.size)
+        radius = self.max_correction
         while tries < self.tries and (best is None or max(best[1].contact_errors) > self.aim):
             if last_good is None:
                 break  # dropped from the start: no contacts to correct from
             base, _, base_error = last_good
-            if error is not None:
-                step = -jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(4), base_error)
-                step = np.clip(step, -self.max_correction, self.max_correction)
-            else:
-                step = step / 2  # the last correction dropped the object: go half as far
+            step = -jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(4), base_error)
+            size = float(np.max(np.abs(step)))
+            scale = min(1.0, radius / max(size, 1e-12))  # as a whole, so it keeps its direction
+            step, size = step * scale, size * scale
             correction = base + step
             outcome = self._try(rig, task, correction, offset)
             error = contact_error(outcome, expected)
             tries += 1
-            if error is not None:
-                moved = error - base_error
-                jac += np.outer(moved - jac @ step, step) / float(step @ step)  # Broyden
-                last_good = (correction, outcome, error)
+            if error is None:  # the step dropped the object: trust half as far from the same base
+                radius = size / 2
+                continue
+            if size > 0:
+                jac += np.outer(error - base_error - jac @ step, step) / float(step @ step)  # Broyden
+            last_good = (correction, outcome, error)
+            radius = min(self.max_correction, 2 * size)
             if outcome.success and (best is None or max(outcome.contact_errors) < max(best[1].contact_errors)):
                 best = (correction, outcome)
         if best is not None:

@@ -70,6 +70,17 @@ def test_it_keeps_correcting_past_success_towards_the_aim(rig: Rig) -> None:
     assert max(tight.outcome.contact_errors) < max(loose.outcome.contact_errors)
 
 
+def test_near_the_edge_of_the_grasp_a_step_cut_back_stays_cut_back(rig: Rig) -> None:
+    # Towards the pads' base the twist holds only small corrections: the full step and its first
+    # halves drop the object. Re-growing the step after each drop (and clipping joints one by
+    # one, which turns it) never got there in 8 tries; a trust radius does.
+    edge = (-0.0045, 0.0, 0.0)
+    plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, TWIST, edge)
+    assert not plain.success and not plain.dropped
+    demo = AdaptiveDemonstrator(POSTURES).demonstrate(rig, TWIST, edge)
+    assert demo.outcome.success, demo.outcome.reason
+
+
 def test_contact_error_is_none_when_dropped() -> None:
     dropped = Outcome(task=PUSH, offset=(0, 0, 0), success=False, dropped=True, posture_reached=True,
                       contacts_reached=False, posture_error=0.0, contact_errors=(np.inf, np.inf),
