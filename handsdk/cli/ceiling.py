@@ -1,0 +1,67 @@
+"""``handsdk ceiling``: how well the demonstrations' own corrections do at the true offset, the
+bound on cloning them (:mod:`handsdk.evaluation.ceiling`).
+
+    handsdk ceiling --data demos wide --tasks twist push --trials 20 --seed 0 --offset-error-mm 0 1 2
+
+The offsets are the ones ``handsdk eval --seed S --half-width W`` draws, so the table pairs with
+its success table. Trials whose start grasp does not hold are not counted, as in ``eval``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    p = sub.add_parser("ceiling", help="success of the demonstrations' corrections at the true offset "
+                                       "(the bound on cloning them)")
+    p.add_argument("--data", nargs="+", type=Path, required=True, help="handsdk collect folders")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
+    p.add_argument("--trials", type=int, default=20, help="random offsets per task")
+    p.add_argument("--half-width", type=float, default=5.0, help="mm, offsets uniform in +-this")
+    p.add_argument("--seed", type=int, default=0, help="as handsdk eval --seed: the same offsets")
+    p.add_argument("--offset-error-mm", type=float, nargs="+", default=[0.0],
+                   help="s.d. of the error put on the offset before looking up the correction")
+    p.add_argument("--neighbours", type=int, default=4, help="nearest demonstrations blended")
+    p.add_argument("--json", type=Path, default=None, help="also write every outcome here")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from handsdk.evaluation.ceiling import CorrectionMap, ceiling_outcomes
+    from handsdk.evaluation.protocols import ObjectSpec, PostureCache, random_offsets
+    from handsdk.interfaces.errors import ConfigurationError
+
+    try:
+        obj = ObjectSpec.parse(args.object)
+        maps = {t: CorrectionMap.from_episodes(args.data, t, args.neighbours) for t in args.tasks}
+    except ConfigurationError as err:
+        print(f"handsdk ceiling: {err}", file=sys.stderr)
+        return 2
+    postures = PostureCache().get(obj)
+    offsets = random_offsets(args.trials, args.half_width / 1000, args.seed)
+    rows, records = [], []
+    for error in args.offset_error_mm:
+        cells = []
+        for task, correction_map in maps.items():
+            outcomes = ceiling_outcomes(correction_map, postures, task, offsets, obj.config(),
+                                        offset_error=error / 1000, seed=args.seed)
+            grasped = [o for o in outcomes if o.grasped]
+            cells.append(f"{sum(o.success for o in grasped)}/{len(grasped)}")
+            records += [{"task": task, **json.loads(o.to_json())} for o in outcomes]
+            print(f"  {task}, offset error {error:g} mm: {cells[-1]}", file=sys.stderr)
+        rows.append(f"| {error:g} | " + " | ".join(cells) + " |")
+    n = {t: len(m.offsets) for t, m in maps.items()}
+    print(f"Demonstrations' corrections at the true offset ({args.object}, seed {args.seed}, "
+          f"+-{args.half_width:g} mm; {', '.join(f'{t}: {k} demonstrations' for t, k in n.items())}; "
+          "success of the grasped trials)\n")
+    print("| offset error, mm | " + " | ".join(args.tasks) + " |")
+    print("|---|" + "---|" * len(args.tasks))
+    print("\n".join(rows))
+    if args.json is not None:
+        args.json.write_text(json.dumps(records, indent=1))
+    return 0

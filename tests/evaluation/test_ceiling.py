@@ -1,0 +1,74 @@
+"""The ceiling of cloning: the demonstrations' corrections looked up at the true offset."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handsdk.cli import main
+from handsdk.evaluation.ceiling import CorrectionMap, ceiling_outcomes
+from handsdk.evaluation.collect import collect
+from handsdk.evaluation.episode import run_episode
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.rig import Rig
+from handsdk.config import seed_rig_config
+from handsdk.sim.config import ObjectConfig
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.postures import load_postures
+
+POSTURES = load_postures("sphere_40")
+SPHERE = ObjectConfig(shape="sphere", size=0.04)
+
+
+def _affine_map(neighbours: int = 4) -> CorrectionMap:
+    axis = np.linspace(-0.005, 0.005, 5)
+    offsets = np.array([(x, y) for x in axis for y in axis])
+    corrections = np.outer(offsets[:, 0], np.arange(1, 9)) * 10.0  # 10 rad/m times (1..8)
+    return CorrectionMap(offsets, corrections, neighbours)
+
+
+def test_at_a_demonstration_the_map_returns_its_correction() -> None:
+    cmap = _affine_map()
+    np.testing.assert_allclose(cmap((0.0025, -0.005, 0.0)), 0.025 * np.arange(1, 9), atol=1e-3)
+
+
+def test_between_demonstrations_the_map_blends_the_nearest() -> None:
+    cmap = _affine_map(neighbours=2)
+    # halfway between x = 0 and x = 2.5 mm, both at the same distance: their mean
+    np.testing.assert_allclose(cmap((0.00125, 0.0)), 0.0125 * np.arange(1, 9), atol=1e-9)
+    # nearer to one: between the two, closer to it
+    near_zero = cmap((0.0005, 0.0))[0]
+    assert 0.0 < near_zero < 0.0125
+
+
+def test_a_map_needs_demonstrations() -> None:
+    with pytest.raises(ValueError):
+        CorrectionMap(np.zeros((0, 2)), np.zeros((0, 8)))
+    with pytest.raises(ValueError):
+        CorrectionMap(np.zeros((3, 2)), np.zeros((3, 8)), neighbours=0)
+
+
+def test_no_demonstrations_of_the_task_is_a_configuration_error(tmp_path: Path) -> None:
+    with pytest.raises(ConfigurationError, match="handsdk collect"):
+        CorrectionMap.from_episodes([tmp_path], "twist")
+    assert main(["ceiling", "--data", str(tmp_path), "--tasks", "twist"]) == 2
+
+
+def test_the_recorded_correction_works_again_at_its_offset_and_not_elsewhere(tmp_path: Path) -> None:
+    collect(tmp_path, POSTURES, "push", SPHERE, trials=1, half_width=0.005, seed=3, progress=False)
+    cmap = CorrectionMap.from_episodes([tmp_path], "push")
+    assert len(cmap.offsets) == 1
+    offset = np.array([*cmap.offsets[0], 0.0])
+    [outcome] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE)
+    assert outcome.success and outcome.controller == "demonstrations at the offset"
+    np.testing.assert_allclose(outcome.offset, offset)
+    # a large error on the offset changes nothing here (one demonstration: its correction is
+    # used wherever the estimate lands), so the trial is the same
+    [again] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE, offset_error=0.01, seed=1)
+    assert again.success and again.extra["offset_error"] == 0.01
+    # ... while plain interpolation from there ends farther off (why the demonstration corrected)
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, "push", offset)
+    assert max(plain.contact_errors) > max(outcome.contact_errors)
