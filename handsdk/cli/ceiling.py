@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("ceiling", help="success of the demonstrations' corrections at the true offset "
@@ -24,6 +26,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--trials", type=int, default=20, help="random offsets per task")
     p.add_argument("--half-width", type=float, default=5.0, help="mm, offsets uniform in +-this")
     p.add_argument("--seed", type=int, default=0, help="as handsdk eval --seed: the same offsets")
+    p.add_argument("--grid", type=float, nargs="?", const=7.5, default=None, metavar="HALF_WIDTH_MM",
+                   help="instead of random offsets, every position of the 2.5 mm grid over +-this "
+                        "(one trial each: interpolation is open loop, repeats would be identical)")
     p.add_argument("--offset-error-mm", type=float, nargs="+", default=[0.0],
                    help="s.d. of the error put on the offset before looking up the correction")
     p.add_argument("--neighbours", type=int, default=4, help="nearest demonstrations blended")
@@ -33,7 +38,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.evaluation.ceiling import CorrectionMap, ceiling_outcomes
-    from handsdk.evaluation.protocols import ObjectSpec, PostureCache, random_offsets
+    from handsdk.evaluation.protocols import ObjectSpec, PostureCache, grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
 
     try:
@@ -43,7 +48,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
     postures = PostureCache().get(obj)
-    offsets = random_offsets(args.trials, args.half_width / 1000, args.seed)
+    if args.grid is None:
+        offsets = random_offsets(args.trials, args.half_width / 1000, args.seed)
+        where = f"seed {args.seed}, +-{args.half_width:g} mm"
+    else:
+        axis = grid_axis(args.grid / 1000)
+        offsets = np.array([(x, y, 0.0) for y in axis for x in axis])
+        where = f"2.5 mm grid over +-{args.grid:g} mm"
     rows, records = [], []
     for error in args.offset_error_mm:
         cells = []
@@ -52,12 +63,11 @@ def run(args: argparse.Namespace) -> int:
                                         offset_error=error / 1000, seed=args.seed)
             grasped = [o for o in outcomes if o.grasped]
             cells.append(f"{sum(o.success for o in grasped)}/{len(grasped)}")
-            records += [{"task": task, **json.loads(o.to_json())} for o in outcomes]
+            records += [{**json.loads(o.to_json()), "task_name": task} for o in outcomes]
             print(f"  {task}, offset error {error:g} mm: {cells[-1]}", file=sys.stderr)
         rows.append(f"| {error:g} | " + " | ".join(cells) + " |")
     n = {t: len(m.offsets) for t, m in maps.items()}
-    print(f"Demonstrations' corrections at the true offset ({args.object}, seed {args.seed}, "
-          f"+-{args.half_width:g} mm; {', '.join(f'{t}: {k} demonstrations' for t, k in n.items())}; "
+    print(f"Demonstrations' corrections at the true offset ({args.object}, {where}; {', '.join(f'{t}: {k} demonstrations' for t, k in n.items())}; "
           "success of the grasped trials)\n")
     print("| offset error, mm | " + " | ".join(args.tasks) + " |")
     print("|---|" + "---|" * len(args.tasks))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -56,9 +57,16 @@ def test_no_demonstrations_of_the_task_is_a_configuration_error(tmp_path: Path) 
     assert main(["ceiling", "--data", str(tmp_path), "--tasks", "twist"]) == 2
 
 
-def test_the_recorded_correction_works_again_at_its_offset_and_not_elsewhere(tmp_path: Path) -> None:
-    collect(tmp_path, POSTURES, "push", SPHERE, trials=1, half_width=0.005, seed=3, progress=False)
-    cmap = CorrectionMap.from_episodes([tmp_path], "push")
+@pytest.fixture(scope="module")
+def push_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One adaptive push demonstration."""
+    folder = tmp_path_factory.mktemp("demos")
+    collect(folder, POSTURES, "push", SPHERE, trials=1, half_width=0.005, seed=3, progress=False)
+    return folder
+
+
+def test_the_recorded_correction_works_again_at_its_offset(push_demo: Path) -> None:
+    cmap = CorrectionMap.from_episodes([push_demo], "push")
     assert len(cmap.offsets) == 1
     offset = np.array([*cmap.offsets[0], 0.0])
     [outcome] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE)
@@ -72,3 +80,16 @@ def test_the_recorded_correction_works_again_at_its_offset_and_not_elsewhere(tmp
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
         plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, "push", offset)
     assert max(plain.contact_errors) > max(outcome.contact_errors)
+
+
+def test_the_command_prints_a_table_per_offset_error_and_writes_outcomes(push_demo: Path, tmp_path: Path,
+                                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ceiling.json"
+    code = main(["ceiling", "--data", str(push_demo), "--tasks", "push", "--grid", "2.5",
+                 "--offset-error-mm", "0", "--json", str(out)])
+    assert code == 0
+    table = capsys.readouterr().out
+    assert "2.5 mm grid over +-2.5 mm" in table and "| offset error, mm | push |" in table
+    records = json.loads(out.read_text())
+    assert len(records) == 9 and {r["task_name"] for r in records} == {"push"}
+    assert sorted({tuple(np.round(r["offset"][:2], 4)) for r in records})[0] == (-0.0025, -0.0025)
