@@ -32,18 +32,22 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--offset-error-mm", type=float, nargs="+", default=[0.0],
                    help="s.d. of the error put on the offset before looking up the correction")
     p.add_argument("--neighbours", type=int, default=4, help="nearest demonstrations blended")
+    p.add_argument("--estimate", action="store_true",
+                   help="add a row locating the object from the start grasp's taxels, F/T and joints "
+                        "(ridge regression fitted on the --data episodes' first steps)")
     p.add_argument("--json", type=Path, default=None, help="also write every outcome here")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.ceiling import CorrectionMap, ceiling_outcomes
+    from handsdk.evaluation.ceiling import CorrectionMap, OffsetEstimator, ceiling_outcomes
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache, grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
 
     try:
         obj = ObjectSpec.parse(args.object)
         maps = {t: CorrectionMap.from_episodes(args.data, t, args.neighbours) for t in args.tasks}
+        estimator = OffsetEstimator.fit(args.data) if args.estimate else None
     except ConfigurationError as err:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
@@ -56,16 +60,19 @@ def run(args: argparse.Namespace) -> int:
         offsets = np.array([(x, y, 0.0) for y in axis for x in axis])
         where = f"2.5 mm grid over +-{args.grid:g} mm"
     rows, records = [], []
-    for error in args.offset_error_mm:
+    located_by: list[tuple[str, float, OffsetEstimator | None]] = [
+        (f"{e:g}", e, None) for e in args.offset_error_mm]
+    located_by += [("estimated from the sensors", 0.0, estimator)] if estimator is not None else []
+    for label, error, est in located_by:
         cells = []
         for task, correction_map in maps.items():
             outcomes = ceiling_outcomes(correction_map, postures, task, offsets, obj.config(),
-                                        offset_error=error / 1000, seed=args.seed)
+                                        offset_error=error / 1000, seed=args.seed, estimator=est)
             grasped = [o for o in outcomes if o.grasped]
             cells.append(f"{sum(o.success for o in grasped)}/{len(grasped)}")
             records += [{**json.loads(o.to_json()), "task_name": task} for o in outcomes]
-            print(f"  {task}, offset error {error:g} mm: {cells[-1]}", file=sys.stderr)
-        rows.append(f"| {error:g} | " + " | ".join(cells) + " |")
+            print(f"  {task}, offset error {label} mm: {cells[-1]}", file=sys.stderr)
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
     n = {t: len(m.offsets) for t, m in maps.items()}
     print(f"Demonstrations' corrections at the true offset ({args.object}, {where}; {', '.join(f'{t}: {k} demonstrations' for t, k in n.items())}; "
           "success of the grasped trials)\n")

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from handsdk.cli import main
-from handsdk.evaluation.ceiling import CorrectionMap, ceiling_outcomes
+from handsdk.data.episode import open_episodes
+from handsdk.evaluation.ceiling import CorrectionMap, OffsetEstimator, ceiling_outcomes, episode_start_features
 from handsdk.evaluation.collect import collect
 from handsdk.evaluation.episode import run_episode
 from handsdk.interfaces.errors import ConfigurationError
@@ -59,23 +60,25 @@ def test_no_demonstrations_of_the_task_is_a_configuration_error(tmp_path: Path) 
 
 @pytest.fixture(scope="module")
 def push_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One adaptive push demonstration."""
+    """Three adaptive push demonstrations from different offsets."""
     folder = tmp_path_factory.mktemp("demos")
-    collect(folder, POSTURES, "push", SPHERE, trials=1, half_width=0.005, seed=3, progress=False)
+    collect(folder, POSTURES, "push", SPHERE, trials=3, half_width=0.005, seed=3, progress=False)
     return folder
 
 
 def test_the_recorded_correction_works_again_at_its_offset(push_demo: Path) -> None:
-    cmap = CorrectionMap.from_episodes([push_demo], "push")
-    assert len(cmap.offsets) == 1
+    cmap = CorrectionMap.from_episodes([push_demo], "push", neighbours=1)
+    assert len(cmap.offsets) == 3
     offset = np.array([*cmap.offsets[0], 0.0])
     [outcome] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE)
-    assert outcome.success and outcome.controller == "demonstrations at the offset"
+    assert outcome.success and outcome.controller == "demonstrations at the true offset"
     np.testing.assert_allclose(outcome.offset, offset)
-    # a large error on the offset changes nothing here (one demonstration: its correction is
-    # used wherever the estimate lands), so the trial is the same
-    [again] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE, offset_error=0.01, seed=1)
-    assert again.success and again.extra["offset_error"] == 0.01
+    np.testing.assert_allclose(outcome.extra["located"], offset[:2])
+    # an error on the offset is where the correction is looked up, not where the object is
+    [again] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE, offset_error=0.002, seed=1)
+    assert again.extra["offset_error"] == 0.002
+    assert 0 < np.linalg.norm(np.subtract(again.extra["located"], offset[:2])) < 0.01
+    np.testing.assert_allclose(again.offset, offset)
     # ... while plain interpolation from there ends farther off (why the demonstration corrected)
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
         plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, "push", offset)
@@ -86,10 +89,34 @@ def test_the_command_prints_a_table_per_offset_error_and_writes_outcomes(push_de
                                                                           capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "ceiling.json"
     code = main(["ceiling", "--data", str(push_demo), "--tasks", "push", "--grid", "2.5",
-                 "--offset-error-mm", "0", "--json", str(out)])
+                 "--offset-error-mm", "0", "--estimate", "--json", str(out)])
     assert code == 0
     table = capsys.readouterr().out
     assert "2.5 mm grid over +-2.5 mm" in table and "| offset error, mm | push |" in table
     records = json.loads(out.read_text())
-    assert len(records) == 9 and {r["task_name"] for r in records} == {"push"}
+    assert "| estimated from the sensors |" in table
+    assert len(records) == 18 and {r["task_name"] for r in records} == {"push"}
     assert sorted({tuple(np.round(r["offset"][:2], 4)) for r in records})[0] == (-0.0025, -0.0025)
+
+
+def test_the_estimator_fits_the_first_steps_and_locates_from_observations(push_demo: Path) -> None:
+    estimator = OffsetEstimator.fit([push_demo], ridge=1e-6)
+    episodes = list(open_episodes(push_demo))
+    truth = np.array([ep.attrs["stage_offset"][:2] for ep in episodes])
+    # three grasps, 162 features: nearly interpolated
+    fitted = estimator.predict([episode_start_features(ep) for ep in episodes])
+    np.testing.assert_allclose(fitted, truth, atol=1e-4)
+
+    cmap = CorrectionMap.from_episodes([push_demo], "push")
+    offsets = np.c_[truth, np.zeros(3)]
+    outcomes = ceiling_outcomes(cmap, POSTURES, "push", offsets, SPHERE, estimator=estimator)
+    assert [o.controller for o in outcomes] == ["demonstrations at the estimated offset"] * 3
+    for outcome, offset in zip(outcomes, offsets):
+        # located from the rig's observation (other sensor noise than the recording), not told
+        error = np.linalg.norm(np.subtract(outcome.extra["located"], offset[:2]))
+        assert 0 < error < 0.005 and outcome.extra["offset_error"] is None
+
+
+def test_an_estimator_needs_episodes(tmp_path: Path) -> None:
+    with pytest.raises(ConfigurationError, match="no episodes"):
+        OffsetEstimator.fit([tmp_path])
