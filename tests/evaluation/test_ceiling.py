@@ -85,8 +85,8 @@ def test_the_recorded_correction_works_again_at_its_offset(push_demo: Path) -> N
     assert max(plain.contact_errors) > max(outcome.contact_errors)
 
 
-def test_the_command_prints_a_table_per_offset_error_and_writes_outcomes(push_demo: Path, tmp_path: Path,
-                                                                          capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_command_prints_a_row_per_way_of_locating_and_writes_outcomes(
+        push_demo: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "ceiling.json"
     code = main(["ceiling", "--data", str(push_demo), "--tasks", "push", "--grid", "2.5",
                  "--offset-error-mm", "0", "--estimate", "--json", str(out)])
