@@ -36,18 +36,23 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="add a row locating the object from the start grasp's taxels, F/T and joints "
                         "(ridge regression fitted on the --data episodes' first steps)")
     p.add_argument("--json", type=Path, default=None, help="also write every outcome here")
+    p.add_argument("--save", type=Path, default=None, metavar="STEM",
+                   help="also save the clone (the --tasks' maps and the estimator) as STEM.safetensors + "
+                        "STEM.json, for handsdk eval --controller STEM")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.ceiling import CorrectionMap, OffsetEstimator, ceiling_outcomes
+    from handsdk.evaluation.ceiling import ceiling_outcomes
+    from handsdk.skills.base import task_parameter
+    from handsdk.skills.correction_map import CorrectionMap, OffsetEstimator, save_correction_maps
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache, grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
 
     try:
         obj = ObjectSpec.parse(args.object)
         maps = {t: CorrectionMap.from_episodes(args.data, t, args.neighbours) for t in args.tasks}
-        estimator = OffsetEstimator.fit(args.data) if args.estimate else None
+        estimator = OffsetEstimator.fit(args.data) if args.estimate or args.save else None
     except ConfigurationError as err:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
@@ -62,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     rows, records = [], []
     located_by: list[tuple[str, float, OffsetEstimator | None]] = [
         (f"{e:g}", e, None) for e in args.offset_error_mm]
-    located_by += [("estimated from the sensors", 0.0, estimator)] if estimator is not None else []
+    located_by += [("estimated from the sensors", 0.0, estimator)] if args.estimate and estimator else []
     for label, error, est in located_by:
         cells = []
         for task, correction_map in maps.items():
@@ -79,6 +84,10 @@ def run(args: argparse.Namespace) -> int:
     print("| offset error, mm | " + " | ".join(args.tasks) + " |")
     print("|---|" + "---|" * len(args.tasks))
     print("\n".join(rows))
+    if args.save is not None and estimator is not None:
+        source = f"handsdk ceiling --data {' '.join(map(str, args.data))} --neighbours {args.neighbours}"
+        paths = save_correction_maps(args.save, {task_parameter(t): m for t, m in maps.items()}, estimator, source)
+        print(f"wrote {paths[0]} and {paths[1]}", file=sys.stderr)
     if args.json is not None:
         args.json.write_text(json.dumps(records, indent=1))
     return 0

@@ -215,6 +215,33 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
     )
 
 
+def correction_map_controller(stem: str | Path, label: str | None = None) -> EvalController:
+    """A correction-map clone saved by ``handsdk ceiling --save``; it runs the tasks it has
+    demonstrations of.
+
+    Raises:
+        ConfigurationError: nothing loadable there.
+    """
+    from handsdk.skills.correction_map import CorrectionMapSkill, load_correction_maps
+
+    maps, estimator, _ = load_correction_maps(stem)
+    return EvalController(
+        label=label or Path(stem).with_suffix("").name,
+        make_skill=lambda postures: CorrectionMapSkill(postures, maps, estimator),
+        reads_task=False,
+        trained_tasks=tuple(task_label(t) for t in sorted(maps)),
+    )
+
+
+def saved_controller(path: str | Path, keep_squeeze: bool = False) -> EvalController:
+    """A saved controller of either kind: a correction map (by its card) or a network."""
+    from handsdk.skills.correction_map import read_map_card
+
+    if read_map_card(Path(path).with_suffix("")) is not None:
+        return correction_map_controller(path)
+    return learned_controller(path, keep_squeeze=keep_squeeze)
+
+
 def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
     """Every controller shipped in the package (``twist_push``, and ``translate`` when it ships).
 
@@ -232,7 +259,8 @@ def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
 
 def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
     """``"interpolation"``, ``"pretrained"`` (every shipped controller), a controller file or
-    stem, or a folder holding several (``handsdk train --out`` folders; each ``*.safetensors``
+    stem (a network, or a correction map saved by ``handsdk ceiling --save``), or a folder holding
+    several (``handsdk train --out`` folders; each ``*.safetensors``
     directly inside counts).
 
     Raises:
@@ -248,9 +276,9 @@ def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> lis
             stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
             if not stems:
                 raise ConfigurationError(f"no *.safetensors controller in folder {spec}")
-            out.extend(learned_controller(s, keep_squeeze=keep_squeeze) for s in stems)
+            out.extend(saved_controller(s, keep_squeeze) for s in stems)
         else:
-            out.append(learned_controller(spec, keep_squeeze=keep_squeeze))
+            out.append(saved_controller(spec, keep_squeeze))
     labels = [c.label for c in out]
     if len(set(labels)) != len(labels):
         out = [dataclasses.replace(c, label=f"{c.label} #{i + 1}") for i, c in enumerate(out)]

@@ -10,7 +10,16 @@ import pytest
 
 from handsdk.cli import main
 from handsdk.data.episode import open_episodes
-from handsdk.evaluation.ceiling import CorrectionMap, OffsetEstimator, ceiling_outcomes, episode_start_features
+from handsdk.evaluation.ceiling import ceiling_outcomes
+from handsdk.evaluation.protocols import EvalConfig, evaluate, resolve_controllers
+from handsdk.skills.base import PUSH, TWIST
+from handsdk.skills.correction_map import (
+    CorrectionMap,
+    CorrectionMapSkill,
+    OffsetEstimator,
+    episode_start_features,
+    load_correction_maps,
+)
 from handsdk.evaluation.collect import collect
 from handsdk.evaluation.episode import run_episode
 from handsdk.interfaces.errors import ConfigurationError
@@ -120,3 +129,31 @@ def test_the_estimator_fits_the_first_steps_and_locates_from_observations(push_d
 def test_an_estimator_needs_episodes(tmp_path: Path) -> None:
     with pytest.raises(ConfigurationError, match="no episodes"):
         OffsetEstimator.fit([tmp_path])
+
+
+def test_a_saved_clone_loads_without_code_and_evaluates_on_its_tasks(push_demo: Path, tmp_path: Path) -> None:
+    stem = tmp_path / "push_map"
+    code = main(["ceiling", "--data", str(push_demo), "--tasks", "push", "--trials", "1", "--save", str(stem)])
+    assert code == 0
+    maps, estimator, card = load_correction_maps(stem)
+    assert card["format"] == "handsdk-correction-map/1" and card["tasks"]["+1"]["demonstrations"] == 3
+    fitted = CorrectionMap.from_episodes([push_demo], "push")
+    np.testing.assert_array_equal(maps[PUSH].offsets, fitted.offsets)
+    np.testing.assert_array_equal(estimator.weights, OffsetEstimator.fit([push_demo]).weights)
+
+    [controller] = resolve_controllers([str(stem)])
+    assert controller.runs("push") and not controller.runs("twist") and not controller.reads_task
+    results = evaluate([controller], EvalConfig(tasks=(PUSH, TWIST), trials=1), quiet=True)
+    assert [o.extra["task"] for o in results.outcomes] == [PUSH]
+    assert any("not twist" in note for note in results.skipped)
+    # a task it has no demonstrations of is refused by the skill too, not improvised
+    skill = CorrectionMapSkill.from_file(stem, POSTURES)
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        with pytest.raises(ConfigurationError, match="no demonstrations of task parameter -1"):
+            skill.reset(rig.observe(), "twist")
+
+
+def test_a_card_of_another_kind_is_not_a_correction_map(tmp_path: Path) -> None:
+    (tmp_path / "x.json").write_text('{"format": "handsdk-controller/1"}')
+    with pytest.raises(ConfigurationError, match="not a handsdk-correction-map/1 card"):
+        load_correction_maps(tmp_path / "x")

@@ -1,0 +1,257 @@
+"""A clone of the adaptive demonstrator that locates the object once: the correction map.
+
+The adaptive demonstrator (:mod:`handsdk.evaluation.demonstrator`) finds one goal correction per
+initial offset. :class:`CorrectionMap` holds them as a function of the offset (inverse-distance
+blend of the nearest demonstrations). :class:`OffsetEstimator` finds the offset from what a skill
+sees when it starts (the settled grasp's taxels, F/T and joints; ridge regression on the
+demonstrations' first steps). :class:`CorrectionMapSkill` puts them together: it locates the
+object once and runs posture interpolation towards the goal the demonstrations used there. It
+is open loop after that first look, unlike the seeds' networks, which see every step.
+
+Saved as ``stem.safetensors`` (arrays) plus ``stem.json`` (a card with format
+``handsdk-correction-map/1``) by ``handsdk ceiling --save``; ``handsdk eval --controller stem``
+evaluates it. :mod:`handsdk.evaluation.ceiling` runs the same skill with the true offset, the
+bound on any clone of the demonstrations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping
+
+import numpy as np
+import numpy.typing as npt
+from safetensors.numpy import load_file, save_file
+
+from handsdk.data.episode import Episode, open_episodes
+from handsdk.hands import allegro
+from handsdk.interfaces import Observation
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.skills.base import task_parameter
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.postures import Postures
+
+MAP_FORMAT = "handsdk-correction-map/1"
+ACTIVE = np.array(allegro.INDEX + allegro.THUMB)  # the joints the demonstrator corrects
+FEATURES_DOC = ("index and thumb taxel forces (24 x 3 each), index and thumb F/T (force N, torque "
+                "N*m x 100), index and thumb joints (8), at the first step")
+SOFTENING = 1e-4  # m added to each distance, so a demonstration at the very offset does not
+# take all the weight by division by zero
+
+
+@dataclass(frozen=True)
+class CorrectionMap:
+    """The demonstrations' goal corrections as a function of the stage offset.
+
+    Attributes:
+        offsets: (N, 2) m, stage x-y of each demonstration.
+        corrections: (N, 8) rad, its correction of the index/thumb goal joints.
+        neighbours: how many of the nearest demonstrations are blended.
+    """
+
+    offsets: npt.NDArray[np.float64]
+    corrections: npt.NDArray[np.float64]
+    neighbours: int = 4
+
+    def __post_init__(self) -> None:
+        if len(self.offsets) == 0 or self.offsets.shape != (len(self.corrections), 2):
+            raise ValueError("a correction map needs (N, 2) offsets and (N, 8) corrections, N >= 1")
+        if self.neighbours < 1:
+            raise ValueError("neighbours must be at least 1")
+
+    @classmethod
+    def from_episodes(cls, roots: Iterable[str | Path], task: str, neighbours: int = 4) -> "CorrectionMap":
+        """The successful adaptive demonstrations of ``task`` under ``roots`` (``handsdk collect``
+        folders).
+
+        Raises:
+            ConfigurationError: none there.
+        """
+        offsets, corrections = [], []
+        for root in roots:
+            for ep in open_episodes(root):
+                correction = ep.outcome.get("extra", {}).get("goal_correction")
+                if ep.task != task or not ep.outcome.get("success") or correction is None:
+                    continue
+                offsets.append(np.asarray(ep.attrs["stage_offset"], dtype=float)[:2])
+                corrections.append(np.asarray(correction, dtype=float))
+        if not offsets:
+            raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} under "
+                                     f"{', '.join(map(str, roots))} (record them with handsdk collect)")
+        return cls(np.array(offsets), np.array(corrections), neighbours)
+
+    def __call__(self, offset: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """(8,) rad: the blended correction at a stage offset ((2,) or (3,) m)."""
+        xy = np.asarray(offset, dtype=float)[:2]
+        distance = np.linalg.norm(self.offsets - xy, axis=1)
+        nearest = np.argsort(distance)[: self.neighbours]
+        weights = 1.0 / (distance[nearest] + SOFTENING)
+        return np.asarray(weights @ self.corrections[nearest] / weights.sum(), dtype=float)
+
+
+def start_features(index_forces: npt.ArrayLike, thumb_forces: npt.ArrayLike, index_wrench: npt.ArrayLike,
+                   thumb_wrench: npt.ArrayLike, joints: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """The estimator's inputs: both pads' taxel forces (24, 3), both F/T wrenches (force N,
+    torque N*m scaled by 100 to the forces' size) and the 8 index/thumb joints."""
+    scale = np.array([1.0, 1, 1, 100, 100, 100])
+    return np.concatenate([np.ravel(index_forces), np.ravel(thumb_forces),
+                           np.asarray(index_wrench, dtype=float) * scale,
+                           np.asarray(thumb_wrench, dtype=float) * scale,
+                           np.asarray(joints, dtype=float)[ACTIVE]])
+
+
+def observation_features(obs: Observation) -> npt.NDArray[np.float64]:
+    w = {f: np.concatenate([obs.wrenches[f].force, obs.wrenches[f].torque]) for f in ("index", "thumb")}
+    return start_features(obs.tactile["index"].forces, obs.tactile["thumb"].forces, w["index"], w["thumb"],
+                          obs.hand.positions)
+
+
+def episode_start_features(ep: Episode) -> npt.NDArray[np.float64]:
+    """:func:`start_features` of an episode's first step (the observation its skill started on)."""
+    w = {f: np.concatenate([ep.at_steps(f"force_torque/{f}", "force")[0],
+                            ep.at_steps(f"force_torque/{f}", "torque")[0]]) for f in ("index", "thumb")}
+    return start_features(ep.at_steps("tactile/index", "forces")[0], ep.at_steps("tactile/thumb", "forces")[0],
+                          w["index"], w["thumb"], ep.at_steps("hand", "positions")[0])
+
+
+@dataclass(frozen=True)
+class OffsetEstimator:
+    """The stage offset (x, y, m) from the start grasp's sensors: ridge regression on
+    standardised :func:`start_features`."""
+
+    mean: npt.NDArray[np.float64]
+    scale: npt.NDArray[np.float64]
+    weights: npt.NDArray[np.float64]  # (n_features, 2)
+    intercept: npt.NDArray[np.float64]  # (2,) m, the mean offset (not shrunk by the ridge)
+
+    @classmethod
+    def fit(cls, roots: Iterable[str | Path], ridge: float = 0.3) -> "OffsetEstimator":
+        """On the first steps of the episodes under ``roots`` (any task).
+
+        Raises:
+            ConfigurationError: no episodes there.
+        """
+        features, offsets = [], []
+        for root in roots:
+            for ep in open_episodes(root):
+                features.append(episode_start_features(ep))
+                offsets.append(np.asarray(ep.attrs["stage_offset"], dtype=float)[:2])
+        if not features:
+            raise ConfigurationError(f"no episodes under {', '.join(map(str, roots))} to fit an estimator on")
+        x, y = np.array(features), np.array(offsets)
+        mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-9
+        z, intercept = (x - mean) / scale, y.mean(axis=0)
+        weights = np.linalg.solve(z.T @ z + ridge * np.eye(z.shape[1]), z.T @ (y - intercept))
+        return cls(mean, scale, weights, intercept)
+
+    def __call__(self, obs: Observation) -> npt.NDArray[np.float64]:
+        return self.predict(observation_features(obs))
+
+    def predict(self, features: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """(2,) m from :func:`start_features` (or (N, 2) from (N, n_features))."""
+        z = (np.asarray(features, dtype=float) - self.mean) / self.scale
+        return np.asarray(z @ self.weights + self.intercept, dtype=float)
+
+
+class CorrectionMapSkill(InterpolationSkill):
+    """Posture interpolation towards the goal the demonstrations used at the object's offset,
+    located once when the skill starts.
+
+    Args:
+        postures: the object's start and nominal goals.
+        correction_maps: by task parameter (twist -1, push +1).
+        locate: the offset (m, stage x-y) from the observation the skill starts on: an
+            :class:`OffsetEstimator`, or the true offset in a measurement.
+    """
+
+    name = "correction map"
+
+    def __init__(self, postures: Postures, correction_maps: Mapping[float, CorrectionMap],
+                 locate: Callable[[Observation], npt.ArrayLike], period: float = 0.01) -> None:
+        super().__init__(postures, period)
+        self.nominal = postures
+        self.correction_maps = dict(correction_maps)
+        self.locate = locate
+        self.located: npt.NDArray[np.float64] | None = None
+
+    @classmethod
+    def from_file(cls, stem: str | Path, postures: Postures, period: float = 0.01) -> "CorrectionMapSkill":
+        """A clone saved by :func:`save_correction_maps` (``handsdk ceiling --save``)."""
+        maps, estimator, _ = load_correction_maps(stem)
+        return cls(postures, maps, estimator, period)
+
+    def _map(self, tau: float) -> CorrectionMap:
+        try:
+            return self.correction_maps[tau]
+        except KeyError:
+            known = ", ".join(f"{t:+g}" for t in sorted(self.correction_maps))
+            raise ConfigurationError(
+                f"no demonstrations of task parameter {tau:+g}; this map has {known}") from None
+
+    def reset(self, obs: Observation, task: str | float | None = None) -> None:
+        self.nominal.check_task(task)
+        tau = task_parameter(task)
+        self.located = np.asarray(self.locate(obs), dtype=float)[:2]
+        goal = self.nominal.goal(tau).copy()
+        goal[ACTIVE] += self._map(tau)(self.located)
+        self.postures = dataclasses.replace(self.nominal, goals={tau: goal})
+        super().reset(obs, task)
+
+
+# ------------------------------------------------------------------------------ saved clones
+
+
+def save_correction_maps(stem: str | Path, maps: Mapping[float, CorrectionMap], estimator: OffsetEstimator,
+                         source: str = "") -> tuple[Path, Path]:
+    """Write ``stem.safetensors`` (arrays only) and ``stem.json`` (the card)."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    tensors = {"estimator.mean": estimator.mean, "estimator.scale": estimator.scale,
+               "estimator.weights": estimator.weights, "estimator.intercept": estimator.intercept}
+    for tau, cmap in maps.items():
+        tensors[f"map{tau:+g}.offsets"] = cmap.offsets
+        tensors[f"map{tau:+g}.corrections"] = cmap.corrections
+    weights, card = stem.with_suffix(".safetensors"), stem.with_suffix(".json")
+    save_file({k: np.ascontiguousarray(v, dtype=np.float64) for k, v in tensors.items()}, str(weights))
+    card.write_text(json.dumps({
+        "format": MAP_FORMAT,
+        "tasks": {f"{tau:+g}": {"demonstrations": len(m.offsets), "neighbours": m.neighbours}
+                  for tau, m in maps.items()},
+        "estimator": {"inputs": FEATURES_DOC, "features": int(estimator.mean.size)},
+        "source": source,
+    }, indent=1))
+    return weights, card
+
+
+def load_correction_maps(stem: str | Path) -> tuple[dict[float, CorrectionMap], OffsetEstimator, dict[str, Any]]:
+    """Read what :func:`save_correction_maps` wrote (no code runs: JSON and raw arrays).
+
+    Raises:
+        ConfigurationError: missing files, or not a correction-map card.
+    """
+    stem = Path(stem).with_suffix("")
+    card = read_map_card(stem)
+    if card is None:
+        raise ConfigurationError(f"{stem}.json is not a {MAP_FORMAT} card")
+    try:
+        arrays = load_file(str(stem.with_suffix(".safetensors")))
+        estimator = OffsetEstimator(arrays["estimator.mean"], arrays["estimator.scale"],
+                                    arrays["estimator.weights"], arrays["estimator.intercept"])
+        maps = {float(t): CorrectionMap(arrays[f"map{t}.offsets"], arrays[f"map{t}.corrections"],
+                                        int(info["neighbours"])) for t, info in card["tasks"].items()}
+    except (OSError, KeyError, ValueError) as err:
+        raise ConfigurationError(f"cannot load the correction maps {stem}: {err}") from err
+    return maps, estimator, card
+
+
+def read_map_card(stem: str | Path) -> dict[str, Any] | None:
+    """The card at ``stem.json`` if it is a correction-map card, else None."""
+    path = Path(stem).with_suffix(".json")
+    try:
+        card = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    return card if isinstance(card, dict) and card.get("format") == MAP_FORMAT else None
