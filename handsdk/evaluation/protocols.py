@@ -230,6 +230,7 @@ def correction_map_controller(stem: str | Path, label: str | None = None) -> Eva
         make_skill=lambda postures: CorrectionMapSkill(postures, maps, estimator),
         reads_task=False,
         trained_tasks=tuple(task_label(t) for t in sorted(maps)),
+        trained_objects=tuple(sorted({o for m in maps.values() for o in m.objects})),
     )
 
 

@@ -55,6 +55,7 @@ class CorrectionMap:
     offsets: npt.NDArray[np.float64]
     corrections: npt.NDArray[np.float64]
     neighbours: int = 4
+    objects: tuple[str, ...] = ()  # the demonstrations' objects, ``<shape>_<mm>``
 
     def __post_init__(self) -> None:
         if len(self.offsets) == 0 or self.offsets.shape != (len(self.corrections), 2):
@@ -70,18 +71,19 @@ class CorrectionMap:
         Raises:
             ConfigurationError: none there.
         """
-        offsets, corrections = [], []
+        offsets, corrections, objects = [], [], set()
         for root in roots:
             for ep in open_episodes(root):
                 correction = ep.outcome.get("extra", {}).get("goal_correction")
                 if ep.task != task or not ep.outcome.get("success") or correction is None:
                     continue
                 offsets.append(np.asarray(ep.attrs["stage_offset"], dtype=float)[:2])
+                objects.add(object_name(ep.attrs.get("object")))
                 corrections.append(np.asarray(correction, dtype=float))
         if not offsets:
             raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} under "
                                      f"{', '.join(map(str, roots))} (record them with handsdk collect)")
-        return cls(np.array(offsets), np.array(corrections), neighbours)
+        return cls(np.array(offsets), np.array(corrections), neighbours, tuple(sorted(objects)))
 
     def __call__(self, offset: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """(8,) rad: the blended correction at a stage offset ((2,) or (3,) m)."""
@@ -90,6 +92,13 @@ class CorrectionMap:
         nearest = np.argsort(distance)[: self.neighbours]
         weights = 1.0 / (distance[nearest] + SOFTENING)
         return np.asarray(weights @ self.corrections[nearest] / weights.sum(), dtype=float)
+
+
+def object_name(config: Any) -> str:
+    """An episode's object metadata (``{"shape": "sphere", "size": 0.04, ...}``) as ``sphere_40``."""
+    if isinstance(config, dict) and "shape" in config and "size" in config:
+        return f"{config['shape']}_{round(float(config['size']) * 1000)}"
+    return "unknown"
 
 
 def start_features(index_forces: npt.ArrayLike, thumb_forces: npt.ArrayLike, index_wrench: npt.ArrayLike,
@@ -218,8 +227,8 @@ def save_correction_maps(stem: str | Path, maps: Mapping[float, CorrectionMap], 
     save_file({k: np.ascontiguousarray(v, dtype=np.float64) for k, v in tensors.items()}, str(weights))
     card.write_text(json.dumps({
         "format": MAP_FORMAT,
-        "tasks": {f"{tau:+g}": {"demonstrations": len(m.offsets), "neighbours": m.neighbours}
-                  for tau, m in maps.items()},
+        "tasks": {f"{tau:+g}": {"demonstrations": len(m.offsets), "neighbours": m.neighbours,
+                                "objects": list(m.objects)} for tau, m in maps.items()},
         "estimator": {"inputs": FEATURES_DOC, "features": int(estimator.mean.size)},
         "source": source,
     }, indent=1))
@@ -241,7 +250,8 @@ def load_correction_maps(stem: str | Path) -> tuple[dict[float, CorrectionMap], 
         estimator = OffsetEstimator(arrays["estimator.mean"], arrays["estimator.scale"],
                                     arrays["estimator.weights"], arrays["estimator.intercept"])
         maps = {float(t): CorrectionMap(arrays[f"map{t}.offsets"], arrays[f"map{t}.corrections"],
-                                        int(info["neighbours"])) for t, info in card["tasks"].items()}
+                                        int(info["neighbours"]), tuple(info.get("objects", ())))
+                for t, info in card["tasks"].items()}
     except (OSError, KeyError, ValueError) as err:
         raise ConfigurationError(f"cannot load the correction maps {stem}: {err}") from err
     return maps, estimator, card

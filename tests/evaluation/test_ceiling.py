@@ -137,12 +137,14 @@ def test_a_saved_clone_loads_without_code_and_evaluates_on_its_tasks(push_demo: 
     assert code == 0
     maps, estimator, card = load_correction_maps(stem)
     assert card["format"] == "handsdk-correction-map/1" and card["tasks"]["+1"]["demonstrations"] == 3
+    assert maps[PUSH].objects == ("sphere_40",)
     fitted = CorrectionMap.from_episodes([push_demo], "push")
     np.testing.assert_array_equal(maps[PUSH].offsets, fitted.offsets)
     np.testing.assert_array_equal(estimator.weights, OffsetEstimator.fit([push_demo]).weights)
 
     [controller] = resolve_controllers([str(stem)])
     assert controller.runs("push") and not controller.runs("twist") and not controller.reads_task
+    assert controller.trained_objects == ("sphere_40",)
     results = evaluate([controller], EvalConfig(tasks=(PUSH, TWIST), trials=1), quiet=True)
     assert [o.extra["task"] for o in results.outcomes] == [PUSH]
     assert any("not twist" in note for note in results.skipped)
