@@ -31,7 +31,7 @@ def _default_cache() -> Path:
 def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p = sub.add_parser("eval", help="evaluate controllers with the seeds' protocols in simulation")
     p.add_argument("--controller", action="append", default=None, metavar="SPEC",
-                   help="interpolation | pretrained | controller file/stem (a network, or a correction map"
+                   help="interpolation | pretrained | pretrained-map | controller file/stem (a network, or a correction map"
                         " from handsdk ceiling --save) | folder (repeatable; default: pretrained)")
     p.add_argument("--keep-squeeze", nargs="?", const="on", default="off", choices=["off", "on", "both"],
                    help="learned skills add the start grasp's PD offset to their predictions (not in the"

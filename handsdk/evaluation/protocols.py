@@ -259,7 +259,8 @@ def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
 
 
 def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
-    """``"interpolation"``, ``"pretrained"`` (every shipped controller), a controller file or
+    """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained-map"`` (the
+    shipped correction map), a controller file or
     stem (a network, or a correction map saved by ``handsdk ceiling --save``), or a folder holding
     several (``handsdk train --out`` folders; each ``*.safetensors``
     directly inside counts).
@@ -273,6 +274,10 @@ def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> lis
             out.append(interpolation_controller())
         elif spec == "pretrained":
             out.extend(pretrained_controllers(keep_squeeze))
+        elif spec == "pretrained-map":
+            from handsdk.skills.correction_map import SHIPPED, shipped_map
+
+            out.append(correction_map_controller(shipped_map(), label=f"pretrained {SHIPPED} correction map"))
         elif Path(spec).is_dir():
             stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
             if not stems:

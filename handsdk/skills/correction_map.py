@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from importlib import resources
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
@@ -192,6 +193,14 @@ class CorrectionMapSkill(InterpolationSkill):
         maps, estimator, _ = load_correction_maps(stem)
         return cls(postures, maps, estimator, period)
 
+    @classmethod
+    def pretrained(cls, postures: Postures | None = None, period: float = 0.01) -> "CorrectionMapSkill":
+        """The map shipped in the package (twist and push on the 40 mm sphere,
+        :data:`SHIPPED`), on ``postures`` (default: the shipped ``sphere_40``)."""
+        from handsdk.skills.postures import load_postures
+
+        return cls.from_file(shipped_map(), postures or load_postures("sphere_40"), period)
+
     def _map(self, tau: float) -> CorrectionMap:
         try:
             return self.correction_maps[tau]
@@ -255,6 +264,22 @@ def load_correction_maps(stem: str | Path) -> tuple[dict[float, CorrectionMap], 
     except (OSError, KeyError, ValueError) as err:
         raise ConfigurationError(f"cannot load the correction maps {stem}: {err}") from err
     return maps, estimator, card
+
+
+SHIPPED = "twist_push"  # handsdk/skills/maps/<name>.safetensors + .json
+
+
+def shipped_map(name: str = SHIPPED) -> Path:
+    """The stem of a correction map shipped in the package.
+
+    Raises:
+        ConfigurationError: none of that name ships.
+    """
+    stem = Path(str(resources.files("handsdk.skills").joinpath("maps"))) / name
+    if read_map_card(stem) is None:
+        raise ConfigurationError(f"no correction map {name!r} ships in handsdk/skills/maps/; build one with "
+                                 "handsdk collect, then handsdk ceiling --save")
+    return stem
 
 
 def read_map_card(stem: str | Path) -> dict[str, Any] | None:

@@ -112,7 +112,7 @@ def test_the_estimator_fits_the_first_steps_and_locates_from_observations(push_d
     estimator = OffsetEstimator.fit([push_demo], ridge=1e-6)
     episodes = list(open_episodes(push_demo))
     truth = np.array([ep.attrs["stage_offset"][:2] for ep in episodes])
-    # three grasps, 162 features: nearly interpolated
+    # three grasps, 164 features: nearly interpolated
     fitted = estimator.predict([episode_start_features(ep) for ep in episodes])
     np.testing.assert_allclose(fitted, truth, atol=1e-4)
 
@@ -159,3 +159,20 @@ def test_a_card_of_another_kind_is_not_a_correction_map(tmp_path: Path) -> None:
     (tmp_path / "x.json").write_text('{"format": "handsdk-controller/1"}')
     with pytest.raises(ConfigurationError, match="not a handsdk-correction-map/1 card"):
         load_correction_maps(tmp_path / "x")
+
+
+def test_the_shipped_map_loads_and_runs_both_tasks() -> None:
+    skill = CorrectionMapSkill.pretrained()
+    assert sorted(skill.correction_maps) == [TWIST, PUSH]
+    assert all(len(m.offsets) >= 100 and m.objects == ("sphere_40",) for m in skill.correction_maps.values())
+    [controller] = resolve_controllers(["pretrained-map"])
+    assert controller.label == "pretrained twist_push correction map"
+    assert controller.runs("twist") and controller.runs("push") and not controller.runs("translate")
+    # towards the base of both pads, where plain interpolation ends 3.3 mm off the push's contacts
+    off_centre = (-0.005, 0.0, 0.0)
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, "push", off_centre)
+        outcome = run_episode(rig, skill, POSTURES, "push", off_centre)
+    assert not plain.success
+    assert outcome.success, outcome.reason
+    assert np.linalg.norm(skill.located - np.array(off_centre[:2])) < 0.002
