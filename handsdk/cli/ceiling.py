@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
             records += [{**json.loads(o.to_json()), "task_name": task} for o in outcomes]
             print(f"  {task}, offset error {label} mm: {cells[-1]}", file=sys.stderr)
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
-    counts = ", ".join(f"{t}: {len(m.offsets)} demonstrations" for t, m in maps.items())
+    counts = ", ".join(f"{t}: {len(m.places)} demonstrations" for t, m in maps.items())
     print(f"Demonstrations' corrections at the located offset ({args.object}, {where}; {counts}; "
           "success of the grasped trials)\n")
     print("| offset error, mm | " + " | ".join(args.tasks) + " |")

@@ -37,16 +37,19 @@ def ceiling_outcomes(correction_map: CorrectionMap, postures: Postures, task: st
     or with ``estimator`` from the sensors.
 
     The outcomes keep the true offset; ``extra`` holds the offset error used (None: estimated)
-    and where the object was located.
+    and where the object was located ((3,) m: stage x, y, object size).
     """
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)
-    config = seed_rig_config(seed=seed, **({} if obj is None else {"object": obj.model_dump()}))
+    obj = obj or ObjectConfig()
+    size = obj.size
+    config = seed_rig_config(seed=seed, object=obj.model_dump())
     outcomes = []
     with Rig.from_config(config) as rig:
         for offset in np.atleast_2d(np.asarray(offsets, dtype=float)):
             error = rng.normal(0.0, offset_error, 2) if offset_error > 0 else np.zeros(2)
-            locate = estimator or (lambda obs, truth=offset[:2] + error: truth)
+            truth = np.array([*(offset[:2] + error), size])
+            locate = estimator or (lambda obs, truth=truth: truth)
             skill = CorrectionMapSkill(postures, {tau: correction_map}, locate, period=rig.period)
             outcome = run_episode(rig, skill, postures, tau, offset)
             located = None if skill.located is None else skill.located.tolist()

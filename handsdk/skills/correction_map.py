@@ -1,8 +1,9 @@
 """A clone of the adaptive demonstrator that locates the object once: the correction map.
 
 The adaptive demonstrator (:mod:`handsdk.evaluation.demonstrator`) finds one goal correction per
-initial offset. :class:`CorrectionMap` holds them as a function of the offset (inverse-distance
-blend of the nearest demonstrations). :class:`OffsetEstimator` finds the offset from what a skill
+initial offset. :class:`CorrectionMap` holds them as a function of where the object is (stage
+offset and object size; inverse-distance blend of the nearest demonstrations).
+:class:`OffsetEstimator` finds offset and size from what a skill
 sees when it starts (the settled grasp's taxels, F/T and joints; ridge regression on the
 demonstrations' first steps). :class:`CorrectionMapSkill` puts them together: it locates the
 object once and runs posture interpolation towards the goal the demonstrations used there. It
@@ -37,6 +38,7 @@ from handsdk.skills.postures import Postures
 
 MAP_FORMAT = "handsdk-correction-map/1"
 ACTIVE = np.array(allegro.INDEX + allegro.THUMB)  # the joints the demonstrator corrects
+DEFAULT_SIZE = 0.040  # m, ObjectConfig's default, for episodes that do not say
 FEATURES_DOC = ("index and thumb taxel forces (24 x 3 each), index and thumb F/T (force N, torque "
                 "N*m x 100), index and thumb joints (8), at the first step")
 SOFTENING = 1e-4  # m added to each distance, so a demonstration at the very offset does not
@@ -45,22 +47,25 @@ SOFTENING = 1e-4  # m added to each distance, so a demonstration at the very off
 
 @dataclass(frozen=True)
 class CorrectionMap:
-    """The demonstrations' goal corrections as a function of the stage offset.
+    """The demonstrations' goal corrections as a function of where the object is: its stage
+    offset and its size.
 
     Attributes:
-        offsets: (N, 2) m, stage x-y of each demonstration.
+        places: (N, 3) m, stage x, y and object size of each demonstration.
         corrections: (N, 8) rad, its correction of the index/thumb goal joints.
-        neighbours: how many of the nearest demonstrations are blended.
+        neighbours: how many of the nearest demonstrations are blended. Distance counts a size
+            difference like an offset (1 mm for 1 mm), so where there are demonstrations of the
+            object's size the nearest are of that size.
     """
 
-    offsets: npt.NDArray[np.float64]
+    places: npt.NDArray[np.float64]
     corrections: npt.NDArray[np.float64]
     neighbours: int = 4
     objects: tuple[str, ...] = ()  # the demonstrations' objects, ``<shape>_<mm>``
 
     def __post_init__(self) -> None:
-        if len(self.offsets) == 0 or self.offsets.shape != (len(self.corrections), 2):
-            raise ValueError("a correction map needs (N, 2) offsets and (N, 8) corrections, N >= 1")
+        if len(self.places) == 0 or self.places.shape != (len(self.corrections), 3):
+            raise ValueError("a correction map needs (N, 3) places and (N, 8) corrections, N >= 1")
         if self.neighbours < 1:
             raise ValueError("neighbours must be at least 1")
 
@@ -72,27 +77,33 @@ class CorrectionMap:
         Raises:
             ConfigurationError: none there.
         """
-        offsets, corrections, objects = [], [], set()
+        places, corrections, objects = [], [], set()
         for root in roots:
             for ep in open_episodes(root):
                 correction = ep.outcome.get("extra", {}).get("goal_correction")
                 if ep.task != task or not ep.outcome.get("success") or correction is None:
                     continue
-                offsets.append(np.asarray(ep.attrs["stage_offset"], dtype=float)[:2])
+                places.append(episode_place(ep))
                 objects.add(object_name(ep.attrs.get("object")))
                 corrections.append(np.asarray(correction, dtype=float))
-        if not offsets:
+        if not places:
             raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} under "
                                      f"{', '.join(map(str, roots))} (record them with handsdk collect)")
-        return cls(np.array(offsets), np.array(corrections), neighbours, tuple(sorted(objects)))
+        return cls(np.array(places), np.array(corrections), neighbours, tuple(sorted(objects)))
 
-    def __call__(self, offset: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """(8,) rad: the blended correction at a stage offset ((2,) or (3,) m)."""
-        xy = np.asarray(offset, dtype=float)[:2]
-        distance = np.linalg.norm(self.offsets - xy, axis=1)
+    def __call__(self, place: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """(8,) rad: the blended correction at a place ((3,) m: stage x, y, object size)."""
+        distance = np.linalg.norm(self.places - np.asarray(place, dtype=float)[:3], axis=1)
         nearest = np.argsort(distance)[: self.neighbours]
         weights = 1.0 / (distance[nearest] + SOFTENING)
         return np.asarray(weights @ self.corrections[nearest] / weights.sum(), dtype=float)
+
+
+def episode_place(ep: Episode) -> npt.NDArray[np.float64]:
+    """(3,) m: an episode's stage x, y and its object's size."""
+    config = ep.attrs.get("object")
+    size = float(config["size"]) if isinstance(config, dict) and "size" in config else DEFAULT_SIZE
+    return np.array([*np.asarray(ep.attrs["stage_offset"], dtype=float)[:2], size])
 
 
 def object_name(config: Any) -> str:
@@ -129,13 +140,13 @@ def episode_start_features(ep: Episode) -> npt.NDArray[np.float64]:
 
 @dataclass(frozen=True)
 class OffsetEstimator:
-    """The stage offset (x, y, m) from the start grasp's sensors: ridge regression on
-    standardised :func:`start_features`."""
+    """Where the object is (stage x, y and its size, m) from the start grasp's sensors: ridge
+    regression on standardised :func:`start_features`."""
 
     mean: npt.NDArray[np.float64]
     scale: npt.NDArray[np.float64]
-    weights: npt.NDArray[np.float64]  # (n_features, 2)
-    intercept: npt.NDArray[np.float64]  # (2,) m, the mean offset (not shrunk by the ridge)
+    weights: npt.NDArray[np.float64]  # (n_features, 3)
+    intercept: npt.NDArray[np.float64]  # (3,) m, the mean place (not shrunk by the ridge)
 
     @classmethod
     def fit(cls, roots: Iterable[str | Path], ridge: float = 0.3) -> "OffsetEstimator":
@@ -144,14 +155,14 @@ class OffsetEstimator:
         Raises:
             ConfigurationError: no episodes there.
         """
-        features, offsets = [], []
+        features, places = [], []
         for root in roots:
             for ep in open_episodes(root):
                 features.append(episode_start_features(ep))
-                offsets.append(np.asarray(ep.attrs["stage_offset"], dtype=float)[:2])
+                places.append(episode_place(ep))
         if not features:
             raise ConfigurationError(f"no episodes under {', '.join(map(str, roots))} to fit an estimator on")
-        x, y = np.array(features), np.array(offsets)
+        x, y = np.array(features), np.array(places)
         mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-9
         z, intercept = (x - mean) / scale, y.mean(axis=0)
         weights = np.linalg.solve(z.T @ z + ridge * np.eye(z.shape[1]), z.T @ (y - intercept))
@@ -161,20 +172,20 @@ class OffsetEstimator:
         return self.predict(observation_features(obs))
 
     def predict(self, features: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """(2,) m from :func:`start_features` (or (N, 2) from (N, n_features))."""
+        """(3,) m from :func:`start_features` (or (N, 3) from (N, n_features))."""
         z = (np.asarray(features, dtype=float) - self.mean) / self.scale
         return np.asarray(z @ self.weights + self.intercept, dtype=float)
 
 
 class CorrectionMapSkill(InterpolationSkill):
-    """Posture interpolation towards the goal the demonstrations used at the object's offset,
+    """Posture interpolation towards the goal the demonstrations used where the object is,
     located once when the skill starts.
 
     Args:
         postures: the object's start and nominal goals.
         correction_maps: by task parameter (twist -1, push +1).
-        locate: the offset (m, stage x-y) from the observation the skill starts on: an
-            :class:`OffsetEstimator`, or the true offset in a measurement.
+        locate: where the object is ((3,) m: stage x, y, size) from the observation the skill
+            starts on: an :class:`OffsetEstimator`, or the truth in a measurement.
     """
 
     name = "correction map"
@@ -212,7 +223,7 @@ class CorrectionMapSkill(InterpolationSkill):
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         self.nominal.check_task(task)
         tau = task_parameter(task)
-        self.located = np.asarray(self.locate(obs), dtype=float)[:2]
+        self.located = np.asarray(self.locate(obs), dtype=float)[:3]
         goal = self.nominal.goal(tau).copy()
         goal[ACTIVE] += self._map(tau)(self.located)
         self.postures = dataclasses.replace(self.nominal, goals={tau: goal})
@@ -230,13 +241,13 @@ def save_correction_maps(stem: str | Path, maps: Mapping[float, CorrectionMap], 
     tensors = {"estimator.mean": estimator.mean, "estimator.scale": estimator.scale,
                "estimator.weights": estimator.weights, "estimator.intercept": estimator.intercept}
     for tau, cmap in maps.items():
-        tensors[f"map{tau:+g}.offsets"] = cmap.offsets
+        tensors[f"map{tau:+g}.places"] = cmap.places
         tensors[f"map{tau:+g}.corrections"] = cmap.corrections
     weights, card = stem.with_suffix(".safetensors"), stem.with_suffix(".json")
     save_file({k: np.ascontiguousarray(v, dtype=np.float64) for k, v in tensors.items()}, str(weights))
     card.write_text(json.dumps({
         "format": MAP_FORMAT,
-        "tasks": {f"{tau:+g}": {"demonstrations": len(m.offsets), "neighbours": m.neighbours,
+        "tasks": {f"{tau:+g}": {"demonstrations": len(m.places), "neighbours": m.neighbours,
                                 "objects": list(m.objects)} for tau, m in maps.items()},
         "estimator": {"inputs": FEATURES_DOC, "features": int(estimator.mean.size)},
         "source": source,
@@ -258,7 +269,7 @@ def load_correction_maps(stem: str | Path) -> tuple[dict[float, CorrectionMap], 
         arrays = load_file(str(stem.with_suffix(".safetensors")))
         estimator = OffsetEstimator(arrays["estimator.mean"], arrays["estimator.scale"],
                                     arrays["estimator.weights"], arrays["estimator.intercept"])
-        maps = {float(t): CorrectionMap(arrays[f"map{t}.offsets"], arrays[f"map{t}.corrections"],
+        maps = {float(t): CorrectionMap(arrays[f"map{t}.places"], arrays[f"map{t}.corrections"],
                                         int(info["neighbours"]), tuple(info.get("objects", ())))
                 for t, info in card["tasks"].items()}
     except (OSError, KeyError, ValueError) as err:

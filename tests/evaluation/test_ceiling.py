@@ -35,30 +35,42 @@ SPHERE = ObjectConfig(shape="sphere", size=0.04)
 
 def _affine_map(neighbours: int = 4) -> CorrectionMap:
     axis = np.linspace(-0.005, 0.005, 5)
-    offsets = np.array([(x, y) for x in axis for y in axis])
-    corrections = np.outer(offsets[:, 0], np.arange(1, 9)) * 10.0  # 10 rad/m times (1..8)
-    return CorrectionMap(offsets, corrections, neighbours)
+    places = np.array([(x, y, 0.04) for x in axis for y in axis])
+    corrections = np.outer(places[:, 0], np.arange(1, 9)) * 10.0  # 10 rad/m times (1..8)
+    return CorrectionMap(places, corrections, neighbours)
 
 
 def test_at_a_demonstration_the_map_returns_its_correction() -> None:
     cmap = _affine_map()
-    np.testing.assert_allclose(cmap((0.0025, -0.005, 0.0)), 0.025 * np.arange(1, 9), atol=1e-3)
+    np.testing.assert_allclose(cmap((0.0025, -0.005, 0.04)), 0.025 * np.arange(1, 9), atol=1e-3)
 
 
 def test_between_demonstrations_the_map_blends_the_nearest() -> None:
     cmap = _affine_map(neighbours=2)
     # halfway between x = 0 and x = 2.5 mm, both at the same distance: their mean
-    np.testing.assert_allclose(cmap((0.00125, 0.0)), 0.0125 * np.arange(1, 9), atol=1e-9)
+    np.testing.assert_allclose(cmap((0.00125, 0.0, 0.04)), 0.0125 * np.arange(1, 9), atol=1e-9)
     # nearer to one: between the two, closer to it
-    near_zero = cmap((0.0005, 0.0))[0]
+    near_zero = cmap((0.0005, 0.0, 0.04))[0]
     assert 0.0 < near_zero < 0.0125
+
+
+def test_the_nearest_demonstrations_are_of_the_objects_size() -> None:
+    # the same offsets with a 40 mm and a 50 mm object, corrections 0 and 1 rad
+    places = np.array([(x, 0.0, s) for s in (0.04, 0.05) for x in (-0.005, 0.0, 0.005)])
+    corrections = np.repeat([[0.0], [1.0]], 3, axis=0) * np.ones((6, 8))
+    cmap = CorrectionMap(places, corrections, neighbours=2)
+    assert cmap((0.004, 0.0, 0.04))[0] == pytest.approx(0.0)  # 40 mm neighbours, 1 mm away
+    assert cmap((0.004, 0.0, 0.05))[0] == pytest.approx(1.0)
+    assert 0.0 < cmap((0.0, 0.0, 0.045))[0] < 1.0  # between the sizes: a blend of both
 
 
 def test_a_map_needs_demonstrations() -> None:
     with pytest.raises(ValueError):
-        CorrectionMap(np.zeros((0, 2)), np.zeros((0, 8)))
+        CorrectionMap(np.zeros((0, 3)), np.zeros((0, 8)))
     with pytest.raises(ValueError):
-        CorrectionMap(np.zeros((3, 2)), np.zeros((3, 8)), neighbours=0)
+        CorrectionMap(np.zeros((3, 2)), np.zeros((3, 8)))  # no sizes
+    with pytest.raises(ValueError):
+        CorrectionMap(np.zeros((3, 3)), np.zeros((3, 8)), neighbours=0)
 
 
 def test_no_demonstrations_of_the_task_is_a_configuration_error(tmp_path: Path) -> None:
@@ -77,16 +89,16 @@ def push_demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_the_recorded_correction_works_again_at_its_offset(push_demo: Path) -> None:
     cmap = CorrectionMap.from_episodes([push_demo], "push", neighbours=1)
-    assert len(cmap.offsets) == 3
-    offset = np.array([*cmap.offsets[0], 0.0])
+    assert len(cmap.places) == 3 and np.all(cmap.places[:, 2] == 0.04)
+    offset = np.array([*cmap.places[0][:2], 0.0])
     [outcome] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE)
     assert outcome.success and outcome.controller == "demonstrations at the true offset"
     np.testing.assert_allclose(outcome.offset, offset)
-    np.testing.assert_allclose(outcome.extra["located"], offset[:2])
+    np.testing.assert_allclose(outcome.extra["located"], [*offset[:2], 0.04])
     # an error on the offset is where the correction is looked up, not where the object is
     [again] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE, offset_error=0.002, seed=1)
     assert again.extra["offset_error"] == 0.002
-    assert 0 < np.linalg.norm(np.subtract(again.extra["located"], offset[:2])) < 0.01
+    assert 0 < np.linalg.norm(np.subtract(again.extra["located"][:2], offset[:2])) < 0.01
     np.testing.assert_allclose(again.offset, offset)
     # ... while plain interpolation from there ends farther off (why the demonstration corrected)
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
@@ -111,18 +123,18 @@ def test_the_command_prints_a_row_per_way_of_locating_and_writes_outcomes(
 def test_the_estimator_fits_the_first_steps_and_locates_from_observations(push_demo: Path) -> None:
     estimator = OffsetEstimator.fit([push_demo], ridge=1e-6)
     episodes = list(open_episodes(push_demo))
-    truth = np.array([ep.attrs["stage_offset"][:2] for ep in episodes])
+    truth = np.array([[*ep.attrs["stage_offset"][:2], 0.04] for ep in episodes])
     # three grasps, 164 features: nearly interpolated
     fitted = estimator.predict([episode_start_features(ep) for ep in episodes])
     np.testing.assert_allclose(fitted, truth, atol=1e-4)
 
     cmap = CorrectionMap.from_episodes([push_demo], "push")
-    offsets = np.c_[truth, np.zeros(3)]
+    offsets = np.c_[truth[:, :2], np.zeros(3)]
     outcomes = ceiling_outcomes(cmap, POSTURES, "push", offsets, SPHERE, estimator=estimator)
     assert [o.controller for o in outcomes] == ["demonstrations at the estimated offset"] * 3
     for outcome, offset in zip(outcomes, offsets):
         # located from the rig's observation (other sensor noise than the recording), not told
-        error = np.linalg.norm(np.subtract(outcome.extra["located"], offset[:2]))
+        error = np.linalg.norm(np.subtract(outcome.extra["located"][:2], offset[:2]))
         assert 0 < error < 0.005 and outcome.extra["offset_error"] is None
 
 
@@ -139,7 +151,7 @@ def test_a_saved_clone_loads_without_code_and_evaluates_on_its_tasks(push_demo: 
     assert card["format"] == "handsdk-correction-map/1" and card["tasks"]["+1"]["demonstrations"] == 3
     assert maps[PUSH].objects == ("sphere_40",)
     fitted = CorrectionMap.from_episodes([push_demo], "push")
-    np.testing.assert_array_equal(maps[PUSH].offsets, fitted.offsets)
+    np.testing.assert_array_equal(maps[PUSH].places, fitted.places)
     np.testing.assert_array_equal(estimator.weights, OffsetEstimator.fit([push_demo]).weights)
 
     [controller] = resolve_controllers([str(stem)])
@@ -164,7 +176,8 @@ def test_a_card_of_another_kind_is_not_a_correction_map(tmp_path: Path) -> None:
 def test_the_shipped_map_loads_and_runs_both_tasks() -> None:
     skill = CorrectionMapSkill.pretrained()
     assert sorted(skill.correction_maps) == [TWIST, PUSH]
-    assert all(len(m.offsets) >= 100 and m.objects == ("sphere_40",) for m in skill.correction_maps.values())
+    for correction_map in skill.correction_maps.values():
+        assert len(correction_map.places) >= 100 and correction_map.objects == ("sphere_40", "sphere_50")
     [controller] = resolve_controllers(["pretrained-map"])
     assert controller.label == "pretrained twist_push correction map"
     assert controller.runs("twist") and controller.runs("push") and not controller.runs("translate")
@@ -175,4 +188,6 @@ def test_the_shipped_map_loads_and_runs_both_tasks() -> None:
         outcome = run_episode(rig, skill, POSTURES, "push", off_centre)
     assert not plain.success
     assert outcome.success, outcome.reason
-    assert np.linalg.norm(skill.located - np.array(off_centre[:2])) < 0.002
+    assert skill.located is not None
+    assert np.linalg.norm(skill.located[:2] - np.array(off_centre[:2])) < 0.002
+    assert abs(skill.located[2] - 0.04) < 0.002
