@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 from importlib import resources
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,11 +37,15 @@ from handsdk.skills.base import task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 
+logger = logging.getLogger(__name__)
+
 MAP_FORMAT = "handsdk-correction-map/1"
 ACTIVE = np.array(allegro.INDEX + allegro.THUMB)  # the joints the demonstrator corrects
 DEFAULT_SIZE = 0.040  # m, ObjectConfig's default, for episodes that do not say
 FEATURES_DOC = ("index and thumb taxel forces (24 x 3 each), index and thumb F/T (force N, torque "
                 "N*m x 100), index and thumb joints (8), at the first step")
+REACH = 0.010  # m: farther than this from every demonstration, the map does not correct (an
+# estimate off the data, e.g. of an object much larger than any demonstrated, is not an offset)
 SOFTENING = 1e-4  # m added to each distance, so a demonstration at the very offset does not
 # take all the weight by division by zero
 
@@ -62,6 +67,7 @@ class CorrectionMap:
     corrections: npt.NDArray[np.float64]
     neighbours: int = 4
     objects: tuple[str, ...] = ()  # the demonstrations' objects, ``<shape>_<mm>``
+    reach: float = REACH
 
     def __post_init__(self) -> None:
         if len(self.places) == 0 or self.places.shape != (len(self.corrections), 3):
@@ -91,9 +97,19 @@ class CorrectionMap:
                                      f"{', '.join(map(str, roots))} (record them with handsdk collect)")
         return cls(np.array(places), np.array(corrections), neighbours, tuple(sorted(objects)))
 
+    def covers(self, place: npt.ArrayLike) -> bool:
+        """Whether a demonstration lies within ``reach`` of the place."""
+        return bool(self._distances(place).min() <= self.reach)
+
+    def _distances(self, place: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        return np.asarray(np.linalg.norm(self.places - np.asarray(place, dtype=float)[:3], axis=1))
+
     def __call__(self, place: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """(8,) rad: the blended correction at a place ((3,) m: stage x, y, object size)."""
-        distance = np.linalg.norm(self.places - np.asarray(place, dtype=float)[:3], axis=1)
+        """(8,) rad: the blended correction at a place ((3,) m: stage x, y, object size); zero
+        (plain interpolation) where the map does not reach, rather than an extrapolation."""
+        distance = self._distances(place)
+        if distance.min() > self.reach:
+            return np.zeros(self.corrections.shape[1])
         nearest = np.argsort(distance)[: self.neighbours]
         weights = 1.0 / (distance[nearest] + SOFTENING)
         return np.asarray(weights @ self.corrections[nearest] / weights.sum(), dtype=float)
@@ -224,8 +240,13 @@ class CorrectionMapSkill(InterpolationSkill):
         self.nominal.check_task(task)
         tau = task_parameter(task)
         self.located = np.asarray(self.locate(obs), dtype=float)[:3]
+        correction_map = self._map(tau)
+        if not correction_map.covers(self.located):
+            logger.warning("the object reads as at %s mm (x, y, size), farther than %.0f mm from every "
+                           "demonstration: plain interpolation", np.round(self.located * 1e3, 1),
+                           correction_map.reach * 1e3)
         goal = self.nominal.goal(tau).copy()
-        goal[ACTIVE] += self._map(tau)(self.located)
+        goal[ACTIVE] += correction_map(self.located)
         self.postures = dataclasses.replace(self.nominal, goals={tau: goal})
         super().reset(obs, task)
 

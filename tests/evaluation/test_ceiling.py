@@ -64,6 +64,17 @@ def test_the_nearest_demonstrations_are_of_the_objects_size() -> None:
     assert 0.0 < cmap((0.0, 0.0, 0.045))[0] < 1.0  # between the sizes: a blend of both
 
 
+def test_far_from_every_demonstration_the_map_does_not_correct(caplog: pytest.LogCaptureFixture) -> None:
+    cmap = _affine_map()
+    assert cmap.covers((0.005, 0.0, 0.04)) and not cmap.covers((0.005, 0.0, 0.06))
+    np.testing.assert_array_equal(cmap((0.06, 0.1, 0.04)), np.zeros(8))
+    skill = CorrectionMapSkill(POSTURES, {PUSH: cmap}, lambda obs: (0.0, 0.0, 0.06))
+    with Rig.from_config(seed_rig_config(seed=0)) as rig, caplog.at_level("WARNING"):
+        skill.reset(rig.observe(), "push")
+    np.testing.assert_array_equal(skill.postures.goal(PUSH), POSTURES.goal(PUSH))
+    assert "plain interpolation" in caplog.text
+
+
 def test_a_map_needs_demonstrations() -> None:
     with pytest.raises(ValueError):
         CorrectionMap(np.zeros((0, 3)), np.zeros((0, 8)))
