@@ -222,8 +222,8 @@ class CorrectionMapSkill(InterpolationSkill):
 
     @classmethod
     def pretrained(cls, postures: Postures | None = None, period: float = 0.01) -> "CorrectionMapSkill":
-        """The map shipped in the package (twist and push on the 40 mm sphere,
-        :data:`SHIPPED`), on ``postures`` (default: the shipped ``sphere_40``)."""
+        """The map shipped in the package (:data:`SHIPPED`: twist and push, 40 and 50 mm
+        spheres), on ``postures`` (default: the shipped ``sphere_40``)."""
         from handsdk.skills.postures import load_postures
 
         return cls.from_file(shipped_map(), postures or load_postures("sphere_40"), period)
