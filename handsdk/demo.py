@@ -1,5 +1,6 @@
 """The main job: the twist in simulation from centred and off-centre grasps, by interpolation
-control and by the learned CNN-LSTM shipped in the package, side by side.
+control, by the learned CNN-LSTM shipped in the package and by the shipped correction map
+(:mod:`handsdk.skills.correction_map`), side by side.
 
 Prints a table of outcomes (one row per stage offset, one column per controller) and writes a
 filmstrip of the motion (camera frames with the taxel maps of both fingertips at a few instants)
@@ -75,7 +76,8 @@ SkillFactory = Callable[[Rig], Skill]
 
 
 def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dict[str, SkillFactory]:
-    """Interpolation control and, when its weights ship, the learned skill of ``task``."""
+    """Interpolation control, the learned skill of ``task`` when its weights ship, and for twist
+    and push the shipped correction map."""
     controllers: dict[str, SkillFactory] = {
         "interpolation": lambda rig: InterpolationSkill(postures, period=rig.period)}
     if learned:
@@ -88,6 +90,10 @@ def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dic
             print(f"(no learned {task}: {err})")
         else:
             controllers[f"learned {skill.architecture}"] = lambda rig: skill
+        if task in ("twist", "push"):
+            from handsdk.skills.correction_map import CorrectionMapSkill
+
+            controllers["correction map"] = lambda rig: CorrectionMapSkill.pretrained(postures, rig.period)
     return controllers
 
 

@@ -26,7 +26,7 @@ def test_demo_runs_every_controller_from_every_offset(tmp_path: Path) -> None:
 def test_the_shipped_learned_twist_is_in_the_demo() -> None:
     assert "twist_push" in shipped_controllers()  # handsdk/models/weights/twist_push.*
     labels = list(demo_controllers("twist", load_postures("sphere_40")))
-    assert labels == ["interpolation", "learned seed002-III"]
+    assert labels == ["interpolation", "learned seed002-III", "correction map"]
 
 
 def test_no_learned_column_when_asked(tmp_path: Path) -> None:
