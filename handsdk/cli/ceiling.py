@@ -43,16 +43,20 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from handsdk.data.episode import open_episodes
     from handsdk.evaluation.ceiling import ceiling_outcomes
-    from handsdk.skills.base import task_parameter
-    from handsdk.skills.correction_map import CorrectionMap, OffsetEstimator, save_correction_maps
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache, grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
+    from handsdk.skills.base import task_parameter
+    from handsdk.skills.correction_map import CorrectionMap, OffsetEstimator, save_correction_maps
 
     try:
         obj = ObjectSpec.parse(args.object)
-        maps = {t: CorrectionMap.from_episodes(args.data, t, args.neighbours) for t in args.tasks}
-        estimator = OffsetEstimator.fit(args.data) if args.estimate or args.save else None
+        # read once: every task's map and the estimator are built from the same episodes (none:
+        # hand on the folders, so the error names them)
+        episodes = [ep for root in args.data for ep in open_episodes(root)] or args.data
+        maps = {t: CorrectionMap.from_episodes(episodes, t, args.neighbours) for t in args.tasks}
+        estimator = OffsetEstimator.fit(episodes) if args.estimate or args.save else None
     except ConfigurationError as err:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
@@ -84,7 +88,8 @@ def run(args: argparse.Namespace) -> int:
     print("| offset error, mm | " + " | ".join(args.tasks) + " |")
     print("|---|" + "---|" * len(args.tasks))
     print("\n".join(rows))
-    if args.save is not None and estimator is not None:
+    if args.save is not None:
+        assert estimator is not None  # fitted whenever --save is given
         source = f"handsdk ceiling --data {' '.join(map(str, args.data))} --neighbours {args.neighbours}"
         paths = save_correction_maps(args.save, {task_parameter(t): m for t, m in maps.items()}, estimator, source)
         print(f"wrote {paths[0]} and {paths[1]}", file=sys.stderr)

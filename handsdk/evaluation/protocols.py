@@ -260,10 +260,9 @@ def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
 
 def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
     """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained-map"`` (the
-    shipped correction map), a controller file or
-    stem (a network, or a correction map saved by ``handsdk ceiling --save``), or a folder holding
-    several (``handsdk train --out`` folders; each ``*.safetensors``
-    directly inside counts).
+    shipped correction map), a controller file or stem (a network, or a correction map saved by
+    ``handsdk ceiling --save``), or a folder holding several (``handsdk train --out`` folders;
+    each ``*.safetensors`` directly inside counts).
 
     Raises:
         ConfigurationError: a path with no controller.

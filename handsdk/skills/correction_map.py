@@ -20,10 +20,10 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-from importlib import resources
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Callable, Iterable, Iterator, Mapping
 
 import numpy as np
 import numpy.typing as npt
@@ -76,25 +76,25 @@ class CorrectionMap:
             raise ValueError("neighbours must be at least 1")
 
     @classmethod
-    def from_episodes(cls, roots: Iterable[str | Path], task: str, neighbours: int = 4) -> "CorrectionMap":
-        """The successful adaptive demonstrations of ``task`` under ``roots`` (``handsdk collect``
-        folders).
+    def from_episodes(cls, sources: Sources, task: str, neighbours: int = 4) -> "CorrectionMap":
+        """The successful adaptive demonstrations of ``task`` among ``sources`` (``handsdk
+        collect`` folders, or episodes already open).
 
         Raises:
             ConfigurationError: none there.
         """
+        sources = list(sources)
         places, corrections, objects = [], [], set()
-        for root in roots:
-            for ep in open_episodes(root):
-                correction = ep.outcome.get("extra", {}).get("goal_correction")
-                if ep.task != task or not ep.outcome.get("success") or correction is None:
-                    continue
-                places.append(episode_place(ep))
-                objects.add(object_name(ep.attrs.get("object")))
-                corrections.append(np.asarray(correction, dtype=float))
+        for ep in episodes_of(sources):
+            correction = ep.outcome.get("extra", {}).get("goal_correction")
+            if ep.task != task or not ep.outcome.get("success") or correction is None:
+                continue
+            places.append(episode_place(ep))
+            objects.add(object_name(ep.attrs.get("object")))
+            corrections.append(np.asarray(correction, dtype=float))
         if not places:
-            raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} under "
-                                     f"{', '.join(map(str, roots))} (record them with handsdk collect)")
+            raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} in "
+                                     f"{describe(sources)} (record them with handsdk collect)")
         return cls(np.array(places), np.array(corrections), neighbours, tuple(sorted(objects)))
 
     def covers(self, place: npt.ArrayLike) -> bool:
@@ -113,6 +113,25 @@ class CorrectionMap:
         nearest = np.argsort(distance)[: self.neighbours]
         weights = 1.0 / (distance[nearest] + SOFTENING)
         return np.asarray(weights @ self.corrections[nearest] / weights.sum(), dtype=float)
+
+
+# Where demonstrations come from: ``handsdk collect`` folders (or files), or episodes already open,
+# so a caller building maps and an estimator from the same data reads it once.
+Sources = Iterable[str | Path | Episode]
+
+
+def episodes_of(sources: Sources) -> Iterator[Episode]:
+    for source in sources:
+        if isinstance(source, Episode):
+            yield source
+        else:
+            yield from open_episodes(source)
+
+
+def describe(sources: list[str | Path | Episode]) -> str:
+    opened = sum(isinstance(s, Episode) for s in sources)
+    folders = [str(s) for s in sources if not isinstance(s, Episode)]
+    return ", ".join(folders + ([f"{opened} given episodes"] if opened or not folders else []))
 
 
 def episode_place(ep: Episode) -> npt.NDArray[np.float64]:
@@ -165,19 +184,20 @@ class OffsetEstimator:
     intercept: npt.NDArray[np.float64]  # (3,) m, the mean place (not shrunk by the ridge)
 
     @classmethod
-    def fit(cls, roots: Iterable[str | Path], ridge: float = 0.3) -> "OffsetEstimator":
-        """On the first steps of the episodes under ``roots`` (any task).
+    def fit(cls, sources: Sources, ridge: float = 0.3) -> "OffsetEstimator":
+        """On the first steps of the episodes among ``sources`` (folders or open episodes; any
+        task).
 
         Raises:
             ConfigurationError: no episodes there.
         """
+        sources = list(sources)
         features, places = [], []
-        for root in roots:
-            for ep in open_episodes(root):
-                features.append(episode_start_features(ep))
-                places.append(episode_place(ep))
+        for ep in episodes_of(sources):
+            features.append(episode_start_features(ep))
+            places.append(episode_place(ep))
         if not features:
-            raise ConfigurationError(f"no episodes under {', '.join(map(str, roots))} to fit an estimator on")
+            raise ConfigurationError(f"no episodes in {describe(sources)} to fit an estimator on")
         x, y = np.array(features), np.array(places)
         mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-9
         z, intercept = (x - mean) / scale, y.mean(axis=0)
