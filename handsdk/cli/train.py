@@ -6,6 +6,7 @@ Examples::
     handsdk train --data out/collect/twist --arch seed001-I --task twist
     handsdk train --data out/collect --arch seed002-III --preset paper --device cuda
     handsdk train --synthetic --arch seed002-IV --epochs 5             # smoke test, no data
+    handsdk train --data demos rollouts --init pretrained:twist_push --joint-target correction  # DAgger
 
 Writes ``<out>/<arch>.safetensors`` and ``<out>/<arch>.json`` (best weights) and checkpoints in
 ``<out>/checkpoints/<arch>/``, so several architectures can share one ``--out``. The progress bar
@@ -56,6 +57,11 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--dtype", default="float32", choices=["float32", "float16"], help="saved weights")
     p.add_argument("--out", type=Path, default=Path("out/train"), help="output folder")
+    p.add_argument("--init", default=None, metavar="CONTROLLER",
+                   help="fine-tune a saved controller (a stem, or pretrained:NAME for shipped weights):"
+                        " its architecture, network arguments, joint target and normalisation are kept,"
+                        " so its inputs mean what they meant (e.g. after adding expert-labelled rollouts,"
+                        " handsdk rollouts)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
@@ -105,14 +111,15 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.threads:
         torch.set_num_threads(args.threads)
+    start = _initial(args)
     recurrent = architecture(args.arch).cls.is_recurrent
-    train, val, data = _datasets(args, recurrent)
+    train, val, data = _datasets(args, recurrent, None if start is None else start.card.normalisation)
     model_args = _model_args(args.model_arg)
     if model_args.get("pb_mode") == "trial":
         model_args.setdefault("n_pb", getattr(train, "n_episodes", len(train)))
     config = TrainConfig(**{**preset(args.preset, args.arch).model_dump(), **_overrides(args)})
     seed_everything(args.seed)
-    model = build(args.arch, **model_args)
+    model = build(args.arch, **model_args) if start is None else start.model.train()
     result = fit(
         model, train, val, config, architecture=args.arch, data=data,
         out_dir=args.out / "checkpoints" / args.arch, quiet=args.quiet,
@@ -127,7 +134,26 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]:
+def _initial(args: argparse.Namespace) -> Any:
+    """The ``--init`` controller (a ``ControllerPolicy``), with ``args`` set from its card;
+    None without ``--init``."""
+    from handsdk.models.policy import ControllerPolicy
+
+    if args.init is None:
+        return None
+    name = args.init.removeprefix("pretrained:")
+    policy = ControllerPolicy.pretrained(name) if name != args.init else ControllerPolicy.from_file(args.init)
+    card = policy.card
+    args.arch = card.architecture
+    args.joint_target = card.inputs.joint_output
+    if args.model_arg:
+        raise SystemExit("--model-arg does not apply with --init: the network keeps its card's arguments")
+    print(f"fine-tuning {args.init} ({card.architecture}, {card.inputs.joint_output} joints, its normalisation)",
+          file=sys.stderr)
+    return policy
+
+
+def _datasets(args: argparse.Namespace, recurrent: bool, normalisation: Any = None) -> tuple[Any, Any, Any]:
     from handsdk.training.episodes import (
         episode_datasets, episode_objects, episode_tasks, find_episodes, split_episodes,
     )
@@ -145,11 +171,12 @@ def _datasets(args: argparse.Namespace, recurrent: bool) -> tuple[Any, Any, Any]
     train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
     train, val = episode_datasets(
         train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
-        joint_target=args.joint_target, max_steps=args.max_steps,
+        joint_target=args.joint_target, max_steps=args.max_steps, normalisation=normalisation,
     )
     data = summarise(train, val).model_copy(
         update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths),
                 "tasks": episode_tasks(train_paths),
-                "notes": f"joint outputs: {args.joint_target} joints"}
+                "notes": f"joint outputs: {args.joint_target} joints"
+                         + (f"; fine-tuned from {args.init}" if args.init else "")}
     )
     return train, val, data

@@ -28,6 +28,7 @@ from handsdk.data.episode import Episode
 from handsdk.data.features import StepArrays, step_arrays
 from handsdk.data.normalize import Normalizer
 from handsdk.data.preprocess import Preprocessing, select_steps
+from handsdk.interfaces.errors import ConfigurationError
 
 Sample = dict[str, torch.Tensor]
 KEYS = ("joints", "wrench", "tactile", "task")
@@ -100,6 +101,12 @@ class _EpisodeDataset(Dataset[Sample]):
             raise ValueError("a dataset needs at least one episode")
         if joint_target not in JOINT_TARGETS:
             raise ValueError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
+        relabelled = [Path(a.path).name for a in self.arrays if a.expert_goal is not None]
+        if relabelled and joint_target not in CORRECTIONS:
+            raise ConfigurationError(
+                f"{len(relabelled)} episodes (e.g. {relabelled[0]}) are learner rollouts labelled by an expert:"
+                f" what they sent is not a demonstration of {joint_target!r} joints; train them with"
+                " joint_target 'correction' or 'goal_correction'")
         self.joint_target = joint_target
         self.normalizer = normalizer if normalizer is not None else fit_normalizer(self.arrays, joint_target)
         self.per_episode = [normalised_tensors(a, self.normalizer) for a in self.arrays]

@@ -16,6 +16,10 @@ would have commanded at action k (from the postures the episode names), so ``com
 is the demonstrator's correction to the designed motion; and ``progress`` (K,): how far the
 designed motion is at action k (0 to 1), so ``(commands - nominal) / progress`` is the correction
 of the goal that the correction at that step implies.
+
+A learner's rollout labelled by an expert (:mod:`handsdk.evaluation.dagger`) carries ``expert_goal``
+(8,) rad, the goal correction the expert would have used: its corrections are the expert's
+(``expert_goal * progress``), not what the learner sent.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ if TYPE_CHECKING:
     from handsdk.skills.postures import Postures
 
 FINGERTIPS = ("index", "thumb")
+EXPERT_LABEL = "expert_goal_correction"  # outcome.extra key of an expert-labelled rollout's label
 JOINT_NAMES = tuple(f"{finger}_{j}" for finger in FINGERTIPS for j in range(4))
 
 
@@ -60,6 +65,7 @@ class StepArrays:
     commands: npt.NDArray[np.float64] | None = None
     nominal: npt.NDArray[np.float64] | None = None
     progress: npt.NDArray[np.float64] | None = None
+    expert_goal: npt.NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return int(self.joints.shape[0])
@@ -78,7 +84,8 @@ class StepArrays:
             progress=None if self.progress is None else self.progress[:n])
 
     def corrections(self) -> npt.NDArray[np.float64]:
-        """(K, 8) rad: the commands minus posture interpolation's, step by step.
+        """(K, 8) rad: the commands minus posture interpolation's, step by step (for an
+        expert-labelled rollout, the expert's: ``expert_goal`` times the motion's progress).
 
         Raises:
             ConfigurationError: the episode names no postures, or sent no commands.
@@ -88,6 +95,9 @@ class StepArrays:
                 f"episode {Path(self.path).name} has no designed motion to correct (it names no"
                 " shipped postures, and no postures/<name>.json lies in its folder or the two above),"
                 " so it cannot give correction targets")
+        if self.expert_goal is not None:
+            assert self.progress is not None  # set together with nominal
+            return np.asarray(self.progress[:, None] * self.expert_goal[None, :], dtype=np.float64)
         return self.commands - self.nominal
 
     def goal_corrections(self) -> npt.NDArray[np.float64]:
@@ -139,7 +149,10 @@ def step_arrays(
     sent = np.asarray(steps.has_action[: joints.shape[0]], dtype=bool)
     commands[~sent] = joints[~sent]
     nominal, progress = designed_motion(episode, joints.shape[0], joint_names)
-    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal, progress)
+    label = episode.outcome.get("extra", {}).get(EXPERT_LABEL)
+    expert_goal = None if label is None else np.asarray(label, dtype=np.float64)
+    return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal, progress,
+                      expert_goal)
 
 
 POSTURES_FOLDER = "postures"  # where `handsdk collect` keeps postures it designed, beside the tasks

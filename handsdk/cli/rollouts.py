@@ -1,0 +1,68 @@
+"""``handsdk rollouts``: record a learned controller's own trials, labelled by an expert (DAgger,
+:mod:`handsdk.evaluation.dagger`), to fine-tune it on the states its errors lead to.
+
+    handsdk rollouts --learner pretrained:twist_push --out rollouts --tasks twist push --trials 150
+    handsdk train --data demos rollouts --init pretrained:twist_push --max-steps 400 --part-weight joints=20
+
+The expert is a correction map (``handsdk ceiling --save STEM``; default the shipped one) read at
+each trial's true offset. Every grasped trial is kept, successful or not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+    p = sub.add_parser("rollouts", help="record a learned controller's trials labelled by an expert (DAgger)")
+    p.add_argument("--learner", required=True, metavar="CONTROLLER",
+                   help="a saved controller's stem, or pretrained:NAME for shipped weights")
+    p.add_argument("--expert", default="pretrained-map", metavar="MAP",
+                   help="a correction map's stem (handsdk ceiling --save), or pretrained-map")
+    p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
+    p.add_argument("--trials", type=int, default=100, help="grasped rollouts per task")
+    p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
+    p.add_argument("--mix", type=float, default=0.0,
+                   help="weight of the expert's target in the commanded one (0: the learner alone)")
+    p.add_argument("--seed", type=int, default=0, help="of the offsets (keep it apart from eval's seeds)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from handsdk.evaluation.dagger import collect_rollouts
+    from handsdk.evaluation.protocols import ObjectSpec, PostureCache
+    from handsdk.interfaces.errors import ConfigurationError
+    from handsdk.models.policy import ControllerPolicy
+    from handsdk.skills.base import task_parameter
+    from handsdk.skills.correction_map import load_correction_maps, shipped_map
+
+    try:
+        obj = ObjectSpec.parse(args.object)
+        name = args.learner.removeprefix("pretrained:")
+        learner = ControllerPolicy.pretrained(name) if name != args.learner else ControllerPolicy.from_file(name)
+        maps, _, _ = load_correction_maps(shipped_map() if args.expert == "pretrained-map" else args.expert)
+        missing = [t for t in args.tasks if task_parameter(t) not in maps]
+        if missing:
+            raise ConfigurationError(f"the expert {args.expert} has no map for {missing} (it has task"
+                                     f" parameters {sorted(maps)})")
+    except (ConfigurationError, ValueError) as err:
+        print(f"handsdk rollouts: {err}", file=sys.stderr)
+        return 2
+    cache = PostureCache()
+    reports = []
+    for k, task in enumerate(args.tasks):
+        report = collect_rollouts(args.out / str(task), cache.get(obj, task), task, obj.config(), learner,
+                                  maps[task_parameter(task)], trials=args.trials, half_width=args.offset_mm / 1000,
+                                  seed=args.seed + 1000 * k, mix=args.mix, progress=False if args.quiet else None)
+        reports.append(report)
+        print(f"{task}: recorded {report.kept} grasped rollouts ({report.successes} successful, mix"
+              f" {report.mix:g}) in {report.folder}")
+    (args.out / "rollouts.json").write_text(json.dumps(
+        [{**r.__dict__, "learner": args.learner, "expert": args.expert} for r in reports], indent=1))
+    return 0

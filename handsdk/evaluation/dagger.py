@@ -1,0 +1,130 @@
+"""Learner rollouts labelled by an expert (DAgger, Ross et al. 2011), against covariate shift.
+
+A network cloned from demonstrations sees, in closed loop, states no demonstration visited: its
+own corrections have moved the joints, and the joints are what tells it most about where the
+object is. Measured on the shipped CNN-LSTM push (validation offsets, seed 7): fed the
+demonstrations' own observations, its final goal correction is within 0.05 rad of the
+demonstrator's, but in closed loop it shrinks to a third at -x offsets, and it fails there.
+Each correction it leaves out makes the joints read as a smaller offset, which asks for a
+smaller correction.
+
+:func:`collect_rollouts` runs the learner (optionally blended with the expert, ``mix``) from
+random offsets and records every grasped trial, successful or not, with the expert's goal
+correction for the *true* offset as its label (``outcome.extra["expert_goal_correction"]``).
+The expert is the correction map at the true offset, the ceiling of
+:mod:`handsdk.evaluation.ceiling`: the demonstrator's open-loop command, so the label at each
+step is ``nominal + expert_goal_correction * progress`` whatever the learner did before.
+Training on the demonstrations plus these rollouts (``--joint-target correction`` or
+``goal_correction``; :class:`handsdk.data.features.StepArrays` reads the label) teaches the
+network what to command from the states its own errors lead to.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from handsdk.config import seed_rig_config
+from handsdk.data.features import EXPERT_LABEL
+from handsdk.data.recorder import Recorder
+from handsdk.evaluation.collect import random_offsets
+from handsdk.evaluation.episode import run_episode
+from handsdk.interfaces import JointTarget, Observation
+from handsdk.models.policy import ControllerPolicy
+from handsdk.rig import Rig
+from handsdk.sim.config import ObjectConfig
+from handsdk.skills.base import Skill, SkillInfo, task_parameter
+from handsdk.skills.correction_map import ACTIVE, CorrectionMap
+from handsdk.skills.learned import LearnedSkill
+from handsdk.skills.postures import Postures
+
+CONTROLLER = "dagger"  # the episodes' controller attribute
+
+
+class BlendedSkill(Skill):
+    """The learner's target blended with the expert's on the index and thumb joints:
+    ``(1 - mix) * learner + mix * (nominal + goal_correction * progress)``."""
+
+    name = "dagger"
+
+    def __init__(self, learner: LearnedSkill, goal_correction: np.ndarray, mix: float) -> None:
+        super().__init__()
+        if not 0.0 <= mix <= 1.0:
+            raise ValueError(f"mix must lie in [0, 1], not {mix}")
+        self.learner = learner
+        self.goal_correction = np.asarray(goal_correction, dtype=float)
+        self.mix = mix
+        self._steps = 0
+
+    def reset(self, obs: Observation, task: str | float | None = None) -> None:
+        self.learner.reset(obs, task)
+        self._steps = 0
+
+    def step(self, obs: Observation) -> JointTarget:
+        target = self.learner.step(obs)
+        self._steps += 1
+        if self.mix == 0.0:
+            return target
+        postures = self.learner.postures
+        elapsed = min(self._steps * self.learner.period, self.learner.duration)
+        progress = min(1.0, elapsed / postures.duration)
+        expert = postures.interpolated(self.learner.info.task, elapsed)[ACTIVE] + self.goal_correction * progress
+        blended = np.array(target.positions, dtype=float)
+        blended[ACTIVE] = (1 - self.mix) * blended[ACTIVE] + self.mix * expert
+        return JointTarget(blended, timestamp=target.timestamp)
+
+    @property
+    def info(self) -> SkillInfo:
+        return self.learner.info
+
+
+@dataclass(frozen=True)
+class RolloutReport:
+    task: str
+    object: str
+    kept: int  # grasped rollouts recorded
+    successes: int  # of them, how many the learner (or blend) completed
+    folder: str
+    mix: float
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / max(1, self.kept)
+
+
+def collect_rollouts(out: Path, postures: Postures, task: str, obj: ObjectConfig, learner: ControllerPolicy,
+                     expert: CorrectionMap, trials: int = 100, half_width: float = 0.005, seed: int = 0,
+                     mix: float = 0.0, progress: bool | None = None) -> RolloutReport:
+    """Record ``trials`` grasped rollouts of ``learner`` (blended with ``expert`` by ``mix``) from
+    random offsets, each labelled with the expert's goal correction at its true offset."""
+    tau = task_parameter(task)
+    rng = np.random.default_rng(seed)
+    kept = successes = attempts = 0
+    bar = tqdm(total=trials, desc=f"rollouts {task}", unit="trial", disable=progress is False,
+               delay=0 if progress else 1)
+    with Rig.from_config(seed_rig_config(seed=seed, object=obj.model_dump())) as rig, \
+            Recorder(rig, out, progress=False) as recorder:
+        while kept < trials and attempts < 4 * trials:
+            attempts += 1
+            offset = random_offsets(rng, half_width)
+            label = expert(np.array([offset[0], offset[1], obj.size]))
+            skill = BlendedSkill(LearnedSkill(learner, postures, task=tau, period=rig.period), label, mix)
+            with recorder.episode(task=task, task_parameter=tau, object=obj, stage_offset=offset.tolist(),
+                                  controller=CONTROLLER, postures=postures.name, mix=mix) as ep:
+                outcome = run_episode(rig, skill, postures, tau, offset, on_step=ep.record)
+                outcome = dataclasses.replace(outcome, extra={**outcome.extra, EXPERT_LABEL: label.tolist()})
+                ep.outcome = asdict(outcome)
+            if not outcome.grasped:  # the skill never ran: nothing to learn from
+                if ep.path is not None:
+                    ep.path.unlink(missing_ok=True)
+                continue
+            kept += 1
+            successes += outcome.success
+            bar.update(1)
+            bar.set_postfix(success=f"{successes}/{kept}")
+    bar.close()
+    return RolloutReport(task, f"{obj.shape}_{round(obj.size * 1000)}", kept, successes, str(out), mix)

@@ -1,0 +1,115 @@
+"""Learner rollouts labelled by an expert (DAgger), and fine-tuning on them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handsdk.cli import main
+from handsdk.config import seed_rig_config
+from handsdk.data.datasets import SequenceDataset, TransitionDataset
+from handsdk.data.episode import episode_paths, open_episodes
+from handsdk.data.features import step_arrays
+from handsdk.evaluation.dagger import BlendedSkill
+from handsdk.evaluation.episode import grasp
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.models.card import read_card, shipped_path
+from handsdk.models.policy import ControllerPolicy
+from handsdk.rig import Rig
+from handsdk.skills.base import TWIST
+from handsdk.skills.correction_map import ACTIVE, load_correction_maps, shipped_map
+from handsdk.skills.learned import LearnedSkill
+from handsdk.skills.postures import load_postures
+
+POSTURES = load_postures("sphere_40")
+
+
+@pytest.fixture(scope="module")
+def rollouts(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("rollouts")
+    assert main(["rollouts", "--learner", "pretrained:twist_push", "--out", str(out), "--tasks", "twist",
+                 "--trials", "3", "--seed", "5", "--quiet"]) == 0
+    return out
+
+
+def test_each_rollout_is_labelled_with_the_experts_correction_at_its_true_offset(rollouts: Path) -> None:
+    expert = load_correction_maps(shipped_map())[0][TWIST]
+    episodes = list(open_episodes(rollouts / "twist"))
+    assert len(episodes) == 3
+    report = json.loads((rollouts / "rollouts.json").read_text())
+    assert report[0]["kept"] == 3 and report[0]["learner"] == "pretrained:twist_push"
+    for ep in episodes:
+        offset = np.asarray(ep.attrs["stage_offset"], dtype=float)
+        label = np.asarray(ep.outcome["extra"]["expert_goal_correction"])
+        np.testing.assert_allclose(label, expert((offset[0], offset[1], 0.04)))
+        assert ep.attrs["controller"] == "dagger" and ep.outcome["grasped"]
+        arrays = step_arrays(ep)
+        assert arrays.progress is not None
+        # the targets are the expert's (its goal times the motion's progress), not what was sent
+        np.testing.assert_allclose(arrays.corrections(), arrays.progress[:, None] * label[None, :])
+        np.testing.assert_allclose(arrays.goal_corrections()[-1], label)
+        assert not np.allclose(arrays.commands - arrays.nominal, arrays.corrections(), atol=1e-3)
+
+
+def test_rollouts_refuse_joint_targets_they_do_not_demonstrate(rollouts: Path) -> None:
+    paths = episode_paths(rollouts / "twist")
+    with pytest.raises(ConfigurationError, match="labelled by an expert"):
+        TransitionDataset(paths, joint_target="measured")
+    with pytest.raises(ConfigurationError, match="commanded"):
+        SequenceDataset(paths, joint_target="commanded")
+    assert len(SequenceDataset(paths, joint_target="correction")) == 3
+
+
+def test_fine_tuning_keeps_the_controllers_network_and_normalisation(rollouts: Path, tmp_path: Path) -> None:
+    assert main(["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--epochs", "1",
+                 "--max-steps", "60", "--val-fraction", "0", "--out", str(tmp_path), "--quiet"]) == 0
+    shipped, tuned = read_card(shipped_path("twist_push")), read_card(tmp_path / "seed002-III")
+    assert tuned.kwargs == shipped.kwargs and tuned.inputs.joint_output == "correction"
+    assert tuned.normalisation == shipped.normalisation
+    assert "fine-tuned from pretrained:twist_push" in tuned.data.notes
+    before = ControllerPolicy.pretrained("twist_push").model.state_dict()
+    after = ControllerPolicy.from_file(tmp_path / "seed002-III").model.state_dict()
+    assert any(not np.allclose(before[k].numpy(), after[k].numpy(), atol=1e-6) for k in before)
+
+
+def test_fine_tuning_refuses_new_network_arguments(rollouts: Path, tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match="--model-arg"):
+        main(["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--model-arg", "dropout=0.1",
+              "--out", str(tmp_path)])
+
+
+def test_a_full_blend_commands_the_expert_and_none_the_learner() -> None:
+    label = np.linspace(-0.1, 0.1, 8)
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        grasp(rig, POSTURES, (0.002, -0.001, 0.0))
+        obs = rig.observe()
+        for mix in (0.0, 1.0):
+            # two policies: skills made from one share its LSTM state
+            learner = LearnedSkill(ControllerPolicy.pretrained("twist_push"), POSTURES, task=TWIST)
+            alone = LearnedSkill(ControllerPolicy.pretrained("twist_push"), POSTURES, task=TWIST)
+            blended = BlendedSkill(learner, label, mix)
+            blended.reset(obs, TWIST)
+            alone.reset(obs, TWIST)
+            for k in range(1, 6):
+                got = np.asarray(blended.step(obs).positions)
+                learned = np.asarray(alone.step(obs).positions)
+                expert = POSTURES.interpolated(TWIST, k * 0.01)[ACTIVE] + label * k * 0.01 / POSTURES.duration
+                np.testing.assert_allclose(got[ACTIVE], expert if mix else learned[ACTIVE], atol=1e-9)
+            assert blended.info.steps == 5
+
+
+@pytest.mark.parametrize("mix", [-0.1, 1.5])
+def test_a_blend_outside_zero_to_one_is_refused(mix: float) -> None:
+    learner = LearnedSkill(ControllerPolicy.pretrained("twist_push"), POSTURES, task=TWIST)
+    with pytest.raises(ValueError, match="mix"):
+        BlendedSkill(learner, np.zeros(8), mix)
+
+
+def test_rollouts_name_a_missing_learner_or_expert(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["rollouts", "--learner", str(tmp_path / "none"), "--out", str(tmp_path)]) == 2
+    assert main(["rollouts", "--learner", "pretrained:twist_push", "--expert", str(tmp_path / "none"),
+                 "--out", str(tmp_path)]) == 2
+    assert "handsdk rollouts:" in capsys.readouterr().err
