@@ -22,7 +22,8 @@ def test_twist_push_ships_as_safetensors_and_a_card() -> None:
     assert weights.stat().st_size < 2_000_000  # small enough to live in the package
     card = read_card(stem)
     assert card.architecture == "seed002-III" and "task" in card.inputs.keys
-    assert sorted(card.data.tasks) == ["push", "twist"] and card.weights_dtype == "float16"
+    assert sorted(t.split()[0] for t in card.data.tasks) == ["push", "twist"]  # "push x682"
+    assert card.weights_dtype == "float16"
 
 
 @pytest.mark.parametrize("skill_class", [Twist, Push])
