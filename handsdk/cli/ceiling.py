@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     except ConfigurationError as err:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
-    postures = PostureCache().get(obj)
+    cache = PostureCache()  # per task: translate runs on its own postures
     if args.grid is None:
         offsets = random_offsets(args.trials, args.half_width / 1000, args.seed)
         where = f"seed {args.seed}, +-{args.half_width:g} mm"
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     for label, error, est in located_by:
         cells = []
         for task, correction_map in maps.items():
-            outcomes = ceiling_outcomes(correction_map, postures, task, offsets, obj.config(),
+            outcomes = ceiling_outcomes(correction_map, cache.get(obj, task), task, offsets, obj.config(),
                                         offset_error=error / 1000, seed=args.seed, estimator=est)
             grasped = [o for o in outcomes if o.grasped]
             cells.append(f"{sum(o.success for o in grasped)}/{len(grasped)}")

@@ -131,6 +131,23 @@ def test_the_command_prints_a_row_per_way_of_locating_and_writes_outcomes(
     assert sorted({tuple(np.round(r["offset"][:2], 4)) for r in records})[0] == (-0.0025, -0.0025)
 
 
+def test_the_command_runs_each_task_on_its_own_postures(
+        push_demo: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import handsdk.evaluation.ceiling as ceiling
+
+    used: dict[str, str] = {}
+
+    def record(correction_map: CorrectionMap, postures: object, task: str, *args: object, **kwargs: object) -> list:
+        used[task] = postures.name  # type: ignore[attr-defined]
+        return []
+
+    monkeypatch.setattr(CorrectionMap, "from_episodes", classmethod(lambda cls, sources, task, n=4: _affine_map()))
+    monkeypatch.setattr(ceiling, "ceiling_outcomes", record)
+    assert main(["ceiling", "--data", str(push_demo), "--tasks", "push", "translate", "--trials", "1"]) == 0
+    assert used == {"push": "sphere_40", "translate": "sphere_40_translate"}
+    capsys.readouterr()
+
+
 def test_the_estimator_fits_the_first_steps_and_locates_from_observations(push_demo: Path) -> None:
     estimator = OffsetEstimator.fit([push_demo], ridge=1e-6)
     episodes = list(open_episodes(push_demo))
