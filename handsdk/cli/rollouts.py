@@ -44,8 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         obj = ObjectSpec.parse(args.object)
-        name = args.learner.removeprefix("pretrained:")
-        learner = ControllerPolicy.pretrained(name) if name != args.learner else ControllerPolicy.from_file(name)
+        learner = ControllerPolicy.load(args.learner)
         maps, _, _ = load_correction_maps(shipped_map() if args.expert == "pretrained-map" else args.expert)
         missing = [t for t in args.tasks if task_parameter(t) not in maps]
         if missing:

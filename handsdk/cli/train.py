@@ -100,6 +100,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     import torch
 
+    from handsdk.data.normalize import normalizer_from_dict
     from handsdk.models.card import save_controller
     from handsdk.models.registry import ARCHITECTURES, architecture, build
     from handsdk.training.config import TrainConfig, preset
@@ -113,7 +114,8 @@ def run(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     start = _initial(args)
     recurrent = architecture(args.arch).cls.is_recurrent
-    train, val, data = _datasets(args, recurrent, None if start is None else start.card.normalisation)
+    train, val, data = _datasets(args, recurrent, None if start is None else normalizer_from_dict(
+        start.card.normalisation.model_dump()))
     model_args = _model_args(args.model_arg)
     if model_args.get("pb_mode") == "trial":
         model_args.setdefault("n_pb", getattr(train, "n_episodes", len(train)))
@@ -141,8 +143,7 @@ def _initial(args: argparse.Namespace) -> Any:
 
     if args.init is None:
         return None
-    name = args.init.removeprefix("pretrained:")
-    policy = ControllerPolicy.pretrained(name) if name != args.init else ControllerPolicy.from_file(args.init)
+    policy = ControllerPolicy.load(args.init)
     card = policy.card
     args.arch = card.architecture
     args.joint_target = card.inputs.joint_output
@@ -153,7 +154,7 @@ def _initial(args: argparse.Namespace) -> Any:
     return policy
 
 
-def _datasets(args: argparse.Namespace, recurrent: bool, normalisation: Any = None) -> tuple[Any, Any, Any]:
+def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None) -> tuple[Any, Any, Any]:
     from handsdk.training.episodes import (
         episode_datasets, episode_objects, episode_tasks, find_episodes, split_episodes,
     )
@@ -171,7 +172,7 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalisation: Any = No
     train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
     train, val = episode_datasets(
         train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
-        joint_target=args.joint_target, max_steps=args.max_steps, normalisation=normalisation,
+        joint_target=args.joint_target, max_steps=args.max_steps, normalizer=normalizer,
     )
     data = summarise(train, val).model_copy(
         update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths),

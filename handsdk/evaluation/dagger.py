@@ -47,7 +47,8 @@ CONTROLLER = "dagger"  # the episodes' controller attribute
 
 class BlendedSkill(Skill):
     """The learner's target blended with the expert's on the index and thumb joints:
-    ``(1 - mix) * learner + mix * (nominal + goal_correction * progress)``."""
+    ``(1 - mix) * learner + mix * (nominal + goal_correction * progress)``. Its steps, progress
+    and end are the learner's."""
 
     name = "dagger"
 
@@ -58,19 +59,16 @@ class BlendedSkill(Skill):
         self.learner = learner
         self.goal_correction = np.asarray(goal_correction, dtype=float)
         self.mix = mix
-        self._steps = 0
 
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         self.learner.reset(obs, task)
-        self._steps = 0
 
     def step(self, obs: Observation) -> JointTarget:
         target = self.learner.step(obs)
-        self._steps += 1
         if self.mix == 0.0:
             return target
         postures = self.learner.postures
-        elapsed = min(self._steps * self.learner.period, self.learner.duration)
+        elapsed = min(self.learner.info.steps * self.learner.period, self.learner.duration)
         progress = min(1.0, elapsed / postures.duration)
         expert = postures.interpolated(self.learner.info.task, elapsed)[ACTIVE] + self.goal_correction * progress
         blended = np.array(target.positions, dtype=float)
@@ -81,6 +79,10 @@ class BlendedSkill(Skill):
     def info(self) -> SkillInfo:
         return self.learner.info
 
+    @property
+    def done(self) -> bool:
+        return self.learner.done
+
 
 @dataclass(frozen=True)
 class RolloutReport:
@@ -90,10 +92,6 @@ class RolloutReport:
     successes: int  # of them, how many the learner (or blend) completed
     folder: str
     mix: float
-
-    @property
-    def success_rate(self) -> float:
-        return self.successes / max(1, self.kept)
 
 
 def collect_rollouts(out: Path, postures: Postures, task: str, obj: ObjectConfig, learner: ControllerPolicy,

@@ -28,6 +28,8 @@ from handsdk.models.base import Controller, State
 from handsdk.models.card import ModelCard, load_controller, shipped_path
 from handsdk.models.contract import joint_part, taxels_to_grid
 
+PRETRAINED_PREFIX = "pretrained:"  # how the command line names shipped weights
+
 
 class ControllerPolicy:
     """Normalise, predict, denormalise; the LSTM state lives here.
@@ -64,6 +66,17 @@ class ControllerPolicy:
             ConfigurationError: none of that name ships (the message lists those that do).
         """
         return cls.from_file(shipped_path(name), device)
+
+    @classmethod
+    def load(cls, spec: str, device: str | torch.device = "cpu") -> "ControllerPolicy":
+        """``pretrained:NAME`` (shipped weights, :meth:`pretrained`) or a saved controller's stem
+        or file (:meth:`from_file`), as the command line names them.
+
+        Raises:
+            ConfigurationError: nothing loadable there.
+        """
+        name = spec.removeprefix(PRETRAINED_PREFIX)
+        return cls.pretrained(name, device) if name != spec else cls.from_file(spec, device)
 
     @property
     def predicts_correction(self) -> bool:

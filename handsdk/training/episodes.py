@@ -12,13 +12,16 @@ import json
 import logging
 from collections import Counter
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import h5py
 from torch.utils.data import Dataset
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.training.batches import Item
+
+if TYPE_CHECKING:
+    from handsdk.data.normalize import Normalizer
 
 logger = logging.getLogger(__name__)
 
@@ -85,7 +88,7 @@ def episode_datasets(
     min_joint_distance: float | None = None,
     joint_target: str = "measured",
     max_steps: int | None = None,
-    normalisation: object = None,
+    normalizer: "Normalizer | None" = None,
 ) -> tuple[Dataset[Item], Dataset[Item] | None]:
     """Datasets for a network; the validation set reuses the training set's normaliser.
 
@@ -98,37 +101,27 @@ def episode_datasets(
             the ``"correction"`` of the commanded targets to posture interpolation (see
             :class:`handsdk.data.datasets.TransitionDataset`).
         max_steps: the first steps of each trial only (the motion, without its hold).
-        normalisation: statistics to normalise with (a card's, to fine-tune its network) instead
-            of the training set's.
+        normalizer: statistics to normalise with (a card's, to fine-tune its network,
+            from its ``Normalisation``) instead of the training set's.
     """
     from handsdk.data.datasets import JOINT_TARGETS, SequenceDataset, TransitionDataset
-    from handsdk.data.normalize import normalizer_from_dict
     from handsdk.data.preprocess import Preprocessing
 
     if joint_target not in JOINT_TARGETS:
         raise ConfigurationError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
     target = joint_target  # narrowed to a JointTarget by the check
-    given = None if normalisation is None else normalizer_from_dict(_as_dict(normalisation))
     train: SequenceDataset | TransitionDataset
     val: SequenceDataset | TransitionDataset | None
     if recurrent:
-        train = SequenceDataset(train_paths, normalizer=given, every=every, joint_target=target,
+        train = SequenceDataset(train_paths, normalizer=normalizer, every=every, joint_target=target,
                                 max_steps=max_steps)
         val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every,
                               joint_target=target, max_steps=max_steps) if val_paths else None
     else:
         pre = Preprocessing(min_joint_distance=min_joint_distance)
-        train = TransitionDataset(train_paths, normalizer=given, preprocessing=pre, joint_target=target,
+        train = TransitionDataset(train_paths, normalizer=normalizer, preprocessing=pre, joint_target=target,
                                   max_steps=max_steps)
         val = TransitionDataset(val_paths, normalizer=train.normalizer, joint_target=target,
                                 max_steps=max_steps) if val_paths else None
     logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)
     return train, val
-
-
-def _as_dict(normalisation: object) -> dict[str, Any]:
-    """A card's ``Normalisation`` or a ``Normalizer`` in the JSON form both read."""
-    dump = getattr(normalisation, "model_dump", None) or getattr(normalisation, "to_dict", None)
-    if not callable(dump):
-        raise TypeError(f"normalisation must be a card's Normalisation or a Normalizer, not {type(normalisation)}")
-    return dict(dump())

@@ -48,6 +48,8 @@ def test_each_rollout_is_labelled_with_the_experts_correction_at_its_true_offset
         assert ep.attrs["controller"] == "dagger" and ep.outcome["grasped"]
         arrays = step_arrays(ep)
         assert arrays.progress is not None
+        # a rollout ends when the learner does: its motion and the hold after it
+        assert len(arrays) == round((POSTURES.duration + 0.5) / 0.01)
         # the targets are the expert's (its goal times the motion's progress), not what was sent
         np.testing.assert_allclose(arrays.corrections(), arrays.progress[:, None] * label[None, :])
         np.testing.assert_allclose(arrays.goal_corrections()[-1], label)
