@@ -35,12 +35,14 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from handsdk.data.features import POSTURES_FOLDER
     from handsdk.evaluation.dagger import collect_rollouts
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.models.policy import ControllerPolicy
     from handsdk.skills.base import task_parameter
     from handsdk.skills.correction_map import load_correction_maps, shipped_map
+    from handsdk.skills.postures import is_shipped
 
     try:
         obj = ObjectSpec.parse(args.object)
@@ -50,13 +52,16 @@ def run(args: argparse.Namespace) -> int:
         if missing:
             raise ConfigurationError(f"the expert {args.expert} has no map for {missing} (it has task"
                                      f" parameters {sorted(maps)})")
-    except (ConfigurationError, ValueError) as err:
+        cache = PostureCache()
+        postures = {task: cache.get(obj, task) for task in args.tasks}
+    except (ConfigurationError, ValueError, RuntimeError) as err:  # RuntimeError: no postures hold it
         print(f"handsdk rollouts: {err}", file=sys.stderr)
         return 2
-    cache = PostureCache()
     reports = []
     for k, task in enumerate(args.tasks):
-        report = collect_rollouts(args.out / str(task), cache.get(obj, task), task, obj.config(), learner,
+        if not is_shipped(postures[task].name):  # training on the rollouts needs the designed motion
+            postures[task].save(args.out / POSTURES_FOLDER / f"{postures[task].name}.json")
+        report = collect_rollouts(args.out / str(task), postures[task], task, obj.config(), learner,
                                   maps[task_parameter(task)], trials=args.trials, half_width=args.offset_mm / 1000,
                                   seed=args.seed + 1000 * k, mix=args.mix, progress=False if args.quiet else None)
         reports.append(report)

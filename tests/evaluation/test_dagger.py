@@ -115,3 +115,18 @@ def test_rollouts_name_a_missing_learner_or_expert(tmp_path: Path, capsys: pytes
     assert main(["rollouts", "--learner", "pretrained:twist_push", "--expert", str(tmp_path / "none"),
                  "--out", str(tmp_path)]) == 2
     assert "handsdk rollouts:" in capsys.readouterr().err
+
+
+def test_rollouts_on_designed_postures_keep_them_for_training(tmp_path: Path) -> None:
+    # no postures ship for the egg: they are designed, and correction targets need them
+    assert main(["rollouts", "--learner", "pretrained:twist_push", "--out", str(tmp_path), "--tasks", "push",
+                 "--object", "egg_40", "--trials", "1", "--seed", "5", "--quiet"]) == 0
+    assert (tmp_path / "postures" / "egg_40.json").is_file()
+    dataset = SequenceDataset(episode_paths(tmp_path / "push"), joint_target="correction")
+    assert len(dataset) == 1
+
+
+def test_rollouts_refuse_an_object_no_postures_hold(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["rollouts", "--learner", "pretrained:twist_push", "--out", str(tmp_path), "--tasks", "twist",
+                 "--object", "cube_40", "--trials", "1", "--quiet"]) == 2
+    assert "dropped" in capsys.readouterr().err and not any(tmp_path.iterdir())

@@ -107,6 +107,11 @@ class Postures:
         )
 
 
+def is_shipped(name: str) -> bool:
+    """Whether postures of this name ship in the package."""
+    return resources.files(__name__).joinpath(f"{name}.json").is_file()
+
+
 def load_postures(name_or_path: str = "sphere_40") -> Postures:
     """Shipped postures by name (``"sphere_40"``) or a JSON file by path."""
     path = Path(name_or_path)
