@@ -60,7 +60,7 @@ def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,
               designed: "dict[str, Postures]") -> "Postures":
     """``--postures``, else the shipped postures ``task`` runs on for the object, else designed
     (and saved with the episodes: training on correction targets needs the designed motion)."""
-    from handsdk.data.features import POSTURES_FOLDER
+    from handsdk.data.features import keep_postures
     from handsdk.evaluation.posture_design import design
     from handsdk.interfaces import ConfigurationError
     from handsdk.skills.postures import load_postures, postures_name
@@ -74,5 +74,5 @@ def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,
         print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
               file=sys.stderr)
     postures = designed[name] = design(obj, translate=task == "translate")
-    postures.save(args.out / POSTURES_FOLDER / f"{postures.name}.json")
+    keep_postures(args.out, postures)
     return postures

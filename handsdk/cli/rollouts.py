@@ -35,14 +35,13 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.data.features import POSTURES_FOLDER
+    from handsdk.data.features import keep_postures
     from handsdk.evaluation.dagger import collect_rollouts
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.models.policy import ControllerPolicy
     from handsdk.skills.base import task_parameter
     from handsdk.skills.correction_map import load_correction_maps, shipped_map
-    from handsdk.skills.postures import is_shipped
 
     try:
         obj = ObjectSpec.parse(args.object)
@@ -57,10 +56,10 @@ def run(args: argparse.Namespace) -> int:
     except (ConfigurationError, ValueError, RuntimeError) as err:  # RuntimeError: no postures hold it
         print(f"handsdk rollouts: {err}", file=sys.stderr)
         return 2
+    for kept in {p.name: p for p in postures.values()}.values():  # training needs the designed motion
+        keep_postures(args.out, kept)
     reports = []
     for k, task in enumerate(args.tasks):
-        if not is_shipped(postures[task].name):  # training on the rollouts needs the designed motion
-            postures[task].save(args.out / POSTURES_FOLDER / f"{postures[task].name}.json")
         report = collect_rollouts(args.out / str(task), postures[task], task, obj.config(), learner,
                                   maps[task_parameter(task)], trials=args.trials, half_width=args.offset_mm / 1000,
                                   seed=args.seed + 1000 * k, mix=args.mix, progress=False if args.quiet else None)

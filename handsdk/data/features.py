@@ -155,7 +155,16 @@ def step_arrays(
                       expert_goal)
 
 
-POSTURES_FOLDER = "postures"  # where `handsdk collect` keeps postures it designed, beside the tasks
+POSTURES_FOLDER = "postures"  # where `handsdk collect` and `rollouts` keep designed postures, beside the tasks
+
+
+def keep_postures(root: Path, postures: "Postures") -> None:
+    """Save ``postures`` as ``root/postures/<name>.json`` unless they ship in the package: where
+    :func:`find_postures` looks for the motion that episodes under ``root/<task>/`` correct."""
+    from handsdk.skills.postures import is_shipped
+
+    if not is_shipped(postures.name):
+        postures.save(root / POSTURES_FOLDER / f"{postures.name}.json")
 
 
 def find_postures(episode: Episode) -> "Postures | None":
