@@ -19,16 +19,23 @@ initial offset, until it succeeds or runs out of tries. Only the successful try 
 (:mod:`handsdk.evaluation.collect`), so the demonstrations cover offsets from which
 interpolation fails, with the motion that works from there.
 
-The sensitivity (4 contact coordinates x 8 goal joints, m/rad) is measured once per task by
-finite differences on the centred trial and refined with Broyden updates along each offset's
-tries. The joint space has 8 dimensions for 4 contact coordinates; each correction is the
-smallest joint change (damped least squares), scaled as a whole (clipping joints one by one would
+The sensitivity (4 contact coordinates and the grip, x 8 goal joints) is measured once per task
+by finite differences on the centred trial and refined with Broyden updates along each offset's
+tries. The grip row is what lets the twist be corrected towards the pads' base (-x): the twist
+loosens the pinch as it rolls (0.7 N of summed pad force halfway, 0.2 N at the end from -3 mm),
+and a correction of the contacts alone loosens it further, until the object drops at the end of
+the motion; with only the contacts to aim at, the demonstrator stopped 1.5-2.6 mm off there. So a
+grip below ``grip_floor`` over the motion's second half counts as an error too, and the step
+squeezes while it corrects. Of 20 twist offsets with x < -1.5 mm (40 drawn within +-5 mm), 18
+now succeed, all within 0.7 mm, against 14 and 2 before; the other 2, in the -x, -y corner,
+drop the object in every try. The joint space has 8 dimensions
+for 5 targets; each correction is the smallest joint change (damped least squares), scaled as a whole (clipping joints one by one would
 turn it) to a trust radius: ``max_correction`` at first, halved from the same base when a try
 drops the object and doubled after one that holds it. Near the edge of the grasp only small
 steps hold, and a step that is cut back must stay cut back. Steps (and Broyden's rank-one updates
 along them) stay in the row space of the centred sensitivity, so a collection that starts from
-plain interpolation finds one correction per offset, not one anywhere along the 4 joint
-directions the contacts do not respond to: labels that vary smoothly with the offset.
+plain interpolation finds one correction per offset, not one anywhere along the joint
+directions the targets do not respond to: labels that vary smoothly with the offset.
 """
 
 from __future__ import annotations
@@ -74,6 +81,9 @@ def grip_force(world: World) -> float:
                if c.geom == "pad")
 
 
+GRIP_KEY = "grip_min"  # outcome.extra: N, the least grip force over the motion's second half
+
+
 def contact_error(outcome: Outcome, expected: np.ndarray) -> np.ndarray | None:
     """(4,) m on the pads: index height, index arc, thumb height, thumb arc minus the task's
     expected final contacts; None when the object was dropped."""
@@ -103,15 +113,21 @@ class AdaptiveDemonstrator:
             first success would leave each offset's correction anywhere inside the tolerance, and
             the corrections would not be a smooth function of the offset for a network to learn.
             The closest successful try is returned.
+        grip_floor: N, the least summed pad force wanted over the motion's second half; below
+            it the correction also squeezes (0 turns the grip row off).
+        grip_weight: m per N, how the grip's shortfall weighs against a contact error.
     """
 
     def __init__(self, postures: Postures, tries: int = 8, max_correction: float = 0.15,
-                 probe: float = 0.04, aim: float = 0.0007) -> None:
+                 probe: float = 0.04, aim: float = 0.0007, grip_floor: float = 0.4,
+                 grip_weight: float = 0.01) -> None:
         self.postures = postures
         self.tries = tries
         self.aim = aim
         self.max_correction = max_correction
         self.probe = probe
+        self.grip_floor = grip_floor
+        self.grip_weight = grip_weight
         self._sensitivity: dict[float, np.ndarray] = {}
 
     def _try(self, rig: Rig, task: float, correction: np.ndarray, offset: npt.ArrayLike,
@@ -120,24 +136,44 @@ class AdaptiveDemonstrator:
         goal[GOAL_JOINTS] += correction
         adapted = dataclasses.replace(self.postures, goals={task: goal})
         skill = InterpolationSkill(adapted, period=rig.period)
-        outcome = run_episode(rig, skill, self.postures, task, offset, on_step=on_step)
+        world = world_of(rig)
+        grip: list[float] = []
+
+        def step(obs: Observation, sent: JointTarget) -> None:
+            grip.append(grip_force(world))
+            if on_step is not None:
+                on_step(obs, sent)
+
+        outcome = run_episode(rig, skill, self.postures, task, offset, on_step=step)
+        motion = int(round(self.postures.duration / rig.period))
+        late = grip[motion // 2:motion]
         return dataclasses.replace(outcome, controller="adaptive interpolation",
-                                   extra={**outcome.extra, "goal_correction": correction.tolist()})
+                                   extra={**outcome.extra, "goal_correction": correction.tolist(),
+                                          GRIP_KEY: min(late) if late else 0.0})
+
+    def error(self, outcome: Outcome, task: float) -> np.ndarray | None:
+        """(5,): the contact errors (m, :func:`contact_error`) and the grip's distance from
+        ``grip_floor`` weighed in m; None when the object was dropped."""
+        contacts = contact_error(outcome, self.postures.final_contact(task))
+        if contacts is None:
+            return None
+        grip = outcome.extra.get(GRIP_KEY, self.grip_floor) - self.grip_floor if self.grip_floor > 0 else 0.0
+        return np.append(contacts, self.grip_weight * grip)
 
     def sensitivity(self, rig: Rig, task: float) -> np.ndarray:
-        """(4, 8) m/rad: final contacts vs goal joints, around the centred trial."""
+        """(5, 8) m/rad: final contacts and weighed grip vs goal joints, around the centred
+        trial."""
         if task not in self._sensitivity:
-            expected = self.postures.final_contact(task)
-            base = contact_error(self._try(rig, task, np.zeros(GOAL_JOINTS.size), (0, 0, 0)), expected)
+            base = self.error(self._try(rig, task, np.zeros(GOAL_JOINTS.size), (0, 0, 0)), task)
             if base is None:
                 raise RuntimeError(f"the centred trial of task {task} drops the object")
-            jac = np.zeros((4, GOAL_JOINTS.size))
+            jac = np.zeros((base.size, GOAL_JOINTS.size))
             for k in range(GOAL_JOINTS.size):
                 step = np.zeros(GOAL_JOINTS.size)
                 step[k] = self.probe
-                probed = contact_error(self._try(rig, task, step, (0, 0, 0)), expected)
+                probed = self.error(self._try(rig, task, step, (0, 0, 0)), task)
                 if probed is None:  # this direction drops the object: probe the other way
-                    probed = contact_error(self._try(rig, task, -step, (0, 0, 0)), expected)
+                    probed = self.error(self._try(rig, task, -step, (0, 0, 0)), task)
                     jac[:, k] = 0.0 if probed is None else (base - probed) / self.probe
                 else:
                     jac[:, k] = (probed - base) / self.probe
@@ -152,7 +188,6 @@ class AdaptiveDemonstrator:
         ``warm_start`` (16,) rad: a goal posture to try first, e.g. what worked from a nearby
         offset; plain interpolation is tried next if it drops the object.
         """
-        expected = self.postures.final_contact(task)
         jac = self.sensitivity(rig, task).copy()
         first = [np.zeros(GOAL_JOINTS.size)]
         if warm_start is not None:
@@ -161,7 +196,7 @@ class AdaptiveDemonstrator:
         last_good: tuple[np.ndarray, Outcome, np.ndarray] | None = None
         for correction in first:
             outcome = self._try(rig, task, correction, offset)
-            error = contact_error(outcome, expected)
+            error = self.error(outcome, task)
             tries += 1
             if error is not None:
                 last_good = (correction, outcome, error)
@@ -172,13 +207,15 @@ class AdaptiveDemonstrator:
             if last_good is None:
                 break  # dropped from the start: no contacts to correct from
             base, _, base_error = last_good
-            step = -jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(4), base_error)
+            wanted = base_error.copy()
+            wanted[4] = min(wanted[4], 0.0)  # ask for more grip where it is short, never for less
+            step = -jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(len(jac)), wanted)
             size = float(np.max(np.abs(step)))
             scale = min(1.0, radius / max(size, 1e-12))  # as a whole, so it keeps its direction
             step, size = step * scale, size * scale
             correction = base + step
             outcome = self._try(rig, task, correction, offset)
-            error = contact_error(outcome, expected)
+            error = self.error(outcome, task)
             tries += 1
             if error is None:  # the step dropped the object: trust half as far from the same base
                 radius = size / 2
@@ -229,7 +266,8 @@ class ServoGains:
 @dataclass(frozen=True)
 class ServoReference:
     """The centred trial of one task: contacts (T, 4) m as :func:`pad_coordinates`, grip (T,) N,
-    and the sensitivity of the final contacts to the goal joints (4, 8) m/rad."""
+    and the sensitivity of the final contacts to the goal joints (4, 8) m/rad (the adaptive
+    demonstrator's without its grip row)."""
 
     contacts: np.ndarray
     grip: np.ndarray
@@ -247,7 +285,7 @@ class ServoReference:
             grip.append(grip_force(world))
 
         run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, on_step=record)
-        return cls(np.array(contacts), np.array(grip), AdaptiveDemonstrator(postures).sensitivity(rig, task))
+        return cls(np.array(contacts), np.array(grip), AdaptiveDemonstrator(postures).sensitivity(rig, task)[:4])
 
 
 class ContactServo(InterpolationSkill):

@@ -15,6 +15,7 @@ from handsdk.evaluation.demonstrator import (
     AdaptiveDemonstrator,
     ContactServo,
     ServoGains,
+    GRIP_KEY,
     ServoReference,
     contact_error,
 )
@@ -79,6 +80,18 @@ def test_near_the_edge_of_the_grasp_a_step_cut_back_stays_cut_back(rig: Rig) -> 
     assert not plain.success and not plain.dropped
     demo = AdaptiveDemonstrator(POSTURES).demonstrate(rig, TWIST, edge)
     assert demo.outcome.success, demo.outcome.reason
+
+
+def test_squeezing_while_correcting_brings_back_a_twist_from_the_pads_base(rig: Rig) -> None:
+    # The twist loosens the pinch as it rolls; from -3.3 mm every step that moves the contacts
+    # further back drops the object unless it also squeezes (the grip row). Without it the
+    # demonstrator stops short of its 0.7 mm aim.
+    offset = (-0.0033, -0.0001, 0.0)
+    contacts_only = AdaptiveDemonstrator(POSTURES, grip_floor=0.0, tries=6).demonstrate(rig, TWIST, offset)
+    squeezing = AdaptiveDemonstrator(POSTURES, tries=6).demonstrate(rig, TWIST, offset)
+    assert squeezing.outcome.success, squeezing.outcome.reason
+    assert max(squeezing.outcome.contact_errors) <= 0.0007 < max(contacts_only.outcome.contact_errors)
+    assert squeezing.outcome.extra[GRIP_KEY] > contacts_only.outcome.extra[GRIP_KEY]
 
 
 def test_contact_error_is_none_when_dropped() -> None:
