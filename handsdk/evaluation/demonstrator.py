@@ -26,16 +26,16 @@ loosens the pinch as it rolls (0.7 N of summed pad force halfway, 0.2 N at the e
 and a correction of the contacts alone loosens it further, until the object drops at the end of
 the motion; with only the contacts to aim at, the demonstrator stopped 1.5-2.6 mm off there. So a
 grip below ``grip_floor`` over the motion's second half counts as an error too, and the step
-squeezes while it corrects. Of 20 twist offsets with x < -1.5 mm (40 drawn within +-5 mm), 18
-now succeed, all within 0.7 mm, against 14 and 2 before; the other 2, in the -x, -y corner,
-drop the object in every try. The joint space has 8 dimensions
-for 5 targets; each correction is the smallest joint change (damped least squares), scaled as a whole (clipping joints one by one would
+squeezes while it corrects. Of 20 twist offsets with x < -1.5 mm (40 drawn within +-5 mm), 18 now
+succeed, all within 0.7 mm, against 14 and 2 before; the other 2, in the -x, -y corner, drop the
+object in every try. The joint space has 8 dimensions for 5 targets; each correction is the
+smallest joint change (damped least squares), scaled as a whole (clipping joints one by one would
 turn it) to a trust radius: ``max_correction`` at first, halved from the same base when a try
-drops the object and doubled after one that holds it. Near the edge of the grasp only small
-steps hold, and a step that is cut back must stay cut back. Steps (and Broyden's rank-one updates
-along them) stay in the row space of the centred sensitivity, so a collection that starts from
-plain interpolation finds one correction per offset, not one anywhere along the joint
-directions the targets do not respond to: labels that vary smoothly with the offset.
+drops the object and doubled after one that holds it. Near the edge of the grasp only small steps
+hold, and a step that is cut back must stay cut back. Steps (and Broyden's rank-one updates along
+them) stay in the row space of the centred sensitivity, so a collection that starts from plain
+interpolation finds one correction per offset, not one anywhere along the joint directions the
+targets do not respond to: labels that vary smoothly with the offset.
 """
 
 from __future__ import annotations
