@@ -24,6 +24,7 @@ from handsdk.data.schema import (
     PARTIAL_SUFFIX,
     STATUS_COMPLETE,
     layout_from_dict,
+    to_json,
 )
 from handsdk.interfaces.errors import HandsdkError
 from handsdk.interfaces.layout import TactileLayout
@@ -187,6 +188,20 @@ def episode_paths(root: str | Path, include_partial: bool = True) -> list[Path]:
 def open_episodes(root: str | Path, include_partial: bool = False) -> Iterator[Episode]:
     for path in episode_paths(root, include_partial):
         yield Episode.open(path)
+
+
+def read_metadata(path: str | Path) -> dict[str, Any]:
+    """An episode file's root metadata, JSON-valued keys decoded, without reading its streams."""
+    with h5py.File(path, "r", locking=False) as f:
+        return {k: _decode(v) for k, v in f.attrs.items()}
+
+
+def update_metadata(path: str | Path, **values: Any) -> None:
+    """Rewrite root metadata of a finished episode file in place (``outcome`` and other
+    JSON-valued keys as their JSON), e.g. a rollout given another expert's label."""
+    with h5py.File(path, "r+", locking=False) as f:
+        for key, value in values.items():
+            f.attrs[key] = to_json(value) if isinstance(value, (dict, list)) else value
 
 
 def _decode(value: Any) -> Any:

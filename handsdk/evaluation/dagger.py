@@ -14,6 +14,8 @@ correction for the *true* offset as its label (``outcome.extra["expert_goal_corr
 The expert is the correction map at the true offset, the ceiling of
 :mod:`handsdk.evaluation.ceiling`: the demonstrator's open-loop command, so the label at each
 step is ``nominal + expert_goal_correction * progress`` whatever the learner did before.
+:func:`relabel_rollouts` gives recorded rollouts another expert's label (a map from better
+demonstrations), so the states they visited are kept when the expert changes.
 Training on the demonstrations plus these rollouts (``--joint-target correction`` or
 ``goal_correction``; :class:`handsdk.data.features.StepArrays` reads the label) teaches the
 network what to command from the states its own errors lead to.
@@ -24,11 +26,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Iterable, Mapping
 
 import numpy as np
 from tqdm import tqdm
 
 from handsdk.config import seed_rig_config
+from handsdk.data.episode import read_metadata, update_metadata
 from handsdk.data.features import EXPERT_LABEL
 from handsdk.data.recorder import Recorder
 from handsdk.evaluation.collect import random_offsets
@@ -38,7 +42,7 @@ from handsdk.models.policy import ControllerPolicy
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
 from handsdk.skills.base import Skill, SkillInfo, task_parameter
-from handsdk.skills.correction_map import ACTIVE, CorrectionMap
+from handsdk.skills.correction_map import ACTIVE, CorrectionMap, place_of
 from handsdk.skills.learned import LearnedSkill
 from handsdk.skills.postures import Postures
 
@@ -126,3 +130,30 @@ def collect_rollouts(out: Path, postures: Postures, task: str, obj: ObjectConfig
             bar.set_postfix(success=f"{successes}/{kept}")
     bar.close()
     return RolloutReport(task, f"{obj.shape}_{round(obj.size * 1000)}", kept, successes, str(out), mix)
+
+
+@dataclass(frozen=True)
+class RelabelReport:
+    relabelled: int
+    skipped: int  # not expert-labelled rollouts, or of a task the expert has no map for
+
+
+def relabel_rollouts(paths: Iterable[Path], expert: Mapping[float, CorrectionMap], name: str = "") -> RelabelReport:
+    """Label recorded rollouts (``paths``: episode files) with ``expert``'s goal correction at
+    each one's true offset, in place; the label it replaces is kept in the outcome's extra as
+    ``previous_<label>``, the expert's ``name`` as ``relabelled_by``."""
+    relabelled = skipped = 0
+    for path in paths:
+        attrs = read_metadata(path)
+        outcome = attrs.get("outcome")
+        tau = float(attrs.get("task_parameter", np.nan))
+        if attrs.get("controller") != CONTROLLER or not isinstance(outcome, dict) or tau not in expert:
+            skipped += 1
+            continue
+        extra = dict(outcome.get("extra") or {})
+        previous = extra.get(f"previous_{EXPERT_LABEL}", extra.get(EXPERT_LABEL))
+        extra.update({EXPERT_LABEL: expert[tau](place_of(attrs)).tolist(), f"previous_{EXPERT_LABEL}": previous,
+                      "relabelled_by": name})
+        update_metadata(path, outcome={**outcome, "extra": extra})
+        relabelled += 1
+    return RelabelReport(relabelled, skipped)

@@ -136,9 +136,14 @@ def describe(sources: list[str | Path | Episode]) -> str:
 
 def episode_place(ep: Episode) -> npt.NDArray[np.float64]:
     """(3,) m: an episode's stage x, y and its object's size."""
-    config = ep.attrs.get("object")
+    return place_of(ep.attrs)
+
+
+def place_of(attrs: Mapping[str, Any]) -> npt.NDArray[np.float64]:
+    """(3,) m: stage x, y and object size from an episode's metadata."""
+    config = attrs.get("object")
     size = float(config["size"]) if isinstance(config, dict) and "size" in config else DEFAULT_SIZE
-    return np.array([*np.asarray(ep.attrs["stage_offset"], dtype=float)[:2], size])
+    return np.array([*np.asarray(attrs["stage_offset"], dtype=float)[:2], size])
 
 
 def object_name(config: Any) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -11,16 +12,16 @@ import pytest
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.data.datasets import SequenceDataset, TransitionDataset
-from handsdk.data.episode import episode_paths, open_episodes
+from handsdk.data.episode import Episode, episode_paths, open_episodes, read_metadata
 from handsdk.data.features import step_arrays
-from handsdk.evaluation.dagger import BlendedSkill
+from handsdk.evaluation.dagger import BlendedSkill, RelabelReport, relabel_rollouts
 from handsdk.evaluation.episode import grasp
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.card import read_card, shipped_path
 from handsdk.models.policy import ControllerPolicy
 from handsdk.rig import Rig
-from handsdk.skills.base import TWIST
-from handsdk.skills.correction_map import ACTIVE, load_correction_maps, shipped_map
+from handsdk.skills.base import PUSH, TWIST
+from handsdk.skills.correction_map import ACTIVE, CorrectionMap, load_correction_maps, shipped_map
 from handsdk.skills.learned import LearnedSkill
 from handsdk.skills.postures import load_postures
 
@@ -130,3 +131,31 @@ def test_rollouts_refuse_an_object_no_postures_hold(tmp_path: Path, capsys: pyte
     assert main(["rollouts", "--learner", "pretrained:twist_push", "--out", str(tmp_path), "--tasks", "twist",
                  "--object", "cube_40", "--trials", "1", "--quiet"]) == 2
     assert "dropped" in capsys.readouterr().err and not any(tmp_path.iterdir())
+
+
+def test_relabelling_gives_each_rollout_the_new_experts_label(rollouts: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "rollouts"
+    shutil.copytree(rollouts, copy)
+    paths = episode_paths(copy / "twist")
+    before = [np.asarray(ep.outcome["extra"]["expert_goal_correction"]) for ep in map(Episode.open, paths)]
+    constant = CorrectionMap(np.array([[0.0, 0.0, 0.04]]), np.full((1, 8), 0.05), reach=1.0)
+    assert relabel_rollouts(paths, {PUSH: constant}) == RelabelReport(0, 3)  # no twist map: untouched
+    assert relabel_rollouts(paths, {TWIST: constant}, name="constant") == RelabelReport(3, 0)
+    relabel_rollouts(paths, {TWIST: constant})  # twice: the first label is still the one kept
+    for path, old in zip(paths, before):
+        ep = Episode.open(path)
+        extra = ep.outcome["extra"]
+        np.testing.assert_allclose(extra["expert_goal_correction"], 0.05)
+        np.testing.assert_allclose(extra["previous_expert_goal_correction"], old)
+        np.testing.assert_allclose(step_arrays(ep).goal_corrections()[-1], 0.05)  # training reads it
+        assert ep.outcome["success"] == read_metadata(rollouts / "twist" / path.name)["outcome"]["success"]
+
+
+def test_handsdk_relabel_reports_and_refuses_missing_folders(rollouts: Path, tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    copy = tmp_path / "rollouts"
+    shutil.copytree(rollouts, copy)
+    assert main(["relabel", "--expert", "pretrained-map", str(copy)]) == 0
+    assert "relabelled 3 rollouts" in capsys.readouterr().out
+    assert main(["relabel", "--expert", "pretrained-map", str(tmp_path / "nowhere")]) == 2
+    assert "no such folder" in capsys.readouterr().err
