@@ -39,5 +39,5 @@ def run(args: argparse.Namespace) -> int:
     paths = [p for folder in args.folders for p in episode_paths(folder, include_partial=False)]
     report = relabel_rollouts(paths, maps, name=str(args.expert))
     print(f"relabelled {report.relabelled} rollouts with {args.expert}; skipped {report.skipped}"
-          " (not expert-labelled rollouts, or of a task the expert has no map for)")
+          " (not expert-labelled rollouts, or of a task or object the expert has no map for)")
     return 0 if report.relabelled else 1

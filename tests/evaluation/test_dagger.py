@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -140,6 +141,8 @@ def test_relabelling_gives_each_rollout_the_new_experts_label(rollouts: Path, tm
     before = [np.asarray(ep.outcome["extra"]["expert_goal_correction"]) for ep in map(Episode.open, paths)]
     constant = CorrectionMap(np.array([[0.0, 0.0, 0.04]]), np.full((1, 8), 0.05), reach=1.0)
     assert relabel_rollouts(paths, {PUSH: constant}) == RelabelReport(0, 3)  # no twist map: untouched
+    egg_map = dataclasses.replace(constant, objects=("egg_40",))
+    assert relabel_rollouts(paths, {TWIST: egg_map}) == RelabelReport(0, 3)  # another object's map
     assert relabel_rollouts(paths, {TWIST: constant}, name="constant") == RelabelReport(3, 0)
     relabel_rollouts(paths, {TWIST: constant})  # twice: the first label is still the one kept
     for path, old in zip(paths, before):
