@@ -31,8 +31,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="weight of the expert's target in the commanded one (0: the learner alone)")
     p.add_argument("--seed", type=int, default=0, help="of the offsets (keep it apart from eval's seeds)")
     p.add_argument("--threads", type=int, default=1,
-                   help="torch CPU threads (1: a network this small runs no faster on more, and"
-                        " parallel runs do not fight over the cores)")
+                   help="torch CPU threads (default 1, as handsdk eval, so runs in parallel do not"
+                        " oversubscribe the cores)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
