@@ -5,7 +5,6 @@ trials kept)."""
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -36,7 +35,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.collect import collect
+    from handsdk.evaluation.collect import collect, write_reports
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.postures import Postures
 
@@ -52,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         reports.append(report)
         print(f"{task}: kept {report.kept} successful trials of {report.attempts} offsets "
               f"({report.success_rate:.0%}; {report.tries} trials run) in {report.folder}")
-    (args.out / "collection.json").write_text(json.dumps([r.__dict__ for r in reports], indent=1))
+    write_reports(args.out / "collection.json", [r.__dict__ for r in reports])
     return 0
 
 

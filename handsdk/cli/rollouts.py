@@ -11,7 +11,6 @@ each trial's true offset. Every grasped trial is kept, successful or not.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -41,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from handsdk.data.features import keep_postures
+    from handsdk.evaluation.collect import write_reports
     from handsdk.evaluation.dagger import collect_rollouts
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache
     from handsdk.interfaces.errors import ConfigurationError
@@ -72,6 +72,6 @@ def run(args: argparse.Namespace) -> int:
         reports.append(report)
         print(f"{task}: recorded {report.kept} grasped rollouts ({report.successes} successful, mix"
               f" {report.mix:g}) in {report.folder}")
-    (args.out / "rollouts.json").write_text(json.dumps(
-        [{**r.__dict__, "learner": args.learner, "expert": args.expert} for r in reports], indent=1))
+    write_reports(args.out / "rollouts.json",
+                  [{**r.__dict__, "learner": args.learner, "expert": args.expert} for r in reports])
     return 0

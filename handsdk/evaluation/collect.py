@@ -20,9 +20,11 @@ Three demonstrators:
 
 from __future__ import annotations
 
+import json
 import logging
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -54,6 +56,18 @@ class CollectionReport:
     @property
     def success_rate(self) -> float:
         return self.kept / max(1, self.attempts)
+
+
+def write_reports(path: Path, records: list[dict[str, Any]]) -> None:
+    """Write a run's per-task reports to the folder's JSON list (``collection.json``,
+    ``rollouts.json``), keeping the reports of other tasks and objects that earlier runs into the
+    same folder wrote: a collection split across cores runs one task per process."""
+    new = {(r.get("task"), r.get("object")) for r in records}
+    try:
+        earlier = [r for r in json.loads(path.read_text()) if (r.get("task"), r.get("object")) not in new]
+    except (OSError, ValueError, AttributeError):  # none yet, or not a list of reports: start afresh
+        earlier = []
+    path.write_text(json.dumps(earlier + records, indent=1))
 
 
 def random_offsets(rng: np.random.Generator, half_width: float) -> np.ndarray:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.collect import collect
+from handsdk.evaluation.collect import collect, write_reports
 from handsdk.evaluation.demonstrator import (
     AdaptiveDemonstrator,
     ContactServo,
@@ -114,6 +114,18 @@ def test_collect_keeps_only_successful_trials(tmp_path: Path, demonstrator: str)
             assert f.attrs["controller"] == demonstrator
             assert json.loads(f.attrs["outcome"])["success"] is True
             assert np.max(np.abs(json.loads(f.attrs["stage_offset"]))) <= 0.005
+
+
+def test_reports_of_runs_into_one_folder_add_up(tmp_path: Path) -> None:
+    # A collection split across cores runs one task per process into the same folder.
+    path = tmp_path / "collection.json"
+    write_reports(path, [{"task": "twist", "object": "sphere_40", "kept": 3}])
+    write_reports(path, [{"task": "push", "object": "sphere_40", "kept": 4}])
+    write_reports(path, [{"task": "twist", "object": "sphere_40", "kept": 5}])  # a rerun replaces its own
+    assert sorted((r["task"], r["kept"]) for r in json.loads(path.read_text())) == [("push", 4), ("twist", 5)]
+    path.write_text("not json")
+    write_reports(path, [{"task": "push", "object": "sphere_40", "kept": 1}])
+    assert json.loads(path.read_text()) == [{"task": "push", "object": "sphere_40", "kept": 1}]
 
 
 def test_collect_rejects_an_unknown_demonstrator(tmp_path: Path) -> None:
