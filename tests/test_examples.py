@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -15,4 +16,7 @@ def test_the_correction_map_example_corrects_the_push_interpolation_misses() -> 
     lines = result.stdout.splitlines()
     assert lines[0].startswith("interpolation") and "contacts off" in lines[0]
     assert lines[1].split()[-1] == "success"
-    assert "located the object at x -4" in lines[2]
+    located = re.search(r"located the object at x (\S+) mm, y (\S+) mm", lines[2])
+    assert located is not None, lines[2]
+    # the estimator reads the start grasp's sensors: within 1.5 mm of where the stage put it
+    assert abs(float(located[1]) + 5.0) < 1.5 and abs(float(located[2])) < 1.5
