@@ -42,7 +42,7 @@ from handsdk.models.policy import ControllerPolicy
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
 from handsdk.skills.base import Skill, SkillInfo, task_parameter
-from handsdk.skills.correction_map import ACTIVE, CorrectionMap, object_name, place_of
+from handsdk.skills.correction_map import ACTIVE, CorrectionMap, place_of
 from handsdk.skills.learned import LearnedSkill
 from handsdk.skills.postures import Postures
 
@@ -141,15 +141,16 @@ class RelabelReport:
 def relabel_rollouts(paths: Iterable[Path], expert: Mapping[float, CorrectionMap], name: str = "") -> RelabelReport:
     """Label recorded rollouts (``paths``: episode files) with ``expert``'s goal correction at
     each one's true offset, in place, where the expert's map of their task was made on their
-    object (a map tells objects apart by size only: a sphere's map would mislabel an egg); the label it replaces is kept in the outcome's extra as
-    ``previous_<label>``, the expert's ``name`` as ``relabelled_by``."""
+    object (a map tells objects apart by size only: a sphere's map would mislabel an egg). The
+    label it replaces is kept in the outcome's extra as ``previous_<label>``, the expert's
+    ``name`` as ``relabelled_by``."""
     relabelled = skipped = 0
     for path in paths:
         attrs = read_metadata(path)
         outcome = attrs.get("outcome")
         tau = float(attrs.get("task_parameter", np.nan))
         if (attrs.get("controller") != CONTROLLER or not isinstance(outcome, dict) or tau not in expert
-                or not demonstrated(expert[tau], attrs.get("object"))):
+                or not expert[tau].made_on(attrs.get("object"))):
             skipped += 1
             continue
         extra = dict(outcome.get("extra") or {})
@@ -159,9 +160,3 @@ def relabel_rollouts(paths: Iterable[Path], expert: Mapping[float, CorrectionMap
         update_metadata(path, outcome={**outcome, "extra": extra})
         relabelled += 1
     return RelabelReport(relabelled, skipped)
-
-
-def demonstrated(correction_map: CorrectionMap, obj: object) -> bool:
-    """Whether the map's demonstrations include ``obj`` (an episode's object metadata); a map
-    that does not record its objects is taken at its word."""
-    return not correction_map.objects or object_name(obj) in correction_map.objects

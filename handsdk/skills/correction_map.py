@@ -89,13 +89,18 @@ class CorrectionMap:
             correction = ep.outcome.get("extra", {}).get("goal_correction")
             if ep.task != task or not ep.outcome.get("success") or correction is None:
                 continue
-            places.append(episode_place(ep))
+            places.append(place_of(ep.attrs))
             objects.add(object_name(ep.attrs.get("object")))
             corrections.append(np.asarray(correction, dtype=float))
         if not places:
             raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} in "
                                      f"{describe(sources)} (record them with handsdk collect)")
         return cls(np.array(places), np.array(corrections), neighbours, tuple(sorted(objects)))
+
+    def made_on(self, obj: Any) -> bool:
+        """Whether the demonstrations include ``obj`` (an episode's object metadata); a map that
+        does not record its objects is taken at its word."""
+        return not self.objects or object_name(obj) in self.objects
 
     def covers(self, place: npt.ArrayLike) -> bool:
         """Whether a demonstration lies within ``reach`` of the place."""
@@ -134,13 +139,8 @@ def describe(sources: list[str | Path | Episode]) -> str:
     return ", ".join(folders + ([f"{opened} given episodes"] if opened or not folders else []))
 
 
-def episode_place(ep: Episode) -> npt.NDArray[np.float64]:
-    """(3,) m: an episode's stage x, y and its object's size."""
-    return place_of(ep.attrs)
-
-
 def place_of(attrs: Mapping[str, Any]) -> npt.NDArray[np.float64]:
-    """(3,) m: stage x, y and object size from an episode's metadata."""
+    """(3,) m: stage x, y and object size from an episode's metadata (``Episode.attrs``)."""
     config = attrs.get("object")
     size = float(config["size"]) if isinstance(config, dict) and "size" in config else DEFAULT_SIZE
     return np.array([*np.asarray(attrs["stage_offset"], dtype=float)[:2], size])
@@ -200,7 +200,7 @@ class OffsetEstimator:
         features, places = [], []
         for ep in episodes_of(sources):
             features.append(episode_start_features(ep))
-            places.append(episode_place(ep))
+            places.append(place_of(ep.attrs))
         if not features:
             raise ConfigurationError(f"no episodes in {describe(sources)} to fit an estimator on")
         x, y = np.array(features), np.array(places)
