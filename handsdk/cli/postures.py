@@ -22,7 +22,11 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.evaluation.posture_design import design
     from handsdk.sim.config import ObjectConfig
 
-    postures = design(ObjectConfig(shape=args.shape, size=args.size), translate=args.translate)
+    try:
+        postures = design(ObjectConfig(shape=args.shape, size=args.size), translate=args.translate)
+    except (ValueError, RuntimeError) as err:  # RuntimeError: the centred trial drops the object
+        print(f"handsdk postures: {err}", file=sys.stderr)
+        return 2
     if args.out is None:
         sys.stdout.write(postures.to_json())
     else:

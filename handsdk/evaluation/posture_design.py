@@ -23,7 +23,7 @@ from handsdk.skills.base import PUSH, TRANSLATE, TWIST
 from handsdk.skills.postures import Postures, postures_name
 
 # Bumped whenever designs change, so cached designs of an older version are not reused.
-DESIGN_VERSION = 2
+DESIGN_VERSION = 3  # 3: the cylinder lies along x
 
 # A natural index-thumb pinch to start the solver from (index flexed at the MCP, thumb opposed).
 NATURAL = allegro.HOME.copy()

@@ -19,13 +19,15 @@ def build_object(parent: mujoco.MjsBody, cfg: ObjectConfig, pos: tuple[float, fl
     r = cfg.size / 2
     shapes = {
         "sphere": (mujoco.mjtGeom.mjGEOM_SPHERE, [r, 0, 0]),
-        # Cylinder axis along the world y (across the fingertips' grip line at the start).
+        # Cylinder axis along the world x, the axis the twist rolls the object about (seed 001
+        # Fig. 5 b-1: rolled from the tip to the side of the fingertip). A cylinder lying across
+        # it (along y) cannot roll that way: the centred twist dropped it.
         "cylinder": (mujoco.mjtGeom.mjGEOM_CYLINDER, [r, r * 1.5, 0]),
         "egg": (mujoco.mjtGeom.mjGEOM_ELLIPSOID, [r, r, r * 1.3]),
         "cube": (mujoco.mjtGeom.mjGEOM_BOX, [r, r, r]),
     }
     gtype, size = shapes[cfg.shape]
-    quat = [0.7071068, 0.7071068, 0, 0] if cfg.shape == "cylinder" else [1, 0, 0, 0]
+    quat = [0.7071068, 0, 0.7071068, 0] if cfg.shape == "cylinder" else [1, 0, 0, 0]  # z -> x
     body.add_geom(name="object", type=gtype, size=size, quat=quat, mass=cfg.mass, condim=4,
                   friction=[cfg.friction, 0.005, 0.0001], solref=list(OBJECT_SOLREF),
                   rgba=[0.95, 0.55, 0.2, 1.0])
