@@ -48,6 +48,10 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                         "demonstrator's correction to posture interpolation at the same step (the "
                         "skill adds the designed motion back), or the correction of the goal it "
                         "implies (the skill interpolates towards the corrected goal)")
+    p.add_argument("--repeat", action="append", default=[], metavar="FOLDER=K",
+                   help="train on the episodes under FOLDER (one of --data) K times per epoch, e.g. a"
+                        " new object's few demonstrations among many older episodes (validation keeps"
+                        " them once)")
     p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON",
                    help="network kwarg, e.g. dropout=0.1 or residual_joints=true")
     p.add_argument("--part-weight", action="append", default=[], metavar="PART=W",
@@ -156,7 +160,7 @@ def _initial(args: argparse.Namespace) -> Any:
 
 def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None) -> tuple[Any, Any, Any]:
     from handsdk.training.episodes import (
-        episode_datasets, episode_objects, episode_tasks, find_episodes, split_episodes,
+        episode_datasets, episode_objects, episode_tasks, find_episodes, repeat_episodes, split_episodes,
     )
     from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
     from handsdk.training.trainer import summarise
@@ -170,14 +174,33 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
         raise SystemExit(2)
     paths = find_episodes(args.data, args.task)
     train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
+    objects = episode_objects(train_paths)
+    repeats = _repeats(args.repeat, args.data)
+    train_paths = repeat_episodes(train_paths, repeats)
     train, val = episode_datasets(
         train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
         joint_target=args.joint_target, max_steps=args.max_steps, normalizer=normalizer,
     )
     data = summarise(train, val).model_copy(
-        update={"source": " ".join(str(d) for d in args.data), "objects": episode_objects(train_paths),
+        update={"source": " ".join(str(d) for d in args.data)
+                + "".join(f" (repeat {root} x{times})" for root, times in repeats.items()),
+                "objects": objects,
                 "tasks": episode_tasks(train_paths),
                 "notes": f"joint outputs: {args.joint_target} joints"
                          + (f"; fine-tuned from {args.init}" if args.init else "")}
     )
     return train, val, data
+
+
+def _repeats(pairs: list[str], data: list[Path]) -> dict[Path, int]:
+    """``--repeat FOLDER=K`` pairs; each FOLDER must be one of (or inside one of) ``--data``."""
+    out: dict[Path, int] = {}
+    for pair in pairs:
+        folder, sep, times = pair.rpartition("=")
+        if not sep or not times.isdigit():
+            raise SystemExit(f"handsdk train: --repeat takes FOLDER=K, got {pair!r}")
+        root = Path(folder)
+        if not any(root.resolve().is_relative_to(Path(d).resolve()) for d in data):
+            raise SystemExit(f"handsdk train: --repeat {folder}: not among --data")
+        out[root] = int(times)
+    return out

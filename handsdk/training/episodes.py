@@ -12,7 +12,7 @@ import json
 import logging
 from collections import Counter
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 import h5py
 from torch.utils.data import Dataset
@@ -48,6 +48,24 @@ def split_episodes(paths: Sequence[Path], validation_fraction: float, seed: int)
     from handsdk.data.preprocess import split_by_trial, task_labels
 
     return split_by_trial(list(paths), validation_fraction, seed, groups=task_labels(paths))
+
+
+def repeat_episodes(paths: Sequence[Path], repeats: Mapping[Path, int]) -> list[Path]:
+    """``paths`` with each episode under a folder of ``repeats`` listed that many times.
+
+    Weighs a small set (a new object's demonstrations among thousands of older episodes) more per
+    epoch. Apply it to the training split only: repeated episodes in validation would count twice.
+    """
+    roots = {Path(root).resolve(): times for root, times in repeats.items()}
+    for root, times in roots.items():
+        if times < 1:
+            raise ConfigurationError(f"repeat {root}: times must be at least 1, got {times}")
+
+    def times_of(path: Path) -> int:
+        resolved = path.resolve()
+        return max((t for root, t in roots.items() if resolved.is_relative_to(root)), default=1)
+
+    return [path for path in paths for _ in range(times_of(path))]
 
 
 def episode_objects(paths: Sequence[Path]) -> list[str]:

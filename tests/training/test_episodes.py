@@ -12,7 +12,9 @@ import torch
 from handsdk.cli import main
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.policy import ControllerPolicy
-from handsdk.training.episodes import episode_datasets, episode_objects, find_episodes, split_episodes
+from handsdk.training.episodes import (
+    episode_datasets, episode_objects, find_episodes, repeat_episodes, split_episodes,
+)
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "data"))  # the data tests' fake recorded rig
 from data_rigs import record_fake_episodes  # noqa: E402
@@ -40,6 +42,27 @@ def test_split_by_trial_and_datasets(runs: Path) -> None:
     assert len(find_episodes([runs], tasks=["push"])) == 2
     with pytest.raises(ConfigurationError):
         find_episodes([runs], tasks=["wave"])
+
+
+def test_repeat_weighs_one_folders_episodes_more(runs: Path, tmp_path: Path) -> None:
+    paths = find_episodes([runs])
+    assert repeat_episodes(paths, {runs: 3}) == [p for p in paths for _ in range(3)]
+    assert repeat_episodes(paths, {tmp_path: 4}) == paths  # no episode under it
+    with pytest.raises(ConfigurationError, match="at least 1"):
+        repeat_episodes(paths, {runs: 0})
+
+
+def test_train_command_repeats_training_episodes_only(runs: Path, tmp_path: Path) -> None:
+    args = ["train", "--data", str(runs), "--epochs", "1", "--window", "10", "--out", str(tmp_path), "--quiet",
+            "--model-arg", "lstm_size=4", "--model-arg", "hidden=[4, 4]", "--val-fraction", "0.4"]
+    assert main(args + ["--repeat", f"{runs}=2"]) == 0
+    data = json.loads((tmp_path / "seed002-III.json").read_text())["data"]
+    assert data["source"] == f"{runs} (repeat {runs} x2)"
+    assert (data["n_train"], data["n_val"]) == (6, 2)  # 3 training trials twice, 2 once
+    with pytest.raises(SystemExit, match="not among --data"):
+        main(args + ["--repeat", f"{tmp_path}=2"])
+    with pytest.raises(SystemExit, match="FOLDER=K"):
+        main(args + ["--repeat", str(runs)])
 
 
 def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
