@@ -174,7 +174,7 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
         raise SystemExit(2)
     paths = find_episodes(args.data, args.task)
     train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
-    objects = episode_objects(train_paths)
+    objects, tasks = episode_objects(train_paths), episode_tasks(train_paths)  # each episode once
     repeats = _repeats(args.repeat, args.data)
     train_paths = repeat_episodes(train_paths, repeats)
     train, val = episode_datasets(
@@ -185,7 +185,7 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
         update={"source": " ".join(str(d) for d in args.data)
                 + "".join(f" (repeat {root} x{times})" for root, times in repeats.items()),
                 "objects": objects,
-                "tasks": episode_tasks(train_paths),
+                "tasks": tasks,
                 "notes": f"joint outputs: {args.joint_target} joints"
                          + (f"; fine-tuned from {args.init}" if args.init else "")}
     )
@@ -197,8 +197,8 @@ def _repeats(pairs: list[str], data: list[Path]) -> dict[Path, int]:
     out: dict[Path, int] = {}
     for pair in pairs:
         folder, sep, times = pair.rpartition("=")
-        if not sep or not times.isdigit():
-            raise SystemExit(f"handsdk train: --repeat takes FOLDER=K, got {pair!r}")
+        if not sep or not times.isdigit() or int(times) < 1:
+            raise SystemExit(f"handsdk train: --repeat takes FOLDER=K with K >= 1, got {pair!r}")
         root = Path(folder)
         if not any(root.resolve().is_relative_to(Path(d).resolve()) for d in data):
             raise SystemExit(f"handsdk train: --repeat {folder}: not among --data")

@@ -59,10 +59,13 @@ def test_train_command_repeats_training_episodes_only(runs: Path, tmp_path: Path
     data = json.loads((tmp_path / "seed002-III.json").read_text())["data"]
     assert data["source"] == f"{runs} (repeat {runs} x2)"
     assert (data["n_train"], data["n_val"]) == (6, 2)  # 3 training trials twice, 2 once
+    assert sum(int(label.split(" x")[1]) for label in data["tasks"]) == 3  # the card counts each once
     with pytest.raises(SystemExit, match="not among --data"):
         main(args + ["--repeat", f"{tmp_path}=2"])
     with pytest.raises(SystemExit, match="FOLDER=K"):
         main(args + ["--repeat", str(runs)])
+    with pytest.raises(SystemExit, match="K >= 1"):
+        main(args + ["--repeat", f"{runs}=0"])
 
 
 def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
