@@ -167,8 +167,8 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
 
     if args.synthetic:
         kind = SyntheticTrials if recurrent else SyntheticSteps
-        train, val = kind(12, 60, seed=args.seed), kind(6, 60, seed=args.seed + 1)
-        return train, val, summarise(train, val).model_copy(update={"source": "synthetic"})
+        synthetic = kind(12, 60, seed=args.seed), kind(6, 60, seed=args.seed + 1)
+        return *synthetic, summarise(*synthetic).model_copy(update={"source": "synthetic"})
     if not args.data:
         print("handsdk train: give --data FOLDER... (episodes from `handsdk collect`) or --synthetic", file=sys.stderr)
         raise SystemExit(2)

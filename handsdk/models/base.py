@@ -154,4 +154,5 @@ class TactileEncoder(nn.Module):
         if self.in_channels == 1:
             maps = maps[:, :, 2:3]  # the normal (z) axis
         feats = [net(maps[:, i]) for i, net in enumerate(self.fingertips)]
-        return self.compress(torch.cat(feats, dim=-1)).reshape(*lead, self.n_features)
+        compressed: torch.Tensor = self.compress(torch.cat(feats, dim=-1))
+        return compressed.reshape(*lead, self.n_features)

@@ -40,7 +40,7 @@ from handsdk.models.registry import architecture
 
 logger = logging.getLogger(__name__)
 
-CARD_FORMAT = "handsdk-controller/1"
+CARD_FORMAT: Literal["handsdk-controller/1"] = "handsdk-controller/1"
 _META_KEY = "handsdk_card"
 
 

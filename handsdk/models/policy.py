@@ -115,7 +115,7 @@ class ControllerPolicy:
                 raise ConfigurationError(f"policy input {key!r} is not finite")
         if not np.isfinite(task):
             raise ConfigurationError(f"task parameter {task!r} is not finite")
-        values = {
+        values: dict[str, np.ndarray] = {
             "joints": self.norm.normalise("joints", raw["joints"]),
             "wrench": self.norm.normalise("wrench", raw["wrench"]),
             "tactile": taxels_to_grid(self.norm.normalise("tactile", raw["tactile"])),

@@ -70,6 +70,7 @@ class Seed002Net(Controller):
     """
 
     is_recurrent: ClassVar[bool] = True
+    task_pb: torch.Tensor  # a buffer (pb_mode 'trial': the PBs chosen for control)
 
     def __init__(
         self,

@@ -39,10 +39,15 @@ def device_failure(check: str, device: Device, what: str) -> ConformanceError:
 _fail = device_failure
 
 
+def _closed(device: Device) -> bool:
+    """Read afresh on each call: ``__exit__`` changes the state behind the type checker's back."""
+    return device.state is State.CLOSED
+
+
 def require_read_before_connect_raises(check: str, make: Callable[[], D], read: Callable[[D], object]) -> None:
     """Any role: ``read(device)`` on a fresh, closed device raises :class:`NotConnectedError`."""
     device = make()
-    if device.state is not State.CLOSED:
+    if not _closed(device):
         device.close()
     try:
         read(device)
@@ -57,9 +62,9 @@ def require_close_twice_and_context_manager(check: str, make: Callable[[], Devic
     """Any role: the context manager connects and closes; ``close()`` may be called again."""
     device = make()
     with device:
-        if device.state is State.CLOSED:
+        if _closed(device):
             raise device_failure(check, device, "is not connected inside `with`")
-    if device.state is not State.CLOSED:
+    if not _closed(device):
         raise device_failure(check, device, "is still open after `with`")
     try:
         device.close()

@@ -25,7 +25,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping
 
 import torch
 from torch.utils.data import DataLoader, Dataset
@@ -142,7 +142,7 @@ class _Run:
         self.model, self.config, self.device = model.to(device), config, device
         self.generator = torch.Generator().manual_seed(config.seed)
         pb = [p for n, p in model.named_parameters() if n == "pb"]
-        groups = [{"params": [p for n, p in model.named_parameters() if n != "pb"]}]
+        groups: list[dict[str, Any]] = [{"params": [p for n, p in model.named_parameters() if n != "pb"]}]
         if pb:
             groups.append({"params": pb, "lr": config.pb_learning_rate or config.learning_rate})
         self.optimiser = torch.optim.Adam(
@@ -160,7 +160,7 @@ class _Run:
             self.weights = w.to(device)
         self.trial_task = torch.full((int(pb[0].shape[0]) if pb else 0,), math.nan)
 
-    def loaders(self, train: Dataset[Item], val: Dataset[Item] | None) -> tuple[DataLoader, DataLoader | None]:
+    def loaders(self, train: Dataset[Item], val: Dataset[Item] | None) -> tuple[DataLoader[Item], DataLoader[Item] | None]:
         cfg, sequences = self.config, is_sequence_item(train[0])
         if self.model.is_recurrent and not sequences:
             raise ConfigurationError(f"{type(self.model).__name__} is recurrent and needs a dataset of trials, not steps")
@@ -187,7 +187,7 @@ class _Run:
         target = build_target(batch, self.model.output_parts)
         return masked_mse(prediction, target, mask, self.weights), weight
 
-    def train_epoch(self, loader: DataLoader) -> float:
+    def train_epoch(self, loader: DataLoader[Item]) -> float:
         self.model.train()
         total, weight = 0.0, 0.0
         for i, batch in enumerate(loader):
@@ -197,7 +197,7 @@ class _Run:
                 self.trial_task[batch["trial"].long()] = batch["task"].reshape(len(batch["trial"]), -1)[:, 0].cpu()
             loss, w = self.loss(batch)
             self.optimiser.zero_grad(set_to_none=True)
-            loss.backward()
+            torch.autograd.backward(loss)
             if self.config.grad_clip is not None:
                 torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.config.grad_clip)
             self.optimiser.step()
@@ -209,7 +209,7 @@ class _Run:
         return total / max(weight, 1.0)
 
     @torch.no_grad()
-    def evaluate(self, loader: DataLoader) -> float:
+    def evaluate(self, loader: DataLoader[Item]) -> float:
         self.model.eval()
         total, weight = 0.0, 0.0
         for batch in loader:

@@ -35,6 +35,11 @@ logger = logging.getLogger(__name__)
 CountsSource = Callable[[], npt.ArrayLike]
 
 
+def _constant(counts: np.ndarray) -> CountsSource:
+    """A source that always reads ``counts`` (a sensor at rest)."""
+    return lambda: counts
+
+
 class XelaServerEmulator:
     """Args:
         sensors: position number -> model string, or (model string, counts source).
@@ -50,7 +55,7 @@ class XelaServerEmulator:
             model, source = (spec, None) if isinstance(spec, str) else spec
             layout = load_layout(layout_for_model(model))
             rest = np.tile(layout.rest_counts, (layout.n_taxels, 1))
-            self.sensors[number] = (model, source if source is not None else (lambda rest=rest: rest))
+            self.sensors[number] = (model, source if source is not None else _constant(rest))
         self.rate_hz = rate_hz
         self.calibrated = calibrated
         self.port = port
