@@ -1,5 +1,5 @@
 """``handsdk collect``: record demonstrations in simulation (the adaptive demonstrator, the contact
-servo or plain interpolation control, random initial positions placed by the stage, successful
+servo, plain interpolation control or a learned controller, random initial positions placed by the stage, successful
 trials kept)."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from handsdk.sim.config import ObjectConfig
@@ -25,10 +25,13 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--size", type=float, default=0.040, help="object size, m")
     p.add_argument("--postures", default=None, help="postures file (default: shipped for the object, or designed)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--demonstrator", default="adaptive", choices=["adaptive", "servo", "interpolation"],
+    p.add_argument("--demonstrator", default="adaptive", choices=["adaptive", "servo", "interpolation", "learned"],
                    help="adaptive: interpolation whose goal adapts to the true object position (retries);"
                         " servo: interpolation corrected every step on the true contacts;"
-                        " interpolation: the seeds' plain posture interpolation")
+                        " interpolation: the seeds' plain posture interpolation;"
+                        " learned: the --learner controller's own successes (rehearsal for a fine-tune)")
+    p.add_argument("--learner", metavar="CONTROLLER", default=None,
+                   help="the learned demonstrator's controller: a saved stem, or pretrained:NAME")
     p.add_argument("--keep-failures", action="store_true", help="also keep unsuccessful trials")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
@@ -40,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.skills.postures import Postures
 
     obj = ObjectConfig(shape=args.shape, size=args.size)
+    learner = _learner(args)
     reports = []
     designed: dict[str, Postures] = {}  # twist and push share theirs
     for k, task in enumerate(args.tasks):
@@ -47,12 +51,29 @@ def run(args: argparse.Namespace) -> int:
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,
                          half_width=args.offset_mm / 1000, seed=args.seed + 1000 * k,
                          keep_failures=args.keep_failures, progress=False if args.quiet else None,
-                         demonstrator=args.demonstrator)
+                         demonstrator=args.demonstrator, learner=learner)
         reports.append(report)
         print(f"{task}: kept {report.kept} successful trials of {report.attempts} offsets "
               f"({report.success_rate:.0%}; {report.tries} trials run) in {report.folder}")
     write_reports(args.out / "collection.json", [r.__dict__ for r in reports])
     return 0
+
+
+def _learner(args: argparse.Namespace) -> Any:
+    """The ``--learner`` policy for ``--demonstrator learned`` (exit 2 on a mismatch or a bad name)."""
+    from handsdk.interfaces import ConfigurationError
+    from handsdk.models.policy import ControllerPolicy
+
+    if (args.demonstrator == "learned") != (args.learner is not None):
+        print("handsdk collect: --learner goes with --demonstrator learned, and it needs one", file=sys.stderr)
+        raise SystemExit(2)
+    if args.learner is None:
+        return None
+    try:
+        return ControllerPolicy.load(args.learner)
+    except (ConfigurationError, OSError) as err:
+        print(f"handsdk collect: {err}", file=sys.stderr)
+        raise SystemExit(2) from err
 
 
 def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,

@@ -5,7 +5,7 @@ stage; every trial is recorded at the control rate (100 Hz) with its outcome, an
 successful ones are kept (the seeds: 30 successful trials per task and object). Trials continue
 until ``trials`` successes or ``max_attempts`` offsets.
 
-Three demonstrators:
+Four demonstrators:
 
 - ``servo`` (:class:`~handsdk.evaluation.demonstrator.ContactServo`): interpolation corrected at
   every step so that the true contacts follow the centred trial's, while the grip holds; one try
@@ -16,6 +16,10 @@ Three demonstrators:
   the offset) to those that worked so far, then from those of the nearest offsets. Only the
   successful try is recorded.
 - ``interpolation``: plain posture interpolation, the seeds' demonstrator.
+- ``learned``: a trained controller (``learner``), one try per offset. Its successes are
+  demonstrations of what it already does well: mixed into a fine-tune on a new object, they
+  keep the older objects' behaviour when their own training data is not at hand (rehearsal by
+  self-imitation; not in the seeds).
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import json
 import logging
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tqdm import tqdm
@@ -36,9 +40,12 @@ from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.skills.base import task_parameter
+from handsdk.skills.base import Skill, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
+
+if TYPE_CHECKING:
+    from handsdk.models.policy import ControllerPolicy
 
 logger = logging.getLogger(__name__)
 
@@ -75,7 +82,7 @@ def random_offsets(rng: np.random.Generator, half_width: float) -> np.ndarray:
     return np.array([*rng.uniform(-half_width, half_width, 2), 0.0])
 
 
-DEMONSTRATORS = ("adaptive", "servo", "interpolation")
+DEMONSTRATORS = ("adaptive", "servo", "interpolation", "learned")
 WARM_STARTS = 3  # nearest earlier successes the adaptive demonstrator starts from, in turn
 
 
@@ -114,17 +121,32 @@ def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: f
     return demo, used
 
 
+def _one_try(demonstrator: str, rig: Rig, postures: Postures, task: float,
+             learner: "ControllerPolicy | None") -> Skill:
+    """The skill a one-try demonstrator runs at each offset."""
+    if demonstrator == "servo":
+        return ContactServo.for_rig(rig, postures, task)
+    if learner is not None:
+        from handsdk.skills.learned import LearnedSkill
+
+        return LearnedSkill(learner, postures, task=task, period=rig.period, name="learned")
+    return InterpolationSkill(postures, period=rig.period)
+
+
 def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials: int = 30,
             half_width: float = 0.005, seed: int = 0, max_attempts: int | None = None,
             keep_failures: bool = False, progress: bool | None = None,
-            demonstrator: str = "adaptive") -> CollectionReport:
+            demonstrator: str = "adaptive", learner: "ControllerPolicy | None" = None) -> CollectionReport:
     """Record demonstrations of ``task`` from random offsets until ``trials`` succeed.
 
     Episodes go to ``out`` (one HDF5 file each, :mod:`handsdk.data`), with task, task
-    parameter, object, stage offset, controller and outcome as metadata.
+    parameter, object, stage offset, controller and outcome as metadata. ``learner`` is the
+    ``learned`` demonstrator's controller (and only its).
     """
     if demonstrator not in DEMONSTRATORS:
         raise ValueError(f"unknown demonstrator {demonstrator!r}; known: {', '.join(DEMONSTRATORS)}")
+    if (demonstrator == "learned") != (learner is not None):
+        raise ValueError("the learned demonstrator needs a learner, and only it takes one")
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)
     limit = max_attempts or trials * 4
@@ -135,8 +157,7 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
                delay=0 if progress else 1)
     with Rig.from_config(seed_rig_config(seed=seed, object=obj.model_dump())) as rig, \
             Recorder(rig, out, progress=False) as recorder:
-        one_try = (ContactServo.for_rig(rig, postures, tau) if demonstrator == "servo"
-                   else InterpolationSkill(postures, period=rig.period))
+        one_try = _one_try(demonstrator, rig, postures, tau, learner)
         while kept < trials and attempts < limit:
             offset = random_offsets(rng, half_width)
             attempts += 1

@@ -133,6 +133,35 @@ def test_collect_rejects_an_unknown_demonstrator(tmp_path: Path) -> None:
         collect(tmp_path, POSTURES, "push", ObjectConfig(shape="sphere", size=0.04), demonstrator="human")
 
 
+
+def test_learned_demonstrator_records_a_controllers_successes_as_demonstrations(tmp_path: Path) -> None:
+    from handsdk.data.episode import Episode
+    from handsdk.data.features import step_arrays
+    from handsdk.models.policy import ControllerPolicy
+
+    obj = ObjectConfig(shape="sphere", size=0.04)
+    report = collect(tmp_path, POSTURES, "push", obj, trials=2, half_width=0.005, seed=3, progress=False,
+                     demonstrator="learned", learner=ControllerPolicy.pretrained("twist_push"))
+    files = sorted(tmp_path.glob("*.h5"))
+    assert report.kept == len(files) == 2 and report.attempts >= 2
+    for path in files:
+        episode = Episode.open(path)
+        assert episode.attrs["controller"] == "learned" and episode.outcome["success"] is True
+        # the correction targets a fine-tune learns are the controller's own corrections
+        corrections = step_arrays(episode).corrections()
+        assert np.all(np.isfinite(corrections)) and np.abs(corrections).max() > 1e-3
+
+
+def test_collect_wants_a_learner_exactly_for_the_learned_demonstrator(tmp_path: Path) -> None:
+    from handsdk.models.policy import ControllerPolicy
+
+    obj = ObjectConfig(shape="sphere", size=0.04)
+    with pytest.raises(ValueError, match="learner"):
+        collect(tmp_path, POSTURES, "push", obj, demonstrator="learned")
+    with pytest.raises(ValueError, match="learner"):
+        collect(tmp_path, POSTURES, "push", obj, learner=ControllerPolicy.pretrained("twist_push"))
+
+
 @pytest.fixture(scope="module")
 def twist_reference(rig: Rig) -> ServoReference:
     return ServoReference.measure(rig, POSTURES, TWIST)
@@ -202,3 +231,16 @@ def test_collect_keeps_the_postures_it_designed_for_correction_training(tmp_path
         # Plain interpolation's correction to itself is nothing, on either motion's postures.
         corrections = dataset.normalizer.denormalise("correction", item["next_joints"][:n].numpy())
         assert np.abs(corrections).max() < 1e-6
+
+
+@pytest.mark.parametrize("args", [["--demonstrator", "learned"], ["--learner", "pretrained:twist_push"],
+                                  ["--demonstrator", "learned", "--learner", "pretrained:no_such_weights"]])
+def test_collect_command_exits_2_on_a_learner_it_cannot_use(tmp_path: Path, args: list[str],
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from handsdk.cli import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["collect", "--out", str(tmp_path / "x"), "--quiet", *args])
+    assert exit_info.value.code == 2
+    assert "handsdk collect:" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
