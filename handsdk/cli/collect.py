@@ -1,15 +1,16 @@
 """``handsdk collect``: record demonstrations in simulation (the adaptive demonstrator, the contact
-servo, plain interpolation control or a learned controller, random initial positions placed by the stage, successful
-trials kept)."""
+servo, plain interpolation control or a learned controller; random initial positions placed by
+the stage, successful trials kept)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from handsdk.models.policy import ControllerPolicy
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.postures import Postures
 
@@ -59,19 +60,16 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _learner(args: argparse.Namespace) -> Any:
+def _learner(args: argparse.Namespace) -> "ControllerPolicy | None":
     """The ``--learner`` policy for ``--demonstrator learned`` (exit 2 on a mismatch or a bad name)."""
+    from handsdk.evaluation.collect import check_learner
     from handsdk.interfaces import ConfigurationError
     from handsdk.models.policy import ControllerPolicy
 
-    if (args.demonstrator == "learned") != (args.learner is not None):
-        print("handsdk collect: --learner goes with --demonstrator learned, and it needs one", file=sys.stderr)
-        raise SystemExit(2)
-    if args.learner is None:
-        return None
     try:
-        return ControllerPolicy.load(args.learner)
-    except (ConfigurationError, OSError) as err:
+        check_learner(args.demonstrator, args.learner)
+        return None if args.learner is None else ControllerPolicy.load(args.learner)
+    except (ValueError, ConfigurationError, OSError) as err:
         print(f"handsdk collect: {err}", file=sys.stderr)
         raise SystemExit(2) from err
 

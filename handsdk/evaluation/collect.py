@@ -121,6 +121,12 @@ def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: f
     return demo, used
 
 
+def check_learner(demonstrator: str, learner: object | None) -> None:
+    """Raises ValueError unless a learner comes exactly with the ``learned`` demonstrator."""
+    if (demonstrator == "learned") != (learner is not None):
+        raise ValueError("--learner goes with the learned demonstrator, and it needs one")
+
+
 def _one_try(demonstrator: str, rig: Rig, postures: Postures, task: float,
              learner: "ControllerPolicy | None") -> Skill:
     """The skill a one-try demonstrator runs at each offset."""
@@ -145,8 +151,7 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
     """
     if demonstrator not in DEMONSTRATORS:
         raise ValueError(f"unknown demonstrator {demonstrator!r}; known: {', '.join(DEMONSTRATORS)}")
-    if (demonstrator == "learned") != (learner is not None):
-        raise ValueError("the learned demonstrator needs a learner, and only it takes one")
+    check_learner(demonstrator, learner)
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)
     limit = max_attempts or trials * 4

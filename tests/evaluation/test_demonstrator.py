@@ -133,7 +133,6 @@ def test_collect_rejects_an_unknown_demonstrator(tmp_path: Path) -> None:
         collect(tmp_path, POSTURES, "push", ObjectConfig(shape="sphere", size=0.04), demonstrator="human")
 
 
-
 def test_learned_demonstrator_records_a_controllers_successes_as_demonstrations(tmp_path: Path) -> None:
     from handsdk.data.episode import Episode
     from handsdk.data.features import step_arrays
