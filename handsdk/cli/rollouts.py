@@ -2,6 +2,7 @@
 :mod:`handsdk.evaluation.dagger`), to fine-tune it on the states its errors lead to.
 
     handsdk rollouts --learner pretrained:twist_push --out rollouts --tasks twist push --trials 150
+    handsdk rollouts --learner pretrained:twist_push --out corner --tasks push --offset-mm 2 --centre-mm -3 -3
     handsdk train --data demos rollouts --init pretrained:twist_push --max-steps 400 --part-weight joints=20
 
 The expert is a correction map (``handsdk ceiling --save STEM``; default the shipped one) read at
@@ -26,6 +27,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
     p.add_argument("--trials", type=int, default=100, help="grasped rollouts per task")
     p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
+    p.add_argument("--centre-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
+                   help="centre of the offsets' square (e.g. -3 -3 with --offset-mm 2: the -x, -y"
+                        " corner, where the learner fails)")
     p.add_argument("--mix", type=float, default=0.0,
                    help="weight of the expert's target in the commanded one (0: the learner alone)")
     p.add_argument("--seed", type=int, default=0, help="of the offsets (keep it apart from eval's seeds)")
@@ -68,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
     for k, task in enumerate(args.tasks):
         report = collect_rollouts(args.out / str(task), postures[task], task, obj.config(), learner,
                                   maps[task_parameter(task)], trials=args.trials, half_width=args.offset_mm / 1000,
-                                  seed=args.seed + 1000 * k, mix=args.mix, progress=False if args.quiet else None)
+                                  seed=args.seed + 1000 * k, mix=args.mix, progress=False if args.quiet else None,
+                                  centre=(args.centre_mm[0] / 1000, args.centre_mm[1] / 1000))
         reports.append(report)
         print(f"{task}: recorded {report.kept} grasped rollouts ({report.successes} successful, mix"
               f" {report.mix:g}) in {report.folder}")

@@ -77,9 +77,11 @@ def write_reports(path: Path, records: list[dict[str, Any]]) -> None:
     path.write_text(json.dumps(earlier + records, indent=1))
 
 
-def random_offsets(rng: np.random.Generator, half_width: float) -> np.ndarray:
-    """An initial object offset (3,) m, uniform in the stage's x-y square, z = 0."""
-    return np.array([*rng.uniform(-half_width, half_width, 2), 0.0])
+def random_offsets(rng: np.random.Generator, half_width: float,
+                   centre: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """An initial object offset (3,) m, uniform in the stage's x-y square of ``half_width``
+    about ``centre`` (m), z = 0."""
+    return np.array([*(np.asarray(centre) + rng.uniform(-half_width, half_width, 2)), 0.0])
 
 
 DEMONSTRATORS = ("adaptive", "servo", "interpolation", "learned")

@@ -100,9 +100,12 @@ class RolloutReport:
 
 def collect_rollouts(out: Path, postures: Postures, task: str, obj: ObjectConfig, learner: ControllerPolicy,
                      expert: CorrectionMap, trials: int = 100, half_width: float = 0.005, seed: int = 0,
-                     mix: float = 0.0, progress: bool | None = None) -> RolloutReport:
+                     mix: float = 0.0, progress: bool | None = None,
+                     centre: tuple[float, float] = (0.0, 0.0)) -> RolloutReport:
     """Record ``trials`` grasped rollouts of ``learner`` (blended with ``expert`` by ``mix``) from
-    random offsets, each labelled with the expert's goal correction at its true offset."""
+    random offsets (the square of ``half_width`` about ``centre``, m), each labelled with the
+    expert's goal correction at its true offset. A ``centre`` off zero aims the rollouts at the
+    corner where the learner fails (``handsdk eval``'s outcomes say where)."""
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)
     kept = successes = attempts = 0
@@ -112,7 +115,7 @@ def collect_rollouts(out: Path, postures: Postures, task: str, obj: ObjectConfig
             Recorder(rig, out, progress=False) as recorder:
         while kept < trials and attempts < 4 * trials:
             attempts += 1
-            offset = random_offsets(rng, half_width)
+            offset = random_offsets(rng, half_width, centre)
             label = expert(np.array([offset[0], offset[1], obj.size]))
             skill = BlendedSkill(LearnedSkill(learner, postures, task=tau, period=rig.period), label, mix)
             with recorder.episode(task=task, task_parameter=tau, object=obj, stage_offset=offset.tolist(),

@@ -1,5 +1,6 @@
 """Tables and pictures of an evaluation: ``report.md``, ``results.json``, ``outcomes.jsonl`` and
-one heat map PNG per grid (OpenCV; seed 002 Fig. 6 marks the 3/3 positions in red).
+one heat map PNG per grid (OpenCV; seed 002 Fig. 6 marks the 3/3 positions in red). Beside the
+papers' tables, :func:`hard_summary` scores each controller where interpolation control fails.
 
 >>> print(markdown_table(["controller", "twist sphere_40"], [["interpolation", "3/10"]]))
 | controller | twist sphere_40 |
@@ -14,7 +15,7 @@ import math
 import re
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Hashable, Sequence
 
 import cv2
 import numpy as np
@@ -106,6 +107,67 @@ def grid_summary(results: Results) -> list[dict[str, Any]]:
 
 NO_GRASP = -1  # a grid cell where the start grasp did not hold the object (not counted)
 
+BASELINE = "interpolation"  # the label of interpolation control (protocols.interpolation_controller)
+
+
+def hard_summary(results: Results) -> list[dict[str, Any]]:
+    """The issue's goal where it is stated: success from the offsets within the success protocol's
+    half-width from which interpolation control succeeds in fewer than half of its trials.
+
+    Two sources, each needing interpolation among the controllers:
+
+    * ``success``: the random offsets, paired across controllers by their seed. One trial each,
+      so "fewer than half" means interpolation failed there.
+    * ``grid``: the grid positions inside the half-width where interpolation succeeded in fewer
+      than half of the repeats.
+
+    Offsets where the start grasp does not hold the object count for no one.
+    """
+    cfg = results.config
+    if BASELINE not in {c.label for c in results.controllers}:
+        return []
+    inside = cfg.half_width + 1e-9
+
+    def by_seed(o: Outcome) -> Hashable:  # the success protocol pairs offsets by trial seed
+        return o.extra.get("seed")
+
+    def by_position(o: Outcome) -> Hashable:  # 0.1 mm keys
+        return round(o.offset[0] * 1e4), round(o.offset[1] * 1e4)
+
+    def hard_keys(base: Sequence[Outcome], key: Callable[[Outcome], Hashable]) -> set[Hashable]:
+        trials: dict[Hashable, list[bool]] = {}
+        for o in base:
+            if o.grasped:
+                trials.setdefault(key(o), []).append(o.success)
+        return {k for k, v in trials.items() if 2 * sum(v) < len(v)}
+
+    rows = []
+    sources = [("success", obj, by_seed) for obj in cfg.objects]
+    if cfg.grid_half_width is not None and cfg.objects:
+        sources.append(("grid", cfg.objects[0], by_position))
+    for protocol, obj, key in sources:
+        for task in cfg.tasks:
+            base = [o for o in results.select(protocol, controller=BASELINE, task=task, object=obj)
+                    if max(abs(o.offset[0]), abs(o.offset[1])) <= inside]
+            if not base:
+                continue
+            hard = hard_keys(base, key)
+            base_hard = [o for o in base if o.grasped and key(o) in hard]
+            for c in results.controllers:
+                if c.label == BASELINE:
+                    continue
+                ran = results.select(protocol, controller=c.label, task=task, object=obj)
+                if not ran:
+                    continue
+                got = [o for o in ran if o.grasped and key(o) in hard]
+                rows.append({
+                    "protocol": protocol, "controller": c.label, "task": task, "task_name": task_label(task),
+                    "object": obj, "offsets": len(hard), "baseline_trials": len(base_hard),
+                    "baseline_successes": sum(o.success for o in base_hard),
+                    "trials": len(got), "successes": sum(o.success for o in got),
+                })
+    return rows
+
 
 def _tally(got: Sequence[Outcome]) -> dict[str, int]:
     """Trials that started from a grasp, their successes and drops, and those with no grasp
@@ -175,7 +237,7 @@ def _slug(text: str) -> str:
 
 
 def render_markdown(results: Results, success: list[dict[str, Any]], grids: list[dict[str, Any]],
-                    sweep: list[dict[str, Any]]) -> str:
+                    sweep: list[dict[str, Any]], hard: Sequence[dict[str, Any]] = ()) -> str:
     cfg = results.config
     parts = [
         "# handsdk eval",
@@ -218,6 +280,16 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
         parts += ["## Task-parameter sweep (seed 002 Table III)",
                   markdown_table(["controller", *(f"{v:+.1f}" for v in values)],
                                  [[k, *(row.get(v, "n/a") for v in values)] for k, row in by.items()])]
+    if hard:
+        rows = [[h["controller"], h["task_name"], h["object"], h["protocol"], h["offsets"],
+                 f"{h['baseline_successes']}/{h['baseline_trials']}", f"{h['successes']}/{h['trials']}"]
+                for h in hard]
+        parts += [f"## Where interpolation control succeeds in fewer than half (offsets within"
+                  f" +-{cfg.half_width * 1e3:.1f} mm; the issue's goal: at least 90%)",
+                  markdown_table(["controller", "task", "object", "from", "offsets", "interpolation there",
+                                  "controller there"], rows),
+                  "`success`: the random offsets where interpolation failed its trial; `grid`: the grid"
+                  " positions inside the half-width where it succeeded in fewer than half of the repeats."]
     if results.skipped:
         parts += ["## Skipped", "\n".join(f"- {s}" for s in results.skipped)]
     return "\n\n".join(parts) + "\n"
@@ -231,15 +303,17 @@ def write_report(results: Results, out: Path) -> list[Path]:
     """
     out.mkdir(parents=True, exist_ok=True)
     success, grids, sweep = success_summary(results), grid_summary(results), sweep_summary(results)
+    hard = hard_summary(results)
     written = []
     report = out / "report.md"
-    report.write_text(render_markdown(results, success, grids, sweep))
+    report.write_text(render_markdown(results, success, grids, sweep, hard))
     written.append(report)
     data = {
         "config": results.config.model_dump(),
         "controllers": [{"label": c.label, "reads_task": c.reads_task, "trained_tasks": list(c.trained_tasks),
                          "trained_objects": list(c.trained_objects)} for c in results.controllers],
-        "success": success, "grid": grids, "sweep": sweep, "skipped": results.skipped,
+        "success": success, "grid": grids, "sweep": sweep, "where_interpolation_fails": hard,
+        "skipped": results.skipped,
     }
     summary = out / "results.json"
     summary.write_text(json.dumps(_finite(data), indent=1) + "\n")

@@ -162,3 +162,11 @@ def test_handsdk_relabel_reports_and_refuses_missing_folders(rollouts: Path, tmp
     assert "relabelled 3 rollouts" in capsys.readouterr().out
     assert main(["relabel", "--expert", "pretrained-map", str(tmp_path / "nowhere")]) == 2
     assert "no such folder" in capsys.readouterr().err
+
+
+def test_rollouts_aimed_at_a_corner_start_inside_its_square(tmp_path: Path) -> None:
+    assert main(["rollouts", "--learner", "pretrained:twist_push", "--out", str(tmp_path), "--tasks", "push",
+                 "--trials", "2", "--offset-mm", "1", "--centre-mm", "-3", "-2", "--seed", "5", "--quiet"]) == 0
+    for ep in open_episodes(tmp_path / "push"):
+        x, y, _ = ep.attrs["stage_offset"]
+        assert -0.004 <= x <= -0.002 and -0.003 <= y <= -0.001

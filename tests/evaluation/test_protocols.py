@@ -21,6 +21,7 @@ from handsdk.evaluation.protocols import (
     random_offsets,
     resolve_controllers,
 )
+from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.report import draw_grid, grid_summary, success_summary, write_report
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models import ModelCard, build, save_controller
@@ -229,3 +230,38 @@ def test_offsets_without_a_start_grasp_are_reported_not_counted(tmp_path: Path) 
     assert cells["positions"] == 48 and cells["no_grasp"] == 1
     write_report(results, tmp_path)
     assert "no controller runs" in (tmp_path / "report.md").read_text()
+
+
+def _outcome(controller: str, protocol: str, offset: tuple[float, float], success: bool, seed: int,
+             grasped: bool = True) -> Outcome:
+    return Outcome(task=TWIST, offset=(offset[0], offset[1], 0.0), success=success, dropped=not success,
+                   posture_reached=True, contacts_reached=success, posture_error=0.0, contact_errors=(0.0, 0.0),
+                   final_contacts=(None, None), steps=1, controller=controller, grasped=grasped,
+                   extra={"protocol": protocol, "object": "sphere_40", "seed": seed, "task": TWIST})
+
+
+def test_hard_offsets_are_where_interpolation_succeeds_in_fewer_than_half(tmp_path: Path) -> None:
+    from handsdk.evaluation.protocols import EvalController, Results, interpolation_controller
+    from handsdk.evaluation.report import hard_summary
+
+    net = EvalController("net", lambda postures: None)  # type: ignore[arg-type,return-value]
+    config = EvalConfig(tasks=(TWIST,), trials=4, half_width=0.005, grid_half_width=0.0075, grid_repeats=3)
+    base_wins = {0: True, 1: False, 2: False, 3: False}
+    net_wins = {0: False, 1: True, 2: False, 3: True}
+    outcomes = [_outcome(c, "success", (0.001 * s, 0.0), wins[s], s, grasped=s != 3)
+                for c, wins in (("interpolation", base_wins), ("net", net_wins)) for s in range(4)]
+    # grid: (0, 0) interpolation 1/3 (hard), (2.5 mm, 0) 2/3 (not), (7.5 mm, 0) 0/3 (outside +-5 mm)
+    for position, base, mine in (((0.0, 0.0), 1, 3), ((0.0025, 0.0), 2, 0), ((0.0075, 0.0), 0, 0)):
+        outcomes += [_outcome("interpolation", "grid", position, r < base, r) for r in range(3)]
+        outcomes += [_outcome("net", "grid", position, r < mine, r) for r in range(3)]
+    results = Results(config, [interpolation_controller(), net], outcomes)
+    rows = {r["protocol"]: r for r in hard_summary(results)}
+    assert rows["success"]["offsets"] == 2  # seeds 1 and 2; seed 3 never grasped
+    assert (rows["success"]["baseline_successes"], rows["success"]["successes"], rows["success"]["trials"]) == (0, 1, 2)
+    assert rows["grid"]["offsets"] == 1 and rows["grid"]["baseline_trials"] == 3
+    assert (rows["grid"]["baseline_successes"], rows["grid"]["successes"]) == (1, 3)
+    assert hard_summary(Results(config, [net], [o for o in outcomes if o.controller == "net"])) == []
+    write_report(results, tmp_path)
+    assert "fewer than half" in (tmp_path / "report.md").read_text()
+    saved = json.loads((tmp_path / "results.json").read_text())["where_interpolation_fails"]
+    assert [r["successes"] for r in saved] == [1, 3]
