@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from handsdk.cli._offsets import add_offset_arguments, offset_square
+
 if TYPE_CHECKING:
     from handsdk.models.policy import ControllerPolicy
     from handsdk.sim.config import ObjectConfig
@@ -21,7 +23,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--tasks", nargs="+", default=["twist", "push"],
                    help="twist, push, translate or numbers in [-1, 1]")
     p.add_argument("--trials", type=int, default=30, help="successful trials per task (seeds: 30)")
-    p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
+    add_offset_arguments(p)
     p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
     p.add_argument("--size", type=float, default=0.040, help="object size, m")
     p.add_argument("--postures", default=None, help="postures file (default: shipped for the object, or designed)")
@@ -47,10 +49,11 @@ def run(args: argparse.Namespace) -> int:
     learner = _learner(args)
     reports = []
     designed: dict[str, Postures] = {}  # twist and push share theirs
+    half_width, centre = offset_square(args)
     for k, task in enumerate(args.tasks):
         postures = _postures(args, obj, task, designed)
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,
-                         half_width=args.offset_mm / 1000, seed=args.seed + 1000 * k,
+                         seed=args.seed + 1000 * k, half_width=half_width, centre=centre,
                          keep_failures=args.keep_failures, progress=False if args.quiet else None,
                          demonstrator=args.demonstrator, learner=learner)
         reports.append(report)

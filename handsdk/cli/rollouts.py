@@ -15,6 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from handsdk.cli._offsets import add_offset_arguments, offset_square
+
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("rollouts", help="record a learned controller's trials labelled by an expert (DAgger)")
@@ -26,10 +28,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
     p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
     p.add_argument("--trials", type=int, default=100, help="grasped rollouts per task")
-    p.add_argument("--offset-mm", type=float, default=5.0, help="half-width of the random initial offsets")
-    p.add_argument("--centre-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
-                   help="centre of the offsets' square (e.g. -3 -3 with --offset-mm 2: the -x, -y"
-                        " corner, where the learner fails)")
+    add_offset_arguments(p)
     p.add_argument("--mix", type=float, default=0.0,
                    help="weight of the expert's target in the commanded one (0: the learner alone)")
     p.add_argument("--seed", type=int, default=0, help="of the offsets (keep it apart from eval's seeds)")
@@ -69,11 +68,12 @@ def run(args: argparse.Namespace) -> int:
     for kept in {p.name: p for p in postures.values()}.values():  # training needs the designed motion
         keep_postures(args.out, kept)
     reports = []
+    half_width, centre = offset_square(args)
     for k, task in enumerate(args.tasks):
         report = collect_rollouts(args.out / str(task), postures[task], task, obj.config(), learner,
-                                  maps[task_parameter(task)], trials=args.trials, half_width=args.offset_mm / 1000,
-                                  seed=args.seed + 1000 * k, mix=args.mix, progress=False if args.quiet else None,
-                                  centre=(args.centre_mm[0] / 1000, args.centre_mm[1] / 1000))
+                                  maps[task_parameter(task)], trials=args.trials, seed=args.seed + 1000 * k,
+                                  mix=args.mix, progress=False if args.quiet else None,
+                                  half_width=half_width, centre=centre)
         reports.append(report)
         print(f"{task}: recorded {report.kept} grasped rollouts ({report.successes} successful, mix"
               f" {report.mix:g}) in {report.folder}")

@@ -144,8 +144,10 @@ def _one_try(demonstrator: str, rig: Rig, postures: Postures, task: float,
 def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials: int = 30,
             half_width: float = 0.005, seed: int = 0, max_attempts: int | None = None,
             keep_failures: bool = False, progress: bool | None = None,
-            demonstrator: str = "adaptive", learner: "ControllerPolicy | None" = None) -> CollectionReport:
-    """Record demonstrations of ``task`` from random offsets until ``trials`` succeed.
+            demonstrator: str = "adaptive", learner: "ControllerPolicy | None" = None,
+            centre: tuple[float, float] = (0.0, 0.0)) -> CollectionReport:
+    """Record demonstrations of ``task`` from random offsets (the square of ``half_width`` about
+    ``centre``, m) until ``trials`` succeed.
 
     Episodes go to ``out`` (one HDF5 file each, :mod:`handsdk.data`), with task, task
     parameter, object, stage offset, controller and outcome as metadata. ``learner`` is the
@@ -166,7 +168,7 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
             Recorder(rig, out, progress=False) as recorder:
         one_try = _one_try(demonstrator, rig, postures, tau, learner)
         while kept < trials and attempts < limit:
-            offset = random_offsets(rng, half_width)
+            offset = random_offsets(rng, half_width, centre)
             attempts += 1
             demo = None
             if adaptive is not None:

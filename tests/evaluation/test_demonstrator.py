@@ -243,3 +243,16 @@ def test_collect_command_exits_2_on_a_learner_it_cannot_use(tmp_path: Path, args
     assert exit_info.value.code == 2
     assert "handsdk collect:" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_collect_aimed_at_a_corner_starts_inside_its_square(tmp_path: Path) -> None:
+    from handsdk.cli import main
+    from handsdk.data.episode import open_episodes
+
+    assert main(["collect", "--out", str(tmp_path), "--tasks", "push", "--trials", "2", "--offset-mm", "1",
+                 "--centre-mm", "2", "-3", "--demonstrator", "interpolation", "--keep-failures", "--quiet"]) == 0
+    episodes = list(open_episodes(tmp_path / "push"))
+    assert episodes
+    for ep in episodes:
+        x, y, _ = ep.attrs["stage_offset"]
+        assert 0.001 <= x <= 0.003 and -0.004 <= y <= -0.002
