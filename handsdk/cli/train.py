@@ -40,6 +40,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--max-steps", type=int, default=None,
                    help="train on the first steps of each trial only, e.g. 400 = the 4 s motion"
                         " without the hold after it (seed 002's trials are 400 steps)")
+    p.add_argument("--cut-lost-grasps", action="store_true",
+                   help="end each dropped DAgger rollout where its grasp was lost (both pads' taxels"
+                        " still reading 0.1 N), not at the end of the recording")
     p.add_argument("--min-joint-distance", type=float, default=None, help="feed-forward: subsample near-duplicate steps")
     p.add_argument("--joint-target", default="measured",
                    choices=["measured", "commanded", "correction", "goal_correction"],
@@ -180,6 +183,7 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
     train, val = episode_datasets(
         train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
         joint_target=args.joint_target, max_steps=args.max_steps, normalizer=normalizer,
+        cut_lost_grasps=args.cut_lost_grasps,
     )
     data = summarise(train, val).model_copy(
         update={"source": " ".join(str(d) for d in args.data)
@@ -187,7 +191,8 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
                 "objects": objects,
                 "tasks": tasks,
                 "notes": f"joint outputs: {args.joint_target} joints"
-                         + (f"; fine-tuned from {args.init}" if args.init else "")}
+                         + (f"; fine-tuned from {args.init}" if args.init else "")
+                         + ("; dropped rollouts cut where their grasp was lost" if args.cut_lost_grasps else "")}
     )
     return train, val, data
 

@@ -90,13 +90,19 @@ class _EpisodeDataset(Dataset[Sample]):
     wrong one early in the motion moves the fingers little.
 
     ``max_steps``: keep only the first steps of each trial, e.g. the motion without the hold
-    recorded after it (seed 002's trials are the motion's 400 steps); None keeps all."""
+    recorded after it (seed 002's trials are the motion's 400 steps); None keeps all.
+    ``cut_lost_grasps``: end each dropped expert-labelled rollout where its grasp was lost
+    (:meth:`handsdk.data.features.StepArrays.until_grasp_lost`)."""
 
     def __init__(self, episodes: Sequence[str | Path | Episode], normalizer: Normalizer | None,
-                 joint_target: JointTarget = "measured", max_steps: int | None = None) -> None:
+                 joint_target: JointTarget = "measured", max_steps: int | None = None,
+                 cut_lost_grasps: bool = False) -> None:
         if max_steps is not None and max_steps < 2:
             raise ValueError(f"max_steps must be at least 2, not {max_steps}")
-        self.arrays = [a.head(max_steps) for a in load_step_arrays(episodes)]
+        arrays = load_step_arrays(episodes)
+        if cut_lost_grasps:
+            arrays = [a.until_grasp_lost() for a in arrays]
+        self.arrays = [a.head(max_steps) for a in arrays]
         if not self.arrays:
             raise ValueError("a dataset needs at least one episode")
         if joint_target not in JOINT_TARGETS:
@@ -147,8 +153,9 @@ class TransitionDataset(_EpisodeDataset):
         pair_with: Literal["next_step", "next_kept"] = "next_step",
         joint_target: JointTarget = "measured",
         max_steps: int | None = None,
+        cut_lost_grasps: bool = False,
     ) -> None:
-        super().__init__(episodes, normalizer, joint_target, max_steps)
+        super().__init__(episodes, normalizer, joint_target, max_steps, cut_lost_grasps)
         rng = np.random.default_rng(preprocessing.seed)
         current: list[npt.NDArray[np.int64]] = []
         following: list[npt.NDArray[np.int64]] = []
@@ -199,7 +206,7 @@ class SequenceDataset(_EpisodeDataset):
         length: steps per sequence; None: whole episodes padded to the longest.
         stride: steps between window starts (with ``length``); default ``length``.
         every: keep every n-th step (temporal down-sampling; 1 keeps 100 Hz).
-        max_steps: as for :class:`TransitionDataset`.
+        max_steps, cut_lost_grasps: as for :class:`TransitionDataset`.
     """
 
     def __init__(
@@ -211,8 +218,9 @@ class SequenceDataset(_EpisodeDataset):
         every: int = 1,
         joint_target: JointTarget = "measured",
         max_steps: int | None = None,
+        cut_lost_grasps: bool = False,
     ) -> None:
-        super().__init__(episodes, normalizer, joint_target, max_steps)
+        super().__init__(episodes, normalizer, joint_target, max_steps, cut_lost_grasps)
         if every < 1 or (length is not None and length < 1):
             raise ValueError("length and every must be positive")
         self.sequences = [{k: v[::every] for k, v in e.items()} for e in self.per_episode]

@@ -42,6 +42,10 @@ if TYPE_CHECKING:
 
 FINGERTIPS = ("index", "thumb")
 EXPERT_LABEL = "expert_goal_correction"  # outcome.extra key of an expert-labelled rollout's label
+# A pad whose taxels' summed normal force is below this has lost the object: a held 40 mm
+# sphere reads 0.2-0.35 N per pad through a push, a dropped one 0.04-0.07 N (taxel noise).
+GRASP_LOST_N = 0.1
+GRASP_LOST_MARGIN = 10  # steps kept after the grasp was lost
 JOINT_NAMES = tuple(f"{finger}_{j}" for finger in FINGERTIPS for j in range(4))
 
 
@@ -66,6 +70,7 @@ class StepArrays:
     nominal: npt.NDArray[np.float64] | None = None
     progress: npt.NDArray[np.float64] | None = None
     expert_goal: npt.NDArray[np.float64] | None = None
+    dropped: bool = False  # the episode's outcome: the object was dropped
 
     def __len__(self) -> int:
         return int(self.joints.shape[0])
@@ -82,6 +87,18 @@ class StepArrays:
             commands=None if self.commands is None else self.commands[:n],
             nominal=None if self.nominal is None else self.nominal[:n],
             progress=None if self.progress is None else self.progress[:n])
+
+    def until_grasp_lost(self, threshold: float = GRASP_LOST_N, margin: int = GRASP_LOST_MARGIN) -> "StepArrays":
+        """A dropped expert-labelled rollout up to ``margin`` steps after its grasp was lost (the
+        last step at which both pads' taxels still read ``threshold`` N of normal force); other
+        episodes whole. After the loss no correction brings the object back, so the expert's
+        label there teaches nothing but noise (most of a push dropped in the -x, -y corner)."""
+        if not self.dropped or self.expert_goal is None:
+            return self
+        per_pad = np.abs(self.tactile[..., 2]).sum(axis=-1).min(axis=1)  # (K,) the weaker pad
+        held = np.flatnonzero(per_pad >= threshold)
+        last = int(held[-1]) if held.size else 0
+        return self.head(max(2, last + 1 + margin))
 
     def corrections(self) -> npt.NDArray[np.float64]:
         """(K, 8) rad: the commands minus posture interpolation's, step by step (for an
@@ -152,7 +169,7 @@ def step_arrays(
     label = episode.outcome.get("extra", {}).get(EXPERT_LABEL)
     expert_goal = None if label is None else np.asarray(label, dtype=np.float64)
     return StepArrays(joints, wrench, tactile, task, layout, trial, str(episode.path), commands, nominal, progress,
-                      expert_goal)
+                      expert_goal, dropped=bool(episode.outcome.get("dropped", False)))
 
 
 POSTURES_FOLDER = "postures"  # where `handsdk collect` and `rollouts` keep designed postures, beside the tasks

@@ -107,6 +107,7 @@ def episode_datasets(
     joint_target: str = "measured",
     max_steps: int | None = None,
     normalizer: "Normalizer | None" = None,
+    cut_lost_grasps: bool = False,
 ) -> tuple[Dataset[Item], Dataset[Item] | None]:
     """Datasets for a network; the validation set reuses the training set's normaliser.
 
@@ -121,6 +122,7 @@ def episode_datasets(
         max_steps: the first steps of each trial only (the motion, without its hold).
         normalizer: statistics to normalise with (a card's, to fine-tune its network,
             from its ``Normalisation``) instead of the training set's.
+        cut_lost_grasps: end dropped expert-labelled rollouts where their grasp was lost.
     """
     from handsdk.data.datasets import JOINT_TARGETS, SequenceDataset, TransitionDataset
     from handsdk.data.preprocess import Preprocessing
@@ -132,14 +134,14 @@ def episode_datasets(
     val: SequenceDataset | TransitionDataset | None
     if recurrent:
         train = SequenceDataset(train_paths, normalizer=normalizer, every=every, joint_target=target,
-                                max_steps=max_steps)
-        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every,
-                              joint_target=target, max_steps=max_steps) if val_paths else None
+                                max_steps=max_steps, cut_lost_grasps=cut_lost_grasps)
+        val = SequenceDataset(val_paths, normalizer=train.normalizer, every=every, joint_target=target,
+                              max_steps=max_steps, cut_lost_grasps=cut_lost_grasps) if val_paths else None
     else:
         pre = Preprocessing(min_joint_distance=min_joint_distance)
         train = TransitionDataset(train_paths, normalizer=normalizer, preprocessing=pre, joint_target=target,
-                                  max_steps=max_steps)
+                                  max_steps=max_steps, cut_lost_grasps=cut_lost_grasps)
         val = TransitionDataset(val_paths, normalizer=train.normalizer, joint_target=target,
-                                max_steps=max_steps) if val_paths else None
+                                max_steps=max_steps, cut_lost_grasps=cut_lost_grasps) if val_paths else None
     logger.info("datasets: %d training and %d validation items", len(train), len(val) if val else 0)
     return train, val

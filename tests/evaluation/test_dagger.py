@@ -9,12 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.data.datasets import SequenceDataset, TransitionDataset
-from handsdk.data.episode import Episode, episode_paths, open_episodes, read_metadata
-from handsdk.data.features import step_arrays
+from handsdk.data.episode import Episode, episode_paths, open_episodes, read_metadata, update_metadata
+from handsdk.data.features import GRASP_LOST_MARGIN, StepArrays, step_arrays
 from handsdk.evaluation.dagger import BlendedSkill, RelabelReport, relabel_rollouts
 from handsdk.evaluation.episode import grasp
 from handsdk.interfaces.errors import ConfigurationError
@@ -170,3 +172,36 @@ def test_rollouts_aimed_at_a_corner_start_inside_its_square(tmp_path: Path) -> N
     for ep in open_episodes(tmp_path / "push"):
         x, y, _ = ep.attrs["stage_offset"]
         assert -0.004 <= x <= -0.002 and -0.003 <= y <= -0.001
+
+
+@settings(max_examples=25, deadline=None)
+@given(held=st.integers(min_value=0, max_value=200))
+def test_a_dropped_rollout_ends_where_its_grasp_was_lost(held: int) -> None:
+    n = 300
+    tactile = np.zeros((n, 2, 24, 3))
+    tactile[:held, :, :, 2] = 0.02  # 0.48 N per pad while held
+    tactile[held:, 0, :, 2] = 0.002  # then the index pad reads noise (0.05 N): the object is gone
+    tactile[:, 1, :, 2] = 0.02
+    arrays = StepArrays(np.zeros((n, 8)), np.zeros((n, 12)), tactile, np.ones((n, 1)), None, 0, "x.h5",  # type: ignore[arg-type]
+                        expert_goal=np.zeros(8), dropped=True)
+    cut = arrays.until_grasp_lost()
+    # kept: up to the last step both pads still held it (step 0 when none did), and the margin
+    assert len(cut) == max(held, 1) + GRASP_LOST_MARGIN
+    np.testing.assert_array_equal(cut.tactile, tactile[: len(cut)])
+    # a rollout that kept the object, or a demonstration, is read whole
+    assert len(dataclasses.replace(arrays, dropped=False).until_grasp_lost()) == n
+    assert len(dataclasses.replace(arrays, expert_goal=None).until_grasp_lost()) == n
+
+
+def test_training_can_cut_dropped_rollouts(rollouts: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "r"
+    shutil.copytree(rollouts, copy)
+    first = episode_paths(copy / "twist")[0]
+    outcome = read_metadata(first)["outcome"]
+    update_metadata(first, outcome={**outcome, "dropped": True})
+    whole = SequenceDataset([first], joint_target="correction")
+    cut = SequenceDataset([first], joint_target="correction", cut_lost_grasps=True)
+    assert whole.arrays[0].dropped and len(cut.arrays[0]) <= len(whole.arrays[0])
+    assert main(["train", "--data", str(copy), "--init", "pretrained:twist_push", "--epochs", "1", "--max-steps", "60",
+                 "--val-fraction", "0", "--cut-lost-grasps", "--out", str(tmp_path / "t"), "--quiet"]) == 0
+    assert "cut where their grasp was lost" in read_card(tmp_path / "t" / "seed002-III").data.notes
