@@ -176,8 +176,11 @@ class EvalController:
         return self.reads_task and task != "translate" and "translate" not in self.trained_tasks
 
 
+BASELINE = "interpolation"  # interpolation control's label, and its name in resolve_controllers
+
+
 def interpolation_controller() -> EvalController:
-    return EvalController("interpolation", lambda postures: InterpolationSkill(postures))
+    return EvalController(BASELINE, lambda postures: InterpolationSkill(postures))
 
 
 def learned_controller(path: str | Path | None = None, label: str | None = None,
@@ -269,7 +272,7 @@ def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> lis
     """
     out: list[EvalController] = []
     for spec in specs:
-        if spec == "interpolation":
+        if spec == BASELINE:
             out.append(interpolation_controller())
         elif spec == "pretrained":
             out.extend(pretrained_controllers(keep_squeeze))

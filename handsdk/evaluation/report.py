@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.evaluation.outcome import Outcome
-from handsdk.evaluation.protocols import Results, grid_axis, task_label
+from handsdk.evaluation.protocols import BASELINE, Results, grid_axis, task_label
 
 # Seed 002 Sec. V-A: positions with 3/3 successes, CNN-LSTM (architecture III).
 SEED002_GRID_33 = {"twist": 23, "push": 39}
@@ -106,9 +106,6 @@ def grid_summary(results: Results) -> list[dict[str, Any]]:
 
 
 NO_GRASP = -1  # a grid cell where the start grasp did not hold the object (not counted)
-
-BASELINE = "interpolation"  # the label of interpolation control (protocols.interpolation_controller)
-
 
 def hard_summary(results: Results) -> list[dict[str, Any]]:
     """The issue's goal where it is stated: success from the offsets within the success protocol's

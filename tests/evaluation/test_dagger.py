@@ -201,7 +201,8 @@ def test_training_can_cut_dropped_rollouts(rollouts: Path, tmp_path: Path) -> No
     update_metadata(first, outcome={**outcome, "dropped": True})
     whole = SequenceDataset([first], joint_target="correction")
     cut = SequenceDataset([first], joint_target="correction", cut_lost_grasps=True)
-    assert whole.arrays[0].dropped and len(cut.arrays[0]) <= len(whole.arrays[0])
+    # marked dropped, but its taxels held the object to the end: the cut follows the sensors
+    assert whole.arrays[0].dropped and len(cut.arrays[0]) == len(whole.arrays[0])
     assert main(["train", "--data", str(copy), "--init", "pretrained:twist_push", "--epochs", "1", "--max-steps", "60",
                  "--val-fraction", "0", "--cut-lost-grasps", "--out", str(tmp_path / "t"), "--quiet"]) == 0
     assert "cut where their grasp was lost" in read_card(tmp_path / "t" / "seed002-III").data.notes
