@@ -36,6 +36,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--lr", type=float, help="override the preset's learning rate")
     p.add_argument("--patience", type=int, help="early-stopping patience in epochs (0: off)")
     p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
+    p.add_argument("--start-windows", type=float, default=None, metavar="F",
+                   help="recurrent: fraction of training windows cut from each trial's first step,"
+                        " where the controller starts in use (default 0: windows start uniformly)")
     p.add_argument("--every", type=int, default=1, help="recurrent: keep every n-th step (1: 100 Hz)")
     p.add_argument("--max-steps", type=int, default=None,
                    help="train on the first steps of each trial only, e.g. 400 = the 4 s motion"
@@ -99,6 +102,10 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         over["patience"] = args.patience or None
     if args.window is not None:
         over["window"] = args.window or None
+    if args.start_windows is not None:
+        if not 0.0 <= args.start_windows <= 1.0:
+            raise SystemExit(f"handsdk train: --start-windows takes a fraction in [0, 1], got {args.start_windows}")
+        over["start_windows"] = args.start_windows
     if args.part_weight:
         over["part_weights"] = {k: float(v) for k, v in _model_args(args.part_weight).items()}
     return over

@@ -38,16 +38,24 @@ class Collator:
     Args:
         window: crop each trial to a random window of this many steps (None: whole trials).
         generator: seeded source of the window positions (None: positions start at 0).
+        start_windows: the fraction of windows that start at a trial's first step; the others
+            start anywhere, uniformly.
     """
 
-    def __init__(self, window: int | None = None, generator: torch.Generator | None = None) -> None:
+    def __init__(self, window: int | None = None, generator: torch.Generator | None = None,
+                 start_windows: float = 0.0) -> None:
+        if not 0.0 <= start_windows <= 1.0:
+            raise ConfigurationError(f"start_windows must lie in [0, 1], not {start_windows}")
         self.window = window
         self.generator = generator
+        self.start_windows = start_windows
 
     def _start(self, length: int) -> int:
         if self.window is None or length <= self.window:
             return 0
         if self.generator is None:
+            return 0
+        if self.start_windows and float(torch.rand((), generator=self.generator)) < self.start_windows:
             return 0
         return int(torch.randint(0, length - self.window + 1, (1,), generator=self.generator).item())
 

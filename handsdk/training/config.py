@@ -50,6 +50,11 @@ class TrainConfig(BaseModel):
     min_delta: float = Field(0.0, ge=0, description="smallest validation loss decrease that counts")
     window: int | None = Field(100, ge=2, description="recurrent nets: steps per training window; None = whole trials")
     windows_per_item: int = Field(4, ge=1, description="recurrent nets: random windows cut from each trial per epoch")
+    start_windows: float = Field(
+        0.0, ge=0, le=1, description="recurrent nets: fraction of windows cut from a trial's first step. A"
+        " controller in use starts every motion there from a zero state; uniform windows train that"
+        " step once in (length - window + 1)"
+    )
     steps_per_epoch: int | None = Field(None, ge=1, description="feed-forward nets: minibatches per epoch; None = all data")
     part_weights: dict[str, float] = Field(
         default_factory=dict, description="loss weight per output part (joints, wrench, tactile,"

@@ -171,7 +171,7 @@ class _Run:
         window = cfg.window if self.model.is_recurrent else None
         train_loader = DataLoader(
             train, batch_size=cfg.batch_size, shuffle=True, generator=self.generator,
-            collate_fn=Collator(window, self.generator), drop_last=False,
+            collate_fn=Collator(window, self.generator, cfg.start_windows), drop_last=False,
         )
         val_loader = None if val is None else DataLoader(val, batch_size=cfg.val_batch_size, collate_fn=Collator())
         return train_loader, val_loader

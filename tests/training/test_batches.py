@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.training.batches import Collator, RepeatDataset, StepsView, flatten_steps
 from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
 
@@ -37,6 +39,33 @@ def test_windows_are_real_steps_padded_with_a_mask(lengths: list[int], window: i
         assert torch.equal(steps, steps[0] + torch.arange(real))  # consecutive steps of one trial
         assert steps[-1] < n and torch.all(batch["joints"][i, real:] == 0)
     assert batch["trial"].shape == (len(lengths),)
+
+
+def _counting_trials(n: int, length: int) -> list[dict[str, torch.Tensor]]:
+    items = []
+    for i in range(n):
+        item = dict(SyntheticTrials(1, length, seed=i)[0])
+        item["joints"] = torch.arange(length, dtype=torch.float32)[:, None].repeat(1, 8)  # step index
+        items.append(item)
+    return items
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.floats(0.0, 1.0), st.integers(0, 99))
+def test_start_windows_cut_that_share_from_the_first_step(share: float, seed: int) -> None:
+    items = _counting_trials(400, 50)
+    batch = Collator(10, torch.Generator().manual_seed(seed), start_windows=share)(items)
+    first = batch["joints"][:, 0, 0]
+    at_start = float((first == 0).float().mean())
+    # uniform windows start at step 0 once in 41; the rest of that share is the option's
+    expected = share + (1 - share) / 41
+    assert abs(at_start - expected) < 0.1
+    assert int(batch["mask"].sum()) == 400 * 10  # every window is whole
+
+
+def test_start_windows_outside_0_1_are_refused() -> None:
+    with pytest.raises(ConfigurationError, match=r"\[0, 1\]"):
+        Collator(10, start_windows=1.5)
 
 
 def test_flatten_keeps_only_real_steps() -> None:

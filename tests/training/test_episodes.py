@@ -68,6 +68,15 @@ def test_train_command_repeats_training_episodes_only(runs: Path, tmp_path: Path
         main(args + ["--repeat", f"{runs}=0"])
 
 
+def test_train_command_cuts_windows_from_the_first_step(runs: Path, tmp_path: Path) -> None:
+    args = ["train", "--data", str(runs), "--epochs", "1", "--window", "10", "--out", str(tmp_path), "--quiet",
+            "--model-arg", "lstm_size=4", "--model-arg", "hidden=[4, 4]"]
+    assert main(args + ["--start-windows", "0.5"]) == 0
+    assert json.loads((tmp_path / "seed002-III.json").read_text())["training"]["start_windows"] == 0.5
+    with pytest.raises(SystemExit, match=r"fraction in \[0, 1\]"):
+        main(args + ["--start-windows", "2"])
+
+
 def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["train", "--data", str(runs), "--epochs", "2", "--window", "10", "--out", str(tmp_path),
                  "--model-arg", "lstm_size=16", "--model-arg", "hidden=[16, 16]", "--quiet", "--dtype", "float16",
@@ -78,6 +87,7 @@ def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, 
     assert card["data"]["objects"] and card["data"]["source"] == str(runs)
     assert card["kwargs"]["lstm_size"] == 16 and card["weights_dtype"] == "float16"
     assert card["training"]["part_weights"] == {"joints": 4.0}
+    assert card["training"]["start_windows"] == 0.0
     assert (tmp_path / "checkpoints" / "seed002-III" / "best.safetensors").exists()
     policy = ControllerPolicy.from_file(tmp_path / "seed002-III")
     assert policy(torch.zeros(8).numpy(), torch.zeros(12).numpy(), torch.zeros(2, 24, 3).numpy()).shape == (8,)
