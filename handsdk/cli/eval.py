@@ -17,6 +17,7 @@ Interpolation control is added for comparison unless ``--no-baseline``. Writes `
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -37,6 +38,9 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p.add_argument("--keep-squeeze", nargs="?", const="on", default="off", choices=["off", "on", "both"],
                    help="learned skills add the start grasp's PD offset to their predictions (not in the"
                         " seeds); 'both' evaluates each learned controller with and without")
+    p.add_argument("--soft-start", type=float, default=None, metavar="S",
+                   help="learned skills fade their targets in from posture interpolation's over S s"
+                        " (default: 0.5 for networks trained on correction targets, else 0)")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"],
                    help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
@@ -62,7 +66,9 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
 def run(args: argparse.Namespace) -> int:
     import torch
 
-    from handsdk.evaluation.protocols import SWEEP, EvalConfig, PostureCache, evaluate, resolve_controllers
+    from handsdk.evaluation.protocols import (
+        SWEEP, EvalConfig, PostureCache, SkillOptions, evaluate, resolve_controllers,
+    )
     from handsdk.evaluation.report import write_report
     from handsdk.interfaces.errors import ConfigurationError
 
@@ -71,10 +77,11 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_baseline and "interpolation" not in specs:
         specs.insert(0, "interpolation")
     try:
-        controllers = resolve_controllers(specs, keep_squeeze=args.keep_squeeze == "on")
+        options = SkillOptions(keep_squeeze=args.keep_squeeze == "on", soft_start=args.soft_start)
+        controllers = resolve_controllers(specs, options)
         if args.keep_squeeze == "both":
             learned = [s for s in specs if s != "interpolation"]
-            controllers += resolve_controllers(learned, keep_squeeze=True)
+            controllers += resolve_controllers(learned, dataclasses.replace(options, keep_squeeze=True))
         config = EvalConfig.model_validate({
             "tasks": tuple(_number_or_name(t) for t in args.tasks),
             "objects": tuple(args.objects), "trials": args.trials, "half_width": args.half_width / 1000,

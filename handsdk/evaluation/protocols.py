@@ -183,13 +183,25 @@ def interpolation_controller() -> EvalController:
     return EvalController(BASELINE, lambda postures: InterpolationSkill(postures))
 
 
-def learned_controller(path: str | Path | None = None, label: str | None = None,
-                       keep_squeeze: bool = False, shipped: str | None = None) -> EvalController:
-    """A saved controller (``path``: a stem or either file), or one shipped in the package
-    (``shipped``: its name, e.g. ``"twist_push"``; labelled ``pretrained <name> (<arch>)``).
+@dataclass(frozen=True)
+class SkillOptions:
+    """:class:`~handsdk.skills.learned.LearnedSkill`'s options beyond the seeds, as evaluated;
+    a controller's label names those set (``+squeeze``, ``soft start 0 s``)."""
 
-    ``keep_squeeze`` is :class:`~handsdk.skills.learned.LearnedSkill`'s option (the label gets
-    ``+squeeze``).
+    keep_squeeze: bool = False
+    soft_start: float | None = None  # s; None: the skill's default
+
+    @property
+    def suffix(self) -> str:
+        return (" +squeeze" if self.keep_squeeze else "") + (
+            "" if self.soft_start is None else f" soft start {self.soft_start:g} s")
+
+
+def learned_controller(path: str | Path | None = None, label: str | None = None,
+                       options: SkillOptions = SkillOptions(), shipped: str | None = None) -> EvalController:
+    """A saved controller (``path``: a stem or either file), or one shipped in the package
+    (``shipped``: its name, e.g. ``"twist_push"``; labelled ``pretrained <name> (<arch>)``),
+    run with ``options``.
 
     Raises:
         ConfigurationError: nothing loadable there, or no such shipped weights.
@@ -206,12 +218,11 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
     else:
         raise ConfigurationError("learned_controller needs a path or a shipped name")
     card = policy.card
-    if keep_squeeze:
-        label += " +squeeze"
-    name = label
+    name = label = label + options.suffix
     return EvalController(
         label=label,
-        make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=keep_squeeze),
+        make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=options.keep_squeeze,
+                                                 soft_start=options.soft_start),
         reads_task="task" in card.inputs.keys,
         trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
         trained_objects=tuple(object_label(o) for o in card.data.objects),
@@ -237,16 +248,16 @@ def correction_map_controller(stem: str | Path, label: str | None = None) -> Eva
     )
 
 
-def saved_controller(path: str | Path, keep_squeeze: bool = False) -> EvalController:
+def saved_controller(path: str | Path, options: SkillOptions = SkillOptions()) -> EvalController:
     """A saved controller of either kind: a correction map (by its card) or a network."""
     from handsdk.skills.correction_map import read_map_card
 
     if read_map_card(Path(path).with_suffix("")) is not None:
         return correction_map_controller(path)
-    return learned_controller(path, keep_squeeze=keep_squeeze)
+    return learned_controller(path, options=options)
 
 
-def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
+def pretrained_controllers(options: SkillOptions = SkillOptions()) -> list[EvalController]:
     """Every controller shipped in the package (``twist_push``, and ``translate`` when it ships).
 
     Raises:
@@ -258,10 +269,10 @@ def pretrained_controllers(keep_squeeze: bool = False) -> list[EvalController]:
     names = shipped_controllers()
     if not names:
         Twist.pretrained()  # raises the "how to train them" error
-    return [learned_controller(shipped=n, keep_squeeze=keep_squeeze) for n in names]
+    return [learned_controller(shipped=n, options=options) for n in names]
 
 
-def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> list[EvalController]:
+def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptions()) -> list[EvalController]:
     """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained-map"`` (the
     shipped correction map), a controller file or stem (a network, or a correction map saved by
     ``handsdk ceiling --save``), or a folder holding several (``handsdk train --out`` folders;
@@ -275,7 +286,7 @@ def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> lis
         if spec == BASELINE:
             out.append(interpolation_controller())
         elif spec == "pretrained":
-            out.extend(pretrained_controllers(keep_squeeze))
+            out.extend(pretrained_controllers(options))
         elif spec == "pretrained-map":
             from handsdk.skills.correction_map import SHIPPED, shipped_map
 
@@ -284,9 +295,9 @@ def resolve_controllers(specs: Iterable[str], keep_squeeze: bool = False) -> lis
             stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
             if not stems:
                 raise ConfigurationError(f"no *.safetensors controller in folder {spec}")
-            out.extend(saved_controller(s, keep_squeeze) for s in stems)
+            out.extend(saved_controller(s, options) for s in stems)
         else:
-            out.append(saved_controller(spec, keep_squeeze))
+            out.append(saved_controller(spec, options))
     labels = [c.label for c in out]
     if len(set(labels)) != len(labels):
         out = [dataclasses.replace(c, label=f"{c.label} #{i + 1}") for i, c in enumerate(out)]

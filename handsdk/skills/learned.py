@@ -65,6 +65,11 @@ DEFAULT_OBJECT = "sphere_40"  # the postures a skill runs on unless given others
 ACTIVE_JOINTS = allegro.INDEX + allegro.THUMB  # the 8 joints the seeds' networks read and predict
 FINGERTIPS = ("index", "thumb")  # sensor names, in the networks' input order
 SETTLE_TOLERANCE = 0.01  # rad; targets moving less than this over ``hold`` count as settled
+# s over which a correction controller's targets fade in from the designed motion. The
+# demonstrations' corrections start from zero (the motion starts at the grasp), but a network
+# run from a zero LSTM state predicts 0.01-0.03 rad at once: enough to drop a weak start grasp
+# (the 40 mm sphere's push from the -x, -y corner: 6 of 30 without, 29 of 30 with 0.5 s).
+SOFT_START = 0.5
 
 
 class LearnedSkill(Skill):
@@ -89,6 +94,10 @@ class LearnedSkill(Skill):
             *measured* joints; commanded as targets they lose the few hundredths of a radian by
             which the demonstrations' targets pressed into the object, and with them the grip.
             Not in the seeds; off by default.
+        soft_start: s over which the targets fade in from posture interpolation's: at elapsed
+            time t the skill commands ``nominal + min(1, t / soft_start) * (predicted - nominal)``.
+            Default :data:`SOFT_START` for controllers trained on ``correction`` targets, 0 (off)
+            for the others. Not in the seeds.
     """
 
     name = "learned"
@@ -106,6 +115,7 @@ class LearnedSkill(Skill):
         fingertips: Sequence[str] = FINGERTIPS,
         name: str | None = None,
         keep_squeeze: bool = False,
+        soft_start: float | None = None,
     ) -> None:
         super().__init__()
         self.name = name or type(self).name
@@ -118,9 +128,13 @@ class LearnedSkill(Skill):
         self.hold = hold
         self.period = period
         self.duration = self.postures.duration if duration is None else float(duration)
-        if self.duration <= 0 or period <= 0 or hold < 0:
+        if soft_start is None:  # a goal correction is scaled by the progress: it starts from zero
+            soft_start = SOFT_START if policy.predicts_correction and not policy.predicts_goal_correction else 0.0
+        self.soft_start = float(soft_start)
+        if self.duration <= 0 or period <= 0 or hold < 0 or not self.soft_start >= 0:
             raise ConfigurationError(
-                f"{type(self).__name__}: duration {self.duration} s and period {period} s must be > 0, hold >= 0"
+                f"{type(self).__name__}: duration {self.duration} s and period {period} s must be > 0,"
+                f" hold {hold} s and soft_start {soft_start} s >= 0"
             )
         card_period = policy.card.inputs.control_period_s
         if abs(card_period - period) > 1e-9:
@@ -185,6 +199,9 @@ class LearnedSkill(Skill):
                 predicted = nominal + goal_correction * progress
             else:
                 self._recent.append(predicted)
+            if elapsed < self.soft_start:
+                nominal = self.postures.interpolated(self._info.task, elapsed)[self._active]
+                predicted = nominal + (elapsed / self.soft_start) * (predicted - nominal)
             self._last = self.park.copy()
             self._last[self._active] = predicted + self._squeeze
         reason = DoneReason.RUNNING

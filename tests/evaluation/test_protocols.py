@@ -15,6 +15,7 @@ from handsdk.evaluation.protocols import (
     EvalConfig,
     ObjectSpec,
     PostureCache,
+    SkillOptions,
     evaluate,
     grid_axis,
     plan,
@@ -191,10 +192,12 @@ def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
 
     stem = save_tiny(tmp_path / "net")
     (plain,) = resolve_controllers([str(stem)])
-    (squeezing,) = resolve_controllers([str(stem)], keep_squeeze=True)
+    (squeezing,) = resolve_controllers([str(stem)], SkillOptions(keep_squeeze=True))
     assert squeezing.label == "net +squeeze"
     postures = load_postures("sphere_40")
     assert squeezing.make_skill(postures).keep_squeeze and not plain.make_skill(postures).keep_squeeze
+    (abrupt,) = resolve_controllers([str(stem)], SkillOptions(soft_start=0.0))
+    assert abrupt.label == "net soft start 0 s" and abrupt.make_skill(postures).soft_start == 0.0
     out = tmp_path / "eval"
     assert main(["eval", "--controller", str(stem), "--keep-squeeze", "both", "--tasks", "push", "--trials", "1",
                  "--out", str(out), "--postures-cache", str(tmp_path), "--quiet"]) == 0

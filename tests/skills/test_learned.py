@@ -254,6 +254,33 @@ def test_a_goal_correction_acts_in_proportion_to_the_motions_progress() -> None:
     np.testing.assert_allclose(a.positions[active], POSTURES.goal(1.0)[active] + 0.05, atol=1e-9)
 
 
+@pytest.mark.parametrize("soft_start", [None, 0.0, 0.2])
+def test_a_soft_start_fades_a_correction_in_from_the_designed_motion(soft_start: float | None) -> None:
+    from handsdk.skills.interpolation import InterpolationSkill
+    from handsdk.skills.learned import SOFT_START
+
+    learned = Push(correction_policy(centre=0.05), POSTURES, soft_start=soft_start)
+    fade = SOFT_START if soft_start is None else soft_start  # correction targets: on by default
+    assert learned.soft_start == fade
+    interpolation = InterpolationSkill(POSTURES)
+    learned.reset(observation())
+    interpolation.reset(observation(), "push")
+    active = list(ACTIVE_JOINTS)
+    for k in range(int(POSTURES.duration / 0.01)):
+        a, b = learned.step(observation(0.01 * k)), interpolation.step(observation(0.01 * k))
+        weight = min(1.0, (k + 1) * 0.01 / fade) if fade else 1.0
+        np.testing.assert_allclose(a.positions[active], b.positions[active] + 0.05 * weight, atol=1e-9)
+
+
+def test_a_soft_start_is_off_by_default_for_goal_corrections_and_joints() -> None:
+    assert Push(correction_policy(joint_output="goal_correction"), POSTURES).soft_start == 0.0
+    assert LearnedSkill(_ConstantPolicy()).soft_start == 0.0
+    with pytest.raises(ConfigurationError, match="soft_start"):
+        LearnedSkill(_ConstantPolicy(), soft_start=-0.1)
+    with pytest.raises(ConfigurationError, match="soft_start"):
+        LearnedSkill(_ConstantPolicy(), soft_start=float("nan"))
+
+
 def test_a_correction_card_without_its_statistics_is_refused() -> None:
     with pytest.raises(ConfigurationError, match="correction"):
         correction_policy(joints=(np.zeros(8), np.ones(8)))
