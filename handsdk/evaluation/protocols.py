@@ -319,6 +319,8 @@ class EvalConfig(BaseModel):
     trials: int = Field(MIN_TRIALS, ge=0, description="success trials per controller, task and object")
     half_width: float = Field(0.005, ge=0, description="m, half-width of the square random offsets "
                               "are drawn from (success and sweep)")
+    centre: tuple[float, float] = Field((0.0, 0.0), description="m, stage x, y of that square's centre "
+                                        "(off zero: aimed at a corner where a controller fails)")
     grid_half_width: float | None = Field(None, ge=0, description="m; the grid spans +-this in x and y; "
                                           "None: no grid")
     grid_step: float = Field(GRID_STEP, gt=0, description="m")
@@ -327,6 +329,16 @@ class EvalConfig(BaseModel):
     sweep_trials: int = Field(MIN_TRIALS, ge=1)
     seed: int = Field(0, description="draws the offsets and seeds every trial's simulation")
 
+    @property
+    def square(self) -> str:
+        """The random offsets' square, in words."""
+        about = "" if self.centre == (0.0, 0.0) else f" about ({self.centre[0] * 1e3:+.2f}, {self.centre[1] * 1e3:+.2f}) mm"
+        return f"+-{self.half_width * 1e3:.2f} mm{about}"
+
+    def in_square(self, offset: Sequence[float]) -> bool:
+        """Whether a stage offset (m) lies in the random offsets' square."""
+        return max(abs(offset[0] - self.centre[0]), abs(offset[1] - self.centre[1])) <= self.half_width + 1e-9
+
     @field_validator("tasks")
     @classmethod
     def _known_tasks(cls, tasks: tuple[TaskSpec, ...]) -> tuple[TaskSpec, ...]:
@@ -334,11 +346,12 @@ class EvalConfig(BaseModel):
         return tuple(t if t == "translate" else task_parameter(t) for t in tasks)
 
 
-def random_offsets(n: int, half_width: float, seed: int) -> npt.NDArray[np.float64]:
-    """(n, 3) m: x, y uniform in [-half_width, half_width], z = 0 (stage frame)."""
+def random_offsets(n: int, half_width: float, seed: int,
+                   centre: tuple[float, float] = (0.0, 0.0)) -> npt.NDArray[np.float64]:
+    """(n, 3) m: x, y uniform in ``centre`` +- ``half_width``, z = 0 (stage frame)."""
     rng = np.random.default_rng(seed)
     out = np.zeros((n, 3))
-    out[:, :2] = rng.uniform(-half_width, half_width, size=(n, 2))
+    out[:, :2] = np.asarray(centre) + rng.uniform(-half_width, half_width, size=(n, 2))
     return out
 
 
@@ -381,7 +394,7 @@ def plan(config: EvalConfig, controllers: Sequence[EvalController]) -> tuple[lis
     """All trials of the configured protocols, and notes on what was left out and why."""
     trials: list[Trial] = []
     skipped: list[str] = []
-    offsets = random_offsets(max(config.trials, config.sweep_trials), config.half_width, config.seed)
+    offsets = random_offsets(max(config.trials, config.sweep_trials), config.half_width, config.seed, config.centre)
     first = config.objects[0] if config.objects else None
     for c in controllers:
         for task in config.tasks:

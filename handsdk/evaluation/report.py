@@ -109,13 +109,13 @@ NO_GRASP = -1  # a grid cell where the start grasp did not hold the object (not 
 
 def hard_summary(results: Results) -> list[dict[str, Any]]:
     """The issue's goal where it is stated: success from the offsets within the success protocol's
-    half-width from which interpolation control succeeds in fewer than half of its trials.
+    square of random offsets from which interpolation control succeeds in fewer than half of its trials.
 
     Two sources, each needing interpolation among the controllers:
 
     * ``success``: the random offsets, paired across controllers by their seed. One trial each,
       so "fewer than half" means interpolation failed there.
-    * ``grid``: the grid positions inside the half-width where interpolation succeeded in fewer
+    * ``grid``: the grid positions inside that square where interpolation succeeded in fewer
       than half of the repeats.
 
     Offsets where the start grasp does not hold the object count for no one.
@@ -123,7 +123,6 @@ def hard_summary(results: Results) -> list[dict[str, Any]]:
     cfg = results.config
     if BASELINE not in {c.label for c in results.controllers}:
         return []
-    inside = cfg.half_width + 1e-9
 
     def by_seed(o: Outcome) -> Hashable:  # the success protocol pairs offsets by trial seed
         return o.extra.get("seed")
@@ -145,7 +144,7 @@ def hard_summary(results: Results) -> list[dict[str, Any]]:
     for protocol, obj, key in sources:
         for task in cfg.tasks:
             base = [o for o in results.select(protocol, controller=BASELINE, task=task, object=obj)
-                    if max(abs(o.offset[0]), abs(o.offset[1])) <= inside]
+                    if cfg.in_square(o.offset)]
             if not base:
                 continue
             hard = hard_keys(base, key)
@@ -238,7 +237,7 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
     cfg = results.config
     parts = [
         "# handsdk eval",
-        f"Seed {cfg.seed}; offsets uniform in +-{cfg.half_width * 1e3:.1f} mm (stage x-y); objects"
+        f"Seed {cfg.seed}; offsets uniform in {cfg.square} (stage x-y); objects"
         f" {', '.join(cfg.objects)}.",
     ]
     if success:
@@ -282,11 +281,11 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
                  f"{h['baseline_successes']}/{h['baseline_trials']}", f"{h['successes']}/{h['trials']}"]
                 for h in hard]
         parts += [f"## Where interpolation control succeeds in fewer than half (offsets within"
-                  f" +-{cfg.half_width * 1e3:.1f} mm; the issue's goal: at least 90%)",
+                  f" {cfg.square}; the issue's goal: at least 90%)",
                   markdown_table(["controller", "task", "object", "from", "offsets", "interpolation there",
                                   "controller there"], rows),
                   "`success`: the random offsets where interpolation failed its trial; `grid`: the grid"
-                  " positions inside the half-width where it succeeded in fewer than half of the repeats."]
+                  " positions inside that square where it succeeded in fewer than half of the repeats."]
     if results.skipped:
         parts += ["## Skipped", "\n".join(f"- {s}" for s in results.skipped)]
     return "\n\n".join(parts) + "\n"

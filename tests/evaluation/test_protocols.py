@@ -54,6 +54,11 @@ def test_offsets_are_seeded_and_inside_the_square() -> None:
     np.testing.assert_array_equal(a, random_offsets(50, 0.005, seed=3))
     assert np.all(np.abs(a[:, :2]) <= 0.005) and np.all(a[:, 2] == 0)
     assert not np.allclose(a, random_offsets(50, 0.005, seed=4))
+    corner = random_offsets(50, 0.00125, seed=3, centre=(-0.00375, -0.00375))
+    assert np.all((corner[:, :2] >= -0.005) & (corner[:, :2] <= -0.0025))
+    config = EvalConfig(half_width=0.00125, centre=(-0.00375, -0.00375))
+    assert all(config.in_square(o) for o in corner) and not config.in_square((0.0, 0.0))
+    assert config.square == "+-1.25 mm about (-3.75, -3.75) mm" and EvalConfig().square == "+-5.00 mm"
     np.testing.assert_allclose(grid_axis(0.0075), [-7.5e-3, -5e-3, -2.5e-3, 0, 2.5e-3, 5e-3, 7.5e-3])
     assert len(grid_axis(0.006)) == 5
 
@@ -184,6 +189,11 @@ def test_cli(tmp_path: Path) -> None:
                "--postures-cache", str(tmp_path / "cache"), "--quiet"])
     assert rc == 0 and (out / "report.md").exists()
     assert json.loads((out / "results.json").read_text())["success"][0]["task_name"] == "push"
+    rc = main(["eval", "--controller", "interpolation", "--tasks", "push", "--trials", "1", "--out", str(out),
+               "--half-width", "1", "--centre-mm", "-3", "-3", "--postures-cache", str(tmp_path / "cache"), "--quiet"])
+    results = json.loads((out / "results.json").read_text())
+    assert rc == 0 and results["config"]["centre"] == [-0.003, -0.003]
+    assert "about (-3.00, -3.00) mm" in (out / "report.md").read_text()
     assert main(["eval", "--controller", str(tmp_path / "missing"), "--out", str(out), "--quiet"]) == 2
 
 
@@ -268,3 +278,8 @@ def test_hard_offsets_are_where_interpolation_succeeds_in_fewer_than_half(tmp_pa
     assert "fewer than half" in (tmp_path / "report.md").read_text()
     saved = json.loads((tmp_path / "results.json").read_text())["where_interpolation_fails"]
     assert [r["successes"] for r in saved] == [1, 3]
+    # a square of +-1 mm about (2.5 mm, 0) holds seeds 2 and 3 and the (2.5 mm, 0) grid position
+    # (not hard), not (0, 0)
+    aimed = Results(config.model_copy(update={"centre": (0.0025, 0.0), "half_width": 0.001}),
+                    [interpolation_controller(), net], outcomes)
+    assert [(r["protocol"], r["offsets"]) for r in hard_summary(aimed)] == [("success", 1), ("grid", 0)]
