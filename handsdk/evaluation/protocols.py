@@ -332,8 +332,8 @@ class EvalConfig(BaseModel):
     @property
     def square(self) -> str:
         """The random offsets' square, in words."""
-        about = "" if self.centre == (0.0, 0.0) else f" about ({self.centre[0] * 1e3:+.2f}, {self.centre[1] * 1e3:+.2f}) mm"
-        return f"+-{self.half_width * 1e3:.2f} mm{about}"
+        x, y = (v * 1e3 for v in self.centre)
+        return f"+-{self.half_width * 1e3:.2f} mm" + ("" if (x, y) == (0, 0) else f" about ({x:+.2f}, {y:+.2f}) mm")
 
     def in_square(self, offset: Sequence[float]) -> bool:
         """Whether a stage offset (m) lies in the random offsets' square."""

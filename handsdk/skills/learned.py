@@ -22,6 +22,9 @@ A learned skill knows no goal, unless its controller was trained to correct post
 target at the same step, from ``postures``, so the object's postures must be designed. A
 controller trained on ``goal_correction`` predicts the correction of the goal posture, and the
 skill interpolates towards the corrected goal (the prediction times the motion's progress).
+A ``correction`` controller's targets fade in from interpolation's over the motion's first
+``soft_start`` s (:data:`SOFT_START`), so they do not jump at the start, where the demonstrations'
+corrections were zero.
 Like :class:`~handsdk.skills.interpolation.InterpolationSkill` it
 drives the hand for ``duration`` s (by default the postures' duration, the length of the
 demonstrated motion: seed 002's trials are its 400 steps) and then holds its last target for
