@@ -23,6 +23,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from handsdk.cli._offsets import add_centre_argument, centre
+
 
 def _default_cache() -> Path:
     root = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
@@ -49,9 +51,7 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
                         " and the sweep's")
     p.add_argument("--trials", type=int, default=10, help="success trials per controller, task and object")
     p.add_argument("--half-width", type=float, default=5.0, help="mm, random offsets in +-this (x and y)")
-    p.add_argument("--centre-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
-                   help="centre of the random offsets' square (e.g. -3.75 -3.75 with --half-width 1.25:"
-                        " the -x, -y corner)")
+    add_centre_argument(p, "--half-width")
     p.add_argument("--grid", type=float, nargs="?", const=7.5, default=None, metavar="HALF_WIDTH_MM",
                    help="run the 2.5 mm grid of seed 002 Fig. 6 over +-HALF_WIDTH_MM (default 7.5: 7x7)")
     p.add_argument("--grid-repeats", type=int, default=3, help="trials per grid position")
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         config = EvalConfig.model_validate({
             "tasks": tuple(_number_or_name(t) for t in args.tasks),
             "objects": tuple(args.objects), "trials": args.trials, "half_width": args.half_width / 1000,
-            "centre": (args.centre_mm[0] / 1000, args.centre_mm[1] / 1000),
+            "centre": centre(args),
             "grid_half_width": None if args.grid is None else args.grid / 1000, "grid_repeats": args.grid_repeats,
             "sweep": SWEEP if args.sweep else (), "sweep_trials": args.sweep_trials, "seed": args.seed,
         })

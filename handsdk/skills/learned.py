@@ -193,18 +193,18 @@ class LearnedSkill(Skill):
         if elapsed <= self.duration + 1e-9:
             joints, wrench, taxels = self.inputs(obs)
             predicted = self.policy(joints, wrench, taxels, task=self._info.task)
+            # the designed motion: what a correction is added to, and where a soft start begins
+            nominal = self.postures.interpolated(self._info.task, elapsed)[self._active]
             if self.policy.predicts_correction:
                 # Settling is judged on the goal the correction implies: the designed motion moves
                 # until its last step, and a correction of the goal grows with it.
                 progress = min(1.0, elapsed / self.postures.duration)
                 goal_correction = predicted if self.policy.predicts_goal_correction else predicted / progress
                 self._recent.append(goal_correction)
-                nominal = self.postures.interpolated(self._info.task, elapsed)[self._active]
                 predicted = nominal + goal_correction * progress
             else:
                 self._recent.append(predicted)
             if elapsed < self.soft_start:
-                nominal = self.postures.interpolated(self._info.task, elapsed)[self._active]
                 predicted = nominal + (elapsed / self.soft_start) * (predicted - nominal)
             self._last = self.park.copy()
             self._last[self._active] = predicted + self._squeeze
