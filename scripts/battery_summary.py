@@ -1,0 +1,58 @@
+"""Summarise the folders of ``scripts/battery.sh`` (or any ``handsdk eval --out`` folders).
+
+    python scripts/battery_summary.py OUT [OUT ...]
+
+One block per evaluation: success totals per controller and task, grid 3/3 counts, the sweep,
+and the trials where interpolation fails (the issue's goal). ``--cells`` also lists every
+object's cell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+
+def summarise(results: dict[str, Any], cells: bool = False) -> list[str]:
+    """Lines describing one ``results.json``."""
+    totals: dict[tuple[str, str], list[int]] = {}
+    lines = []
+    for row in results["success"]:
+        got = totals.setdefault((row["controller"], row["task_name"]), [0, 0])
+        got[0] += row["successes"]
+        got[1] += row["trials"]
+        if cells:
+            lines.append(f"  cell  {row['controller']} {row['task_name']} {row['object']}: "
+                         f"{row['successes']}/{row['trials']}")
+    head = [f"  {controller} {task}: {s}/{n}" for (controller, task), (s, n) in totals.items()]
+    for g in results["grid"]:
+        lines.append(f"  grid  {g['controller']} {g['task_name']} {g['object']}: "
+                     f"{g['all_succeeded']} of {g['positions']} positions 3/3")
+    sweeps: dict[str, list[str]] = {}
+    for row in results["sweep"]:
+        sweeps.setdefault(row["controller"], []).append(f"{row['task']:+g}: {row['successes']}/{row['trials']}")
+    lines += [f"  sweep {controller}: {', '.join(v)}" for controller, v in sweeps.items()]
+    for h in results["where_interpolation_fails"]:
+        lines.append(f"  where interpolation fails ({h['protocol']}) {h['controller']} {h['task_name']} "
+                     f"{h['object']}: {h['successes']}/{h['trials']}")
+    return head + lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("folders", nargs="+", type=Path)
+    p.add_argument("--cells", action="store_true", help="every object's cell too")
+    args = p.parse_args(argv)
+    found = sorted(f for folder in args.folders for f in [*folder.glob("results.json"), *folder.glob("*/results.json")])
+    if not found:
+        p.error("no results.json under " + ", ".join(map(str, args.folders)))
+    for f in found:
+        print(f"== {f.parent}")
+        print("\n".join(summarise(json.loads(f.read_text()), cells=args.cells)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

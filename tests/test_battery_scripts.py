@@ -1,0 +1,76 @@
+"""scripts/battery.sh (the held-out battery behind a shipped twist/push) and its summary."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _summary_module() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("battery_summary", SCRIPTS / "battery_summary.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_battery_runs_every_evaluation_with_the_extra_arguments(tmp_path: Path) -> None:
+    fake = tmp_path / "handsdk"  # stands in for handsdk: records each call's arguments
+    fake.write_text(f"#!/usr/bin/env bash\necho \"$@\" >> {tmp_path / 'calls'}\n")
+    fake.chmod(0o755)
+    out = tmp_path / "battery"
+    subprocess.run([str(SCRIPTS / "battery.sh"), "some/stem", str(out), "--soft-start", "0"],
+                   check=True, env={"HANDSDK": str(fake), "PATH": "/usr/bin:/bin"}, capture_output=True)
+    calls = (tmp_path / "calls").read_text().splitlines()
+    folders = sorted(c.split("--out ")[1] for c in calls)
+    assert folders == sorted(str(out / n) for n in (
+        "seed0_grid_sweep", "sphere50_twist", "cylinder40_seed0", "cylinder40_seed1", "cylinder40_seed2",
+        "cylinder40_grid", "fresh150", "untrained", "trained_sizes"))
+    assert all("--controller some/stem" in c and "--soft-start 0" in c for c in calls)
+    assert sum("--sweep" in c for c in calls) == 1
+
+
+def test_battery_needs_a_controller_and_a_folder() -> None:
+    done = subprocess.run([str(SCRIPTS / "battery.sh"), "pretrained"], capture_output=True, text=True)
+    assert done.returncode == 2 and "usage" in done.stderr
+
+
+RESULTS = {
+    "success": [
+        {"controller": "interpolation", "task_name": "twist", "object": "sphere_40", "successes": 3, "trials": 6},
+        {"controller": "net", "task_name": "twist", "object": "sphere_40", "successes": 6, "trials": 6},
+        {"controller": "net", "task_name": "twist", "object": "egg_40", "successes": 4, "trials": 5},
+    ],
+    "grid": [{"controller": "net", "task_name": "twist", "object": "sphere_40", "all_succeeded": 29, "positions": 38}],
+    "sweep": [{"controller": "net", "task": -1.0, "successes": 9, "trials": 9},
+              {"controller": "net", "task": 0.5, "successes": 8, "trials": 9}],
+    "where_interpolation_fails": [{"protocol": "success", "controller": "net", "task_name": "twist",
+                                   "object": "sphere_40", "successes": 3, "trials": 3}],
+}
+
+
+def test_summary_totals_objects_and_names_each_table() -> None:
+    lines = _summary_module().summarise(RESULTS)
+    assert "  net twist: 10/11" in lines and "  interpolation twist: 3/6" in lines
+    assert "  grid  net twist sphere_40: 29 of 38 positions 3/3" in lines
+    assert "  sweep net: -1: 9/9, +0.5: 8/9" in lines
+    assert "  where interpolation fails (success) net twist sphere_40: 3/3" in lines
+    assert not any("cell" in line for line in lines)
+    assert sum("cell" in line for line in _summary_module().summarise(RESULTS, cells=True)) == 3
+
+
+def test_summary_reads_folders_and_refuses_empty_ones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "results.json").write_text(json.dumps(RESULTS))
+    main = _summary_module().main
+    assert main([str(tmp_path)]) == 0
+    assert f"== {tmp_path / 'a'}" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main([str(tmp_path / "a" / "missing")])
