@@ -6,6 +6,8 @@
 #   python scripts/battery_summary.py OUT
 #
 # CONTROLLER is what `handsdk eval --controller` takes (pretrained, a saved stem, ...).
+# JOBS: evaluations at a time (default 2); HANDSDK: the handsdk command (default: the one on PATH).
+# Each evaluation's errors go to OUT/eval.log; the script exits non-zero if any evaluation failed.
 set -euo pipefail
 [ $# -ge 2 ] || { echo "usage: $0 CONTROLLER OUT [eval args]" >&2; exit 2; }
 controller=$1 out=$2; shift 2
