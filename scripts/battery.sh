@@ -14,13 +14,14 @@ controller=$1 out=$2; shift 2
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 handsdk=${HANDSDK:-handsdk}
 mkdir -p "$out"
-eval_="$handsdk eval --quiet --controller $controller --tasks twist push $*"
+tasks="$handsdk eval --quiet --controller $controller --tasks"  # + the tasks, then the extra args
+eval_="$tasks twist push $*"
 untrained="cylinder_35 cylinder_45 cylinder_55 sphere_25 sphere_35 sphere_45 sphere_55 egg_35 egg_45 egg_50 egg_55 egg_60"
 trained="sphere_40 cylinder_40 cylinder_50 cylinder_60 sphere_60 sphere_30 egg_40 sphere_50"
 # One line per evaluation, its folder last; the 40 mm sphere unless --objects says otherwise.
 cat > "$out/jobs" <<JOBS
 $eval_ --trials 20 --half-width 5 --grid 7.5 --sweep --seed 0 --out $out/seed0_grid_sweep
-$handsdk eval --quiet --controller $controller --tasks twist $* --objects sphere_50 --trials 100 --seed 19 --out $out/sphere50_twist
+$tasks twist $* --objects sphere_50 --trials 100 --seed 19 --out $out/sphere50_twist
 $eval_ --trials 20 --objects cylinder_40 --seed 0 --out $out/cylinder40_seed0
 $eval_ --trials 20 --objects cylinder_40 --seed 1 --out $out/cylinder40_seed1
 $eval_ --trials 20 --objects cylinder_40 --seed 2 --out $out/cylinder40_seed2
