@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from handsdk.cli._offsets import add_offset_arguments, offset_square
+from handsdk.cli._threads import add_threads_argument, apply_threads
 
 if TYPE_CHECKING:
     from handsdk.models.policy import ControllerPolicy
@@ -36,6 +37,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--learner", metavar="CONTROLLER", default=None,
                    help="the learned demonstrator's controller: a saved stem, or pretrained:NAME")
     p.add_argument("--keep-failures", action="store_true", help="also keep unsuccessful trials")
+    add_threads_argument(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
@@ -45,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.postures import Postures
 
+    apply_threads(args)
     obj = ObjectConfig(shape=args.shape, size=args.size)
     learner = _learner(args)
     reports = []

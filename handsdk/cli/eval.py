@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from handsdk.cli._offsets import add_centre_argument, centre
+from handsdk.cli._threads import add_threads_argument, apply_threads
 
 
 def _default_cache() -> Path:
@@ -60,22 +61,20 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p.add_argument("--seed", type=int, default=0, help="offsets and simulation seeds")
     p.add_argument("--postures-cache", type=Path, default=None,
                    help=f"designed postures (default {_default_cache()})")
-    p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    add_threads_argument(p)
     p.add_argument("--out", type=Path, default=Path("out/eval"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    import torch
-
     from handsdk.evaluation.protocols import (
         SWEEP, EvalConfig, PostureCache, SkillOptions, evaluate, resolve_controllers,
     )
     from handsdk.evaluation.report import write_report
     from handsdk.interfaces.errors import ConfigurationError
 
-    torch.set_num_threads(max(1, args.threads))
+    apply_threads(args)
     specs = list(args.controller or ["pretrained"])
     if not args.no_baseline and "interpolation" not in specs:
         specs.insert(0, "interpolation")

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from handsdk.cli._offsets import add_offset_arguments, offset_square
+from handsdk.cli._threads import add_threads_argument, apply_threads
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
@@ -32,16 +33,12 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--mix", type=float, default=0.0,
                    help="weight of the expert's target in the commanded one (0: the learner alone)")
     p.add_argument("--seed", type=int, default=0, help="of the offsets (keep it apart from eval's seeds)")
-    p.add_argument("--threads", type=int, default=1,
-                   help="torch CPU threads (default 1, as handsdk eval, so runs in parallel do not"
-                        " oversubscribe the cores)")
+    add_threads_argument(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    import torch
-
     from handsdk.data.features import keep_postures
     from handsdk.evaluation.collect import write_reports
     from handsdk.evaluation.dagger import collect_rollouts
@@ -51,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.skills.base import task_parameter
     from handsdk.skills.correction_map import load_correction_maps, shipped_map
 
-    torch.set_num_threads(max(1, args.threads))
+    apply_threads(args)
     try:
         obj = ObjectSpec.parse(args.object)
         learner = ControllerPolicy.load(args.learner)

@@ -1,0 +1,20 @@
+"""``--threads`` for the commands that run a network step by step in simulation (``handsdk eval``,
+``collect`` and ``rollouts``). One torch CPU thread by default: a small network gains nothing from
+more, and two runs side by side (as ``scripts/battery.sh`` runs them) with two threads each
+spin on a 2-core machine and ran at about half speed (measured with ``collect --demonstrator
+learned``)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_threads_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch CPU threads (default 1, so runs in parallel do not oversubscribe the cores)")
+
+
+def apply_threads(args: argparse.Namespace) -> None:
+    import torch
+
+    torch.set_num_threads(max(1, args.threads))
