@@ -1,8 +1,8 @@
 """``--threads`` for the commands that run a network step by step in simulation (``handsdk eval``,
 ``collect`` and ``rollouts``). One torch CPU thread by default: a small network gains nothing from
 more, and two runs side by side (as ``scripts/battery.sh`` runs them) with two threads each
-spin on a 2-core machine and ran at about half speed (measured with ``collect --demonstrator
-learned``)."""
+contend on a 2-core machine: two ``collect --demonstrator learned`` runs took about 9 s per
+episode each that way, against 1.3 s with one thread each."""
 
 from __future__ import annotations
 
