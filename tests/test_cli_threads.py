@@ -20,13 +20,20 @@ def test_one_thread_by_default_and_as_asked(command: str) -> None:
     assert parser.parse_args([command, *REQUIRED[command], "--threads", "3"]).threads == 3
 
 
-def test_apply_threads_sets_torch_and_keeps_at_least_one() -> None:
+@pytest.mark.parametrize("bad", ["0", "-2", "two"])
+def test_a_count_below_one_or_not_a_number_is_a_usage_error(bad: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        build_parser().parse_args(["collect", "--out", "x", "--threads", bad])
+    assert exit_.value.code == 2
+    assert "at least 1" in capsys.readouterr().err
+
+
+def test_apply_threads_sets_torch() -> None:
     before = torch.get_num_threads()
-    parser = build_parser()
     try:
-        apply_threads(parser.parse_args(["collect", "--out", "x", "--threads", "2"]))
+        apply_threads(build_parser().parse_args(["collect", "--out", "x", "--threads", "2"]))
         assert torch.get_num_threads() == 2
-        apply_threads(parser.parse_args(["collect", "--out", "x", "--threads", "0"]))
+        apply_threads(build_parser().parse_args(["collect", "--out", "x"]))
         assert torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(before)
