@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The held-out battery a twist/push candidate is measured on before it ships (docs/architecture.md,
-# issue 6 items 9-10), two evaluations at a time on a 2-core machine (about 25 min):
+# issue 6 items 9-11), two evaluations at a time on a 2-core machine (25-32 min):
 #
 #   scripts/battery.sh CONTROLLER OUT [extra handsdk eval args, e.g. --soft-start 0]
 #   python scripts/battery_summary.py OUT

@@ -9,7 +9,14 @@ from handsdk.models.policy import ControllerPolicy
 ROUNDS = Path(__file__).resolve().parents[1] / "experiments" / "twist_push"
 
 
-@pytest.mark.parametrize("stem", ["round27", "round28", "round30"])
+KEPT = sorted(f.stem for f in ROUNDS.glob("round*.safetensors"))  # every kept round, new ones too
+
+
+def test_the_rounds_the_docs_name_are_kept() -> None:
+    assert {"round27", "round28", "round30"} <= set(KEPT)
+
+
+@pytest.mark.parametrize("stem", KEPT)
 def test_kept_round_loads_like_the_shipped_controller(stem: str) -> None:
     kept = ControllerPolicy.load(str(ROUNDS / stem))
     shipped = ControllerPolicy.load("pretrained:twist_push")
