@@ -31,6 +31,17 @@ from handsdk.models.contract import joint_part, taxels_to_grid
 PRETRAINED_PREFIX = "pretrained:"  # how the command line names shipped weights
 
 
+def controller_path(spec: str | Path) -> Path:
+    """The stem a command-line controller names: ``pretrained:NAME`` is the shipped ``NAME``,
+    anything else a saved controller's stem or file.
+
+    Raises:
+        ConfigurationError: no controller of that name ships (the message lists those that do).
+    """
+    name = str(spec).removeprefix(PRETRAINED_PREFIX)
+    return shipped_path(name) if name != str(spec) else Path(spec)
+
+
 class ControllerPolicy:
     """Normalise, predict, denormalise; the LSTM state lives here.
 
@@ -75,8 +86,7 @@ class ControllerPolicy:
         Raises:
             ConfigurationError: nothing loadable there.
         """
-        name = spec.removeprefix(PRETRAINED_PREFIX)
-        return cls.pretrained(name, device) if name != spec else cls.from_file(spec, device)
+        return cls.from_file(controller_path(spec), device)
 
     @property
     def predicts_correction(self) -> bool:

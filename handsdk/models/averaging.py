@@ -1,0 +1,115 @@
+"""Averaging the weights of controllers fine-tuned from one network (a "model soup").
+
+Two fine-tunes of the same network often keep what each learned when their weights are averaged,
+because a fine-tune moves the weights only a little (Wortsman et al., "Model soups", ICML 2022;
+"Robust fine-tuning of zero-shot models", CVPR 2022). This is how a DAgger round that gains one
+task but loses another can be blended with the round before it without data of either.
+
+Averaging only makes sense between networks that read and write the same thing: same
+architecture and constructor arguments, same inputs and the same normalisation statistics (a
+fine-tune keeps its parent's). Anything else is refused with a :class:`ConfigurationError`
+naming what differs.
+
+>>> import tempfile, pathlib
+>>> from handsdk.models.registry import build
+>>> from handsdk.models.card import ModelCard, save_controller
+>>> root = pathlib.Path(tempfile.mkdtemp())
+>>> for name in ("a", "b"):
+...     net = build("seed001-IV")
+...     _ = save_controller(root / name, net, ModelCard.for_model("seed001-IV", net))
+>>> model, card = average_controllers([root / "a", root / "b"], [0.75, 0.25])
+>>> card.training["average"][0]["weight"]
+0.75
+"""
+
+from __future__ import annotations
+
+import math
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Sequence
+
+import torch
+
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.models.base import Controller
+from handsdk.models.card import DataSummary, Metrics, ModelCard, load_controller
+from handsdk.models.policy import controller_path
+
+# What two cards must share for their weights to be averaged.
+_MUST_MATCH = ("architecture", "class_name", "kwargs", "inputs", "normalisation")
+
+
+def mixing_weights(weights: Sequence[float] | None, count: int) -> list[float]:
+    """``weights`` scaled to sum to 1 (equal weights when None).
+
+    Raises:
+        ConfigurationError: not one weight per controller, or a weight that is negative, not
+            finite, or all of them zero.
+    """
+    if weights is None:
+        return [1.0 / count] * count
+    if len(weights) != count:
+        raise ConfigurationError(f"{len(weights)} weights for {count} controllers: give one each")
+    if any(not math.isfinite(w) or w < 0 for w in weights):
+        raise ConfigurationError(f"weights must be finite and not negative, got {list(weights)}")
+    total = sum(weights)
+    if total <= 0:
+        raise ConfigurationError("the weights sum to zero")
+    return [w / total for w in weights]
+
+
+def average_controllers(
+    sources: Sequence[str | Path], weights: Sequence[float] | None = None
+) -> tuple[Controller, ModelCard]:
+    """The weighted average of saved controllers' weights, with a card saying where it came from.
+
+    Args:
+        sources: two or more controllers (stems, files or ``pretrained:NAME``), all fine-tunes
+            of one network.
+        weights: one per source, scaled to sum to 1; equal when None.
+
+    Returns:
+        The averaged network (eval mode, on the CPU) and its card: the first source's
+        architecture, inputs and normalisation, a data summary naming every source and its
+        weight, and no training metrics of its own.
+
+    Raises:
+        ConfigurationError: fewer than two sources, a source that does not load, cards that
+            differ in what must match (see the module docstring), or bad weights.
+    """
+    if len(sources) < 2:
+        raise ConfigurationError("averaging needs at least two controllers")
+    mix = mixing_weights(weights, len(sources))
+    loaded = [load_controller(controller_path(s)) for s in sources]
+    first_card = loaded[0][1]
+    for source, (_, card) in zip(sources[1:], loaded[1:]):
+        for field in _MUST_MATCH:
+            if getattr(card, field) != getattr(first_card, field):
+                raise ConfigurationError(
+                    f"cannot average {sources[0]} and {source}: their {field} differ"
+                    " (only fine-tunes of one network, with its normalisation, can be averaged)")
+    states = [model.state_dict() for model, _ in loaded]
+    averaged = {}
+    for key, first in states[0].items():
+        if first.is_floating_point():
+            averaged[key] = sum((w * s[key].float() for w, s in zip(mix, states)), torch.zeros_like(first))
+        else:  # counters and the like: equal in every fine-tune of one network, or meaningless to mix
+            averaged[key] = first
+    model = loaded[0][0]
+    model.load_state_dict(averaged)
+    parts = [f"{w:.3g} x {s}" for w, s in zip(mix, sources)]
+    origins = " ".join(f"[{s}: {card.data.source}]" for s, (_, card) in zip(sources, loaded))
+    card = first_card.model_copy(update={
+        "data": DataSummary(
+            source=f"weight average of {' + '.join(parts)}, no training of its own. {origins}",
+            tasks=sorted({t for _, c in loaded for t in c.data.tasks}),
+            objects=sorted({o for _, c in loaded for o in c.data.objects}),
+            notes=" ".join(f"[{s}: {c.data.notes}]" for s, (_, c) in zip(sources, loaded) if c.data.notes)),
+        "metrics": Metrics(),
+        "training": {"average": [
+            {"controller": str(s), "weight": w, "created_utc": c.created_utc}
+            for s, w, (_, c) in zip(sources, mix, loaded)]},
+        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    })
+    return model.eval(), card

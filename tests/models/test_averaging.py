@@ -1,0 +1,104 @@
+"""Averaging fine-tunes' weights: the arithmetic, what must match, the card and the command."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given
+from hypothesis import strategies as st
+
+from handsdk.cli import main
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.models.averaging import average_controllers, mixing_weights
+from handsdk.models.card import ModelCard, load_controller, read_card, save_controller
+from handsdk.models.normalisation import Normalisation
+from handsdk.models.registry import build
+
+torch.set_num_threads(1)
+NORM = Normalisation.from_arrays(joints=(np.zeros(8), np.ones(8)))
+
+
+def saved(tmp_path: Path, name: str, seed: int, arch: str = "seed002-III", norm: Normalisation = NORM,
+          **kw: object) -> Path:
+    torch.manual_seed(seed)
+    net = build(arch, **kw)
+    card = ModelCard.for_model(arch, net, normalisation=norm)
+    card.data.source = f"source of {name}"
+    save_controller(tmp_path / name, net, card)
+    return tmp_path / name
+
+
+def test_the_average_is_the_weighted_mean_of_every_tensor(tmp_path: Path) -> None:
+    a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
+    model, card = average_controllers([a, b], [3, 1])  # scaled to 0.75, 0.25
+    sa, sb = load_controller(a)[0].state_dict(), load_controller(b)[0].state_dict()
+    for key, value in model.state_dict().items():
+        torch.testing.assert_close(value, 0.75 * sa[key] + 0.25 * sb[key])
+    assert [x["weight"] for x in card.training["average"]] == [0.75, 0.25]
+    assert card.normalisation == NORM and card.metrics.epochs_run == 0
+    assert "0.75 x" in card.data.source and "source of a" in card.data.source and "source of b" in card.data.source
+
+
+def test_equal_weights_by_default_and_the_average_of_one_network_is_itself(tmp_path: Path) -> None:
+    a = saved(tmp_path, "a", 0)
+    model, card = average_controllers([a, a, a])
+    for key, value in model.state_dict().items():
+        torch.testing.assert_close(value, load_controller(a)[0].state_dict()[key])
+    assert [x["weight"] for x in card.training["average"]] == pytest.approx([1 / 3] * 3)
+
+
+@pytest.mark.parametrize("other", [
+    {"arch": "seed002-II"},                                               # another architecture
+    {"hidden": (50, 100)},                                                # other constructor arguments
+    {"norm": Normalisation.from_arrays(joints=(np.ones(8), np.ones(8)))},  # other statistics
+])
+def test_networks_that_do_not_read_alike_are_refused(tmp_path: Path, other: dict[str, object]) -> None:
+    a = saved(tmp_path, "a", 0)
+    b = saved(tmp_path, "b", 1, **other)  # type: ignore[arg-type]
+    with pytest.raises(ConfigurationError, match="differ"):
+        average_controllers([a, b])
+
+
+def test_bad_sources_and_weights_are_refused(tmp_path: Path) -> None:
+    a = saved(tmp_path, "a", 0)
+    with pytest.raises(ConfigurationError, match="at least two"):
+        average_controllers([a])
+    with pytest.raises(ConfigurationError, match="no controller"):
+        average_controllers([a, tmp_path / "missing"])
+    for bad in ([1.0], [-1.0, 2.0], [math.nan, 1.0], [math.inf, 1.0], [0.0, 0.0]):
+        with pytest.raises(ConfigurationError):
+            average_controllers([a, a], bad)
+
+
+@given(st.lists(st.floats(min_value=0, max_value=1e6, allow_nan=False), min_size=1, max_size=6))
+def test_mixing_weights_are_a_convex_combination_or_an_error(weights: list[float]) -> None:
+    if sum(weights) <= 0:
+        with pytest.raises(ConfigurationError):
+            mixing_weights(weights, len(weights))
+        return
+    mix = mixing_weights(weights, len(weights))
+    assert sum(mix) == pytest.approx(1.0) and all(m >= 0 for m in mix)
+    assert all(m == pytest.approx(w / sum(weights)) for m, w in zip(mix, weights))
+
+
+def test_the_command_writes_a_loadable_controller(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
+    assert main(["average", str(a), str(b), "--weights", "1", "1", "--out", str(tmp_path / "soup")]) == 0
+    assert "0.5 x" in capsys.readouterr().out
+    model, card = load_controller(tmp_path / "soup")
+    assert card.weights_dtype == "float16" and read_card(tmp_path / "soup").training == card.training
+    assert main(["average", str(a), "--out", str(tmp_path / "x")]) == 2
+    assert "at least two" in capsys.readouterr().err
+    assert not (tmp_path / "x.safetensors").exists()
+
+
+def test_shipped_weights_are_named_as_on_the_command_line(tmp_path: Path) -> None:
+    model, card = average_controllers(["pretrained:twist_push", "pretrained:twist_push"])
+    shipped = load_controller(Path(__file__).parents[2] / "handsdk/models/weights/twist_push")[0].state_dict()
+    for key, value in model.state_dict().items():
+        torch.testing.assert_close(value, shipped[key])
+    assert card.training["average"][0]["controller"] == "pretrained:twist_push"
