@@ -99,11 +99,12 @@ def average_controllers(
     model = loaded[0][0]
     model.load_state_dict(averaged)
     parts = [f"{w:.3g} x {s}" for w, s in zip(mix, sources)]
-    origins = " ".join(f"[{s}: {card.data.source}]" for s, (_, card) in zip(sources, loaded))
+    origins = " ".join(f"[{s}: {c.data.source}]" for s, (_, c) in zip(sources, loaded))
     card = first_card.model_copy(update={
         "data": DataSummary(
             source=f"weight average of {' + '.join(parts)}, no training of its own. {origins}",
-            tasks=sorted({t for _, c in loaded for t in c.data.tasks}),
+            # task names only: the sources' episode counts ("push x682") do not add up
+            tasks=sorted({t.split()[0] for _, c in loaded for t in c.data.tasks}),
             objects=sorted({o for _, c in loaded for o in c.data.objects}),
             notes=" ".join(f"[{s}: {c.data.notes}]" for s, (_, c) in zip(sources, loaded) if c.data.notes)),
         "metrics": Metrics(),

@@ -27,7 +27,7 @@ def saved(tmp_path: Path, name: str, seed: int, arch: str = "seed002-III", norm:
     torch.manual_seed(seed)
     net = build(arch, **kw)
     card = ModelCard.for_model(arch, net, normalisation=norm)
-    card.data.source = f"source of {name}"
+    card.data.source, card.data.tasks = f"source of {name}", [f"twist x{seed + 1}", "push x5"]
     save_controller(tmp_path / name, net, card)
     return tmp_path / name
 
@@ -40,7 +40,8 @@ def test_the_average_is_the_weighted_mean_of_every_tensor(tmp_path: Path) -> Non
         torch.testing.assert_close(value, 0.75 * sa[key] + 0.25 * sb[key])
     assert [x["weight"] for x in card.training["average"]] == [0.75, 0.25]
     assert card.normalisation == NORM and card.metrics.epochs_run == 0
-    assert "0.75 x" in card.data.source and "source of a" in card.data.source and "source of b" in card.data.source
+    assert card.data.tasks == ["push", "twist"]  # names: the sources' episode counts do not add up
+    assert all(text in card.data.source for text in ("0.75 x", "source of a", "source of b"))
 
 
 def test_equal_weights_by_default_and_the_average_of_one_network_is_itself(tmp_path: Path) -> None:
