@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The held-out battery a twist/push candidate is measured on before it ships (docs/architecture.md,
-# issue 6 items 9-11), two evaluations at a time on a 2-core machine (25-32 min):
+# issue 6 items 9-12), two evaluations at a time on a 2-core machine (25-32 min measured before the
+# untrained objects got interpolation beside them, which adds about 470 episodes):
 #
 #   scripts/battery.sh CONTROLLER OUT [extra handsdk eval args, e.g. --soft-start 0]
 #   python scripts/battery_summary.py OUT
@@ -18,8 +19,11 @@ tasks="$handsdk eval --quiet --controller $controller --tasks"  # + the tasks, t
 eval_="$tasks twist push $*"
 untrained="cylinder_35 cylinder_45 cylinder_55 sphere_25 sphere_35 sphere_45 sphere_55 egg_35 egg_45 egg_50 egg_55 egg_60"
 trained="sphere_40 cylinder_40 cylinder_50 cylinder_60 sphere_60 sphere_30 egg_40 sphere_50"
-# One line per evaluation, its folder last; the 40 mm sphere unless --objects says otherwise.
+# One line per evaluation, its folder last; the 40 mm sphere unless --objects says otherwise. The
+# longest first (the untrained objects, with interpolation beside them: the goal counts the trials
+# where it fails), so the two lanes end together.
 cat > "$out/jobs" <<JOBS
+$eval_ --trials 20 --seed 3 --objects $untrained --out $out/untrained
 $eval_ --trials 20 --half-width 5 --grid 7.5 --sweep --seed 0 --out $out/seed0_grid_sweep
 $tasks twist $* --objects sphere_50 --trials 100 --seed 19 --out $out/sphere50_twist
 $eval_ --trials 20 --objects cylinder_40 --seed 0 --out $out/cylinder40_seed0
@@ -27,7 +31,6 @@ $eval_ --trials 20 --objects cylinder_40 --seed 1 --out $out/cylinder40_seed1
 $eval_ --trials 20 --objects cylinder_40 --seed 2 --out $out/cylinder40_seed2
 $eval_ --no-baseline --trials 20 --objects cylinder_40 --grid 7.5 --seed 0 --out $out/cylinder40_grid
 $eval_ --trials 150 --seed 16 --out $out/fresh150
-$eval_ --no-baseline --trials 20 --seed 3 --objects $untrained --out $out/untrained
 $eval_ --no-baseline --trials 20 --seed 1 --objects $trained --out $out/trained_sizes
 JOBS
 xargs -P "${JOBS:-2}" -I{} bash -c "{} > /dev/null 2>> '$out/eval.log'" < "$out/jobs"

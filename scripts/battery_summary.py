@@ -3,7 +3,8 @@
     python scripts/battery_summary.py OUT [OUT ...]
 
 One block per evaluation: success totals per controller and task, grid 3/3 counts, the sweep,
-and the trials where interpolation fails (the issue's goal). ``--cells`` also lists every
+and the trials where interpolation fails (the issue's goal), totalled when several objects
+have them. ``--cells`` also lists every
 object's cell.
 """
 
@@ -34,9 +35,17 @@ def summarise(results: dict[str, Any], cells: bool = False) -> list[str]:
     for row in results["sweep"]:
         sweeps.setdefault(row["controller"], []).append(f"{row['task']:+g}: {row['successes']}/{row['trials']}")
     lines += [f"  sweep {controller}: {', '.join(v)}" for controller, v in sweeps.items()]
+    fails: dict[tuple[str, str, str], list[int]] = {}
     for h in results["where_interpolation_fails"]:
         lines.append(f"  where interpolation fails ({h['protocol']}) {h['controller']} {h['task_name']} "
                      f"{h['object']}: {h['successes']}/{h['trials']}")
+        got = fails.setdefault((h["protocol"], h["controller"], h["task_name"]), [0, 0, 0])
+        got[0] += h["successes"]
+        got[1] += h["trials"]
+        got[2] += 1
+    # over several objects (the untrained ones), the goal's measure is their total
+    lines += [f"  where interpolation fails ({protocol}) {controller} {task}, all {n} objects: {s}/{t}"
+              for (protocol, controller, task), (s, t, n) in fails.items() if n > 1]
     return head + lines
 
 

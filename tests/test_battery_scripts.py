@@ -35,6 +35,8 @@ def test_battery_runs_every_evaluation_with_the_extra_arguments(tmp_path: Path) 
         "cylinder40_grid", "fresh150", "untrained", "trained_sizes"))
     assert all("--controller some/stem" in c and "--soft-start 0" in c for c in calls)
     assert sum("--sweep" in c for c in calls) == 1
+    untrained = next(c for c in calls if c.endswith("/untrained"))
+    assert "--no-baseline" not in untrained  # held-out objects: the goal counts where interpolation fails
 
 
 def test_battery_needs_a_controller_and_a_folder() -> None:
@@ -52,7 +54,9 @@ RESULTS = {
     "sweep": [{"controller": "net", "task": -1.0, "successes": 9, "trials": 9},
               {"controller": "net", "task": 0.5, "successes": 8, "trials": 9}],
     "where_interpolation_fails": [{"protocol": "success", "controller": "net", "task_name": "twist",
-                                   "object": "sphere_40", "successes": 3, "trials": 3}],
+                                   "object": "sphere_40", "successes": 3, "trials": 3},
+                                  {"protocol": "success", "controller": "net", "task_name": "twist",
+                                   "object": "egg_40", "successes": 0, "trials": 1}],
 }
 
 
@@ -62,6 +66,7 @@ def test_summary_totals_objects_and_names_each_table() -> None:
     assert "  grid  net twist sphere_40: 29 of 38 positions 3/3" in lines
     assert "  sweep net: -1: 9/9, +0.5: 8/9" in lines
     assert "  where interpolation fails (success) net twist sphere_40: 3/3" in lines
+    assert "  where interpolation fails (success) net twist, all 2 objects: 3/4" in lines
     assert not any("cell" in line for line in lines)
     assert sum("cell" in line for line in _summary_module().summarise(RESULTS, cells=True)) == 3
 
