@@ -4,8 +4,7 @@
 
 One block per evaluation: success totals per controller and task, grid 3/3 counts, the sweep,
 and the trials where interpolation fails (the issue's goal), totalled when several objects
-have them. ``--cells`` also lists every
-object's cell.
+have them. ``--cells`` also lists every object's cell.
 """
 
 from __future__ import annotations
