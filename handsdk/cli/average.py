@@ -20,6 +20,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="two or more saved stems or pretrained:NAME, fine-tuned from one network")
     p.add_argument("--weights", type=float, nargs="+", default=None,
                    help="one per controller, scaled to sum to 1 (default: equal)")
+    p.add_argument("--keep", action="append", default=[], metavar="PREFIX",
+                   help="take the tensors whose names start with PREFIX (e.g. encoder.) unchanged"
+                        " from the first controller (repeatable)")
     p.add_argument("--dtype", default="float16", choices=["float32", "float16"], help="saved weights")
     p.add_argument("--out", type=Path, required=True, metavar="STEM", help="where to write the average")
     p.set_defaults(handler=run)
@@ -31,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.models.card import save_controller
 
     try:
-        model, card = average_controllers(args.controllers, args.weights)
+        model, card = average_controllers(args.controllers, args.weights, args.keep)
         weights, _ = save_controller(args.out, model, card, dtype=args.dtype)
     except (ConfigurationError, OSError) as err:
         print(f"handsdk average: {err}", file=sys.stderr)

@@ -60,7 +60,7 @@ def mixing_weights(weights: Sequence[float] | None, count: int) -> list[float]:
 
 
 def average_controllers(
-    sources: Sequence[str | Path], weights: Sequence[float] | None = None
+    sources: Sequence[str | Path], weights: Sequence[float] | None = None, keep: Sequence[str] = ()
 ) -> tuple[Controller, ModelCard]:
     """The weighted average of saved controllers' weights, with a card saying where it came from.
 
@@ -68,6 +68,8 @@ def average_controllers(
         sources: two or more controllers (stems, files or ``pretrained:NAME``), all fine-tunes
             of one network.
         weights: one per source, scaled to sum to 1; equal when None.
+        keep: tensor-name prefixes (e.g. ``"encoder."``) taken unchanged from the first source,
+            so one part of the network stays as it was while the rest is blended.
 
     Returns:
         The averaged network (eval mode, on the CPU) and its card: the first source's
@@ -76,7 +78,8 @@ def average_controllers(
 
     Raises:
         ConfigurationError: fewer than two sources, a source that does not load, cards that
-            differ in what must match (see the module docstring), or bad weights.
+            differ in what must match (see the module docstring), bad weights, or a ``keep``
+            prefix that names no tensor.
     """
     if len(sources) < 2:
         raise ConfigurationError("averaging needs at least two controllers")
@@ -90,19 +93,26 @@ def average_controllers(
                     f"cannot average {sources[0]} and {source}: their {field} differ"
                     " (only fine-tunes of one network, with its normalisation, can be averaged)")
     states = [model.state_dict() for model, _ in loaded]
+    unmatched = [p for p in keep if not any(k.startswith(p) for k in states[0])]
+    if unmatched:
+        raise ConfigurationError(f"--keep {unmatched} name no tensor of {first_card.architecture}"
+                                 f" (its tensors start with {sorted({k.split('.')[0] + '.' for k in states[0]})})")
     averaged = {}
     for key, first in states[0].items():
-        if first.is_floating_point():
+        if key.startswith(tuple(keep)):
+            averaged[key] = first
+        elif first.is_floating_point():
             averaged[key] = sum((w * s[key].float() for w, s in zip(mix, states)), torch.zeros_like(first))
         else:  # counters and the like: equal in every fine-tune of one network, or meaningless to mix
             averaged[key] = first
     model = loaded[0][0]
     model.load_state_dict(averaged)
     parts = [f"{w:.3g} x {s}" for w, s in zip(mix, sources)]
+    kept = f" ({', '.join(keep)} kept from {sources[0]})" if keep else ""
     origins = " ".join(f"[{s}: {c.data.source}]" for s, (_, c) in zip(sources, loaded))
     card = first_card.model_copy(update={
         "data": DataSummary(
-            source=f"weight average of {' + '.join(parts)}, no training of its own. {origins}",
+            source=f"weight average of {' + '.join(parts)}{kept}, no training of its own. {origins}",
             # task names only: the sources' episode counts ("push x682") do not add up
             tasks=sorted({t.split()[0] for _, c in loaded for t in c.data.tasks}),
             objects=sorted({o for _, c in loaded for o in c.data.objects}),
@@ -110,7 +120,7 @@ def average_controllers(
         "metrics": Metrics(),
         "training": {"average": [
             {"controller": str(s), "weight": w, "created_utc": c.created_utc}
-            for s, w, (_, c) in zip(sources, mix, loaded)]},
+            for s, w, (_, c) in zip(sources, mix, loaded)], "kept_from_first": list(keep)},
         "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     })
     return model.eval(), card

@@ -103,3 +103,17 @@ def test_shipped_weights_are_named_as_on_the_command_line(tmp_path: Path) -> Non
     for key, value in model.state_dict().items():
         torch.testing.assert_close(value, shipped[key])
     assert card.training["average"][0]["controller"] == "pretrained:twist_push"
+
+
+def test_kept_layers_come_from_the_first_controller_unchanged(tmp_path: Path) -> None:
+    a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
+    model, card = average_controllers([a, b], keep=["encoder."])
+    sa, sb = load_controller(a)[0].state_dict(), load_controller(b)[0].state_dict()
+    for key, value in model.state_dict().items():
+        expected = sa[key] if key.startswith("encoder.") else 0.5 * sa[key] + 0.5 * sb[key]
+        torch.testing.assert_close(value, expected)
+    assert card.training["kept_from_first"] == ["encoder."] and "encoder. kept from" in card.data.source
+    with pytest.raises(ConfigurationError, match="name no tensor"):
+        average_controllers([a, b], keep=["decoder."])
+    assert main(["average", str(a), str(b), "--keep", "encoder.", "--out", str(tmp_path / "k")]) == 0
+    assert load_controller(tmp_path / "k")[1].training["kept_from_first"] == ["encoder."]
