@@ -95,16 +95,16 @@ def average_controllers(
     states = [model.state_dict() for model, _ in loaded]
     unmatched = [p for p in keep if not any(k.startswith(p) for k in states[0])]
     if unmatched:
-        raise ConfigurationError(f"--keep {unmatched} name no tensor of {first_card.architecture}"
-                                 f" (its tensors start with {sorted({k.split('.')[0] + '.' for k in states[0]})})")
+        layers = sorted({k.split(".")[0] + "." for k in states[0]})
+        raise ConfigurationError(f"keep prefixes {unmatched} name no tensor of {first_card.architecture}"
+                                 f" (its tensors start with {layers})")
     averaged = {}
     for key, first in states[0].items():
-        if key.startswith(tuple(keep)):
+        # kept layers, and counters and the like (equal in every fine-tune, or meaningless to mix)
+        if key.startswith(tuple(keep)) or not first.is_floating_point():
             averaged[key] = first
-        elif first.is_floating_point():
+        else:
             averaged[key] = sum((w * s[key].float() for w, s in zip(mix, states)), torch.zeros_like(first))
-        else:  # counters and the like: equal in every fine-tune of one network, or meaningless to mix
-            averaged[key] = first
     model = loaded[0][0]
     model.load_state_dict(averaged)
     parts = [f"{w:.3g} x {s}" for w, s in zip(mix, sources)]
