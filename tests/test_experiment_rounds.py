@@ -1,19 +1,24 @@
-"""The kept DAgger rounds (experiments/twist_push) load as controllers of the shipped architecture."""
+"""The kept DAgger rounds (experiments/twist_push) load as controllers of the shipped architecture,
+and the shipped controller is their average."""
 
 from pathlib import Path
 
 import pytest
+import torch
 
+from handsdk.models.averaging import average_controllers
+from handsdk.models.card import load_controller, read_card, shipped_path
 from handsdk.models.policy import ControllerPolicy
 
-ROUNDS = Path(__file__).resolve().parents[1] / "experiments" / "twist_push"
+REPO = Path(__file__).resolve().parents[1]
+ROUNDS = REPO / "experiments" / "twist_push"
 
 
 KEPT = sorted(f.stem for f in ROUNDS.glob("round*.safetensors"))  # every kept round, new ones too
 
 
 def test_the_rounds_the_docs_name_are_kept() -> None:
-    assert {"round27", "round28", "round30"} <= set(KEPT)
+    assert {"round20", "round27", "round28", "round30"} <= set(KEPT)
 
 
 @pytest.mark.parametrize("stem", KEPT)
@@ -22,3 +27,17 @@ def test_kept_round_loads_like_the_shipped_controller(stem: str) -> None:
     shipped = ControllerPolicy.load("pretrained:twist_push")
     assert kept.card.architecture == shipped.card.architecture
     assert kept.card.inputs == shipped.card.inputs
+
+
+def test_the_shipped_twist_push_comes_back_from_the_kept_rounds() -> None:
+    """Shipped = rounds 20 and 30 averaged, round 20's tactile encoder kept (docs/architecture.md,
+    issue 6 item 13): the recipe on its card rebuilds it tensor for tensor."""
+    card = read_card(shipped_path("twist_push"))
+    recipe = card.training["average"]
+    assert [a["controller"] for a in recipe] == ["experiments/twist_push/round20", "experiments/twist_push/round30"]
+    assert card.training["kept_from_first"] == ["encoder."]
+    rebuilt, _ = average_controllers([REPO / a["controller"] for a in recipe], [a["weight"] for a in recipe],
+                                     card.training["kept_from_first"])
+    shipped = load_controller(shipped_path("twist_push"))[0].state_dict()
+    for key, value in rebuilt.state_dict().items():  # shipped in float16, as `handsdk average` saves
+        assert torch.equal(value.to(torch.float16), shipped[key].to(torch.float16)), key

@@ -7,7 +7,7 @@ Examples::
     handsdk eval --controller pretrained --objects sphere_40 sphere_50 egg_40 --out out/eval
 
 Each ``--controller`` is ``interpolation``, ``pretrained`` (every shipped network: twist/push,
-translate), ``pretrained-map`` (the shipped correction map), a saved controller
+translate), ``pretrained:NAME`` (one of them, e.g. ``pretrained:twist_push``), ``pretrained-map`` (the shipped correction map), a saved controller
 (``out/train/seed002-III`` or its ``.safetensors``; or a correction map from ``handsdk ceiling
 --save``) or a folder of them.
 Interpolation control is added for comparison unless ``--no-baseline``. Writes ``report.md``,
@@ -35,7 +35,7 @@ def _default_cache() -> Path:
 def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p = sub.add_parser("eval", help="evaluate controllers with the seeds' protocols in simulation")
     p.add_argument("--controller", action="append", default=None, metavar="SPEC",
-                   help="interpolation | pretrained | pretrained-map | controller file/stem (a network,"
+                   help="interpolation | pretrained | pretrained:NAME | pretrained-map | controller file/stem (a network,"
                         " or a correction map from handsdk ceiling --save) | folder (repeatable;"
                         " default: pretrained)")
     p.add_argument("--keep-squeeze", nargs="?", const="on", default="off", choices=["off", "on", "both"],

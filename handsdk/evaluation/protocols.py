@@ -273,7 +273,8 @@ def pretrained_controllers(options: SkillOptions = SkillOptions()) -> list[EvalC
 
 
 def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptions()) -> list[EvalController]:
-    """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained-map"`` (the
+    """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained:NAME"`` (the
+    shipped network ``NAME``), ``"pretrained-map"`` (the
     shipped correction map), a controller file or stem (a network, or a correction map saved by
     ``handsdk ceiling --save``), or a folder holding several (``handsdk train --out`` folders;
     each ``*.safetensors`` directly inside counts).
@@ -287,6 +288,8 @@ def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptio
             out.append(interpolation_controller())
         elif spec == "pretrained":
             out.extend(pretrained_controllers(options))
+        elif spec.startswith("pretrained:"):  # models.policy.PRETRAINED_PREFIX, spelled out: no torch import
+            out.append(learned_controller(shipped=spec.removeprefix("pretrained:"), options=options))
         elif spec == "pretrained-map":
             from handsdk.skills.correction_map import SHIPPED, shipped_map
 

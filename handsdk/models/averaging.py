@@ -25,6 +25,7 @@ naming what differs.
 from __future__ import annotations
 
 import math
+import re
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Sequence
@@ -57,6 +58,12 @@ def mixing_weights(weights: Sequence[float] | None, count: int) -> list[float]:
     if total <= 0:
         raise ConfigurationError("the weights sum to zero")
     return [w / total for w in weights]
+
+
+def _without_count(entry: str) -> str:
+    """``"push x682"`` -> ``"push"``, ``"sphere 40 mm x573"`` -> ``"sphere 40 mm"``: the sources'
+    episode counts do not add up in an average, so its card names tasks and objects only."""
+    return re.sub(r" x\d+$", "", entry)
 
 
 def average_controllers(
@@ -113,9 +120,8 @@ def average_controllers(
     card = first_card.model_copy(update={
         "data": DataSummary(
             source=f"weight average of {' + '.join(parts)}{kept}, no training of its own. {origins}",
-            # task names only: the sources' episode counts ("push x682") do not add up
-            tasks=sorted({t.split()[0] for _, c in loaded for t in c.data.tasks}),
-            objects=sorted({o for _, c in loaded for o in c.data.objects}),
+            tasks=sorted({_without_count(t) for _, c in loaded for t in c.data.tasks}),
+            objects=sorted({_without_count(o) for _, c in loaded for o in c.data.objects}),
             notes=" ".join(f"[{s}: {c.data.notes}]" for s, (_, c) in zip(sources, loaded) if c.data.notes)),
         "metrics": Metrics(),
         "training": {"average": [

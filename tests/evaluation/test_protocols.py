@@ -108,6 +108,9 @@ def test_controllers_from_names_files_and_folders(tmp_path: Path, monkeypatch: p
     monkeypatch.setattr(card_module, "_weights_folder", lambda: tmp_path / "nets")
     assert [c.label for c in resolve_controllers(["pretrained"])] == [
         "pretrained seed002-I (seed002-III)", "pretrained seed002-III (seed002-III)"]  # every shipped one
+    assert [c.label for c in resolve_controllers(["pretrained:seed002-I"])] == ["pretrained seed002-I (seed002-III)"]
+    with pytest.raises(ConfigurationError, match="seed002-III"):  # the message lists what ships
+        resolve_controllers(["pretrained:roll"])
 
 
 def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

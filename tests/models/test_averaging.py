@@ -28,6 +28,7 @@ def saved(tmp_path: Path, name: str, seed: int, arch: str = "seed002-III", norm:
     net = build(arch, **kw)
     card = ModelCard.for_model(arch, net, normalisation=norm)
     card.data.source, card.data.tasks = f"source of {name}", [f"twist x{seed + 1}", "push x5"]
+    card.data.objects = [f"sphere 40 mm x{seed + 3}", f"egg {40 + seed} mm x2"]
     save_controller(tmp_path / name, net, card)
     return tmp_path / name
 
@@ -41,6 +42,7 @@ def test_the_average_is_the_weighted_mean_of_every_tensor(tmp_path: Path) -> Non
     assert [x["weight"] for x in card.training["average"]] == [0.75, 0.25]
     assert card.normalisation == NORM and card.metrics.epochs_run == 0
     assert card.data.tasks == ["push", "twist"]  # names: the sources' episode counts do not add up
+    assert card.data.objects == ["egg 40 mm", "egg 41 mm", "sphere 40 mm"]
     assert all(text in card.data.source for text in ("0.75 x", "source of a", "source of b"))
 
 
