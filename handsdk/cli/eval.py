@@ -7,9 +7,9 @@ Examples::
     handsdk eval --controller pretrained --objects sphere_40 sphere_50 egg_40 --out out/eval
 
 Each ``--controller`` is ``interpolation``, ``pretrained`` (every shipped network: twist/push,
-translate), ``pretrained:NAME`` (one of them, e.g. ``pretrained:twist_push``), ``pretrained-map`` (the shipped correction map), a saved controller
-(``out/train/seed002-III`` or its ``.safetensors``; or a correction map from ``handsdk ceiling
---save``) or a folder of them.
+translate), ``pretrained:NAME`` (one of them, e.g. ``pretrained:twist_push``), ``pretrained-map``
+(the shipped correction map), a saved controller (``out/train/seed002-III`` or its
+``.safetensors``; or a correction map from ``handsdk ceiling --save``) or a folder of them.
 Interpolation control is added for comparison unless ``--no-baseline``. Writes ``report.md``,
 ``results.json``, ``outcomes.jsonl`` and one ``grid_*.png`` per grid under ``--out``.
 """
@@ -35,9 +35,9 @@ def _default_cache() -> Path:
 def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p = sub.add_parser("eval", help="evaluate controllers with the seeds' protocols in simulation")
     p.add_argument("--controller", action="append", default=None, metavar="SPEC",
-                   help="interpolation | pretrained | pretrained:NAME | pretrained-map | controller file/stem (a network,"
-                        " or a correction map from handsdk ceiling --save) | folder (repeatable;"
-                        " default: pretrained)")
+                   help="interpolation | pretrained | pretrained:NAME | pretrained-map | controller"
+                        " file/stem (a network, or a correction map from handsdk ceiling --save) |"
+                        " folder (repeatable; default: pretrained)")
     p.add_argument("--keep-squeeze", nargs="?", const="on", default="off", choices=["off", "on", "both"],
                    help="learned skills add the start grasp's PD offset to their predictions (not in the"
                         " seeds); 'both' evaluates each learned controller with and without")

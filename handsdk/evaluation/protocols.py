@@ -274,10 +274,10 @@ def pretrained_controllers(options: SkillOptions = SkillOptions()) -> list[EvalC
 
 def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptions()) -> list[EvalController]:
     """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained:NAME"`` (the
-    shipped network ``NAME``), ``"pretrained-map"`` (the
-    shipped correction map), a controller file or stem (a network, or a correction map saved by
-    ``handsdk ceiling --save``), or a folder holding several (``handsdk train --out`` folders;
-    each ``*.safetensors`` directly inside counts).
+    shipped network ``NAME``), ``"pretrained-map"`` (the shipped correction map), a controller
+    file or stem (a network, or a correction map saved by ``handsdk ceiling --save``), or a folder
+    holding several (``handsdk train --out`` folders; each ``*.safetensors`` directly inside
+    counts).
 
     Raises:
         ConfigurationError: a path with no controller.
