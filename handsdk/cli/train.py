@@ -7,6 +7,7 @@ Examples::
     handsdk train --data out/collect --arch seed002-III --preset paper --device cuda
     handsdk train --synthetic --arch seed002-IV --epochs 5             # smoke test, no data
     handsdk train --data demos rollouts --init pretrained:twist_push --joint-target correction  # DAgger
+    handsdk train --data old new --init pretrained:twist_push --distil old  # old keeps the network's own joints
 
 Writes ``<out>/<arch>.safetensors`` and ``<out>/<arch>.json`` (best weights) and checkpoints in
 ``<out>/checkpoints/<arch>/``, so several architectures can share one ``--out``. The progress bar
@@ -58,6 +59,11 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="train on the episodes under FOLDER (one of --data) K times per epoch, e.g. a"
                         " new object's few demonstrations among many older episodes (validation keeps"
                         " them once)")
+    p.add_argument("--distil", action="append", default=[], type=Path, metavar="FOLDER",
+                   help="with --init: the episodes under FOLDER (one of --data) learn the initial"
+                        " network's own joint predictions instead of their recorded labels (rehearsal"
+                        " by distillation: it keeps doing what it did on them while the other folders"
+                        " teach new corrections); repeatable")
     p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON",
                    help="network kwarg, e.g. dropout=0.1 or residual_joints=true")
     p.add_argument("--part-weight", action="append", default=[], metavar="PART=W",
@@ -128,8 +134,11 @@ def run(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
     start = _initial(args)
     recurrent = architecture(args.arch).cls.is_recurrent
+    if args.distil and (start is None or not recurrent):
+        raise SystemExit("handsdk train: --distil needs --init with a recurrent network (the teacher is the"
+                         " initial network, run over whole trials)")
     train, val, data = _datasets(args, recurrent, None if start is None else normalizer_from_dict(
-        start.card.normalisation.model_dump()))
+        start.card.normalisation.model_dump()), teacher=None if start is None else start.model)
     model_args = _model_args(args.model_arg)
     if model_args.get("pb_mode") == "trial":
         model_args.setdefault("n_pb", getattr(train, "n_episodes", len(train)))
@@ -168,9 +177,13 @@ def _initial(args: argparse.Namespace) -> Any:
     return policy
 
 
-def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None) -> tuple[Any, Any, Any]:
+def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None,
+              teacher: Any = None) -> tuple[Any, Any, Any]:
+    """(train, validation, data summary); with ``--distil``, the trials under its folders take
+    ``teacher``'s joint predictions as targets (in both splits)."""
+    from handsdk.training.distillation import TeacherJoints
     from handsdk.training.episodes import (
-        episode_datasets, episode_objects, episode_tasks, find_episodes, repeat_episodes, split_episodes,
+        episode_datasets, episode_objects, episode_tasks, find_episodes, is_under, repeat_episodes, split_episodes,
     )
     from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
     from handsdk.training.trainer import summarise
@@ -192,6 +205,12 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
         joint_target=args.joint_target, max_steps=args.max_steps, normalizer=normalizer,
         cut_lost_grasps=args.cut_lost_grasps,
     )
+    distil = [_among_data("--distil", folder, args.data) for folder in args.distil]
+    if distil:
+        def distilled(split: Any, paths: list[Path]) -> Any:  # a trial is its episode's position in paths
+            trials = {i for i, path in enumerate(paths) if is_under(path, distil)}
+            return TeacherJoints(split, teacher, trials, quiet=args.quiet)
+        train, val = distilled(train, train_paths), (None if val is None else distilled(val, val_paths))
     data = summarise(train, val).model_copy(
         update={"source": " ".join(str(d) for d in args.data)
                 + "".join(f" (repeat {root} x{times})" for root, times in repeats.items()),
@@ -199,6 +218,8 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None)
                 "tasks": tasks,
                 "notes": f"joint outputs: {args.joint_target} joints"
                          + (f"; fine-tuned from {args.init}" if args.init else "")
+                         + (f"; joint targets under {', '.join(map(str, distil))} from the initial network"
+                            " (distilled)" if distil else "")
                          + ("; dropped rollouts cut where their grasp was lost" if args.cut_lost_grasps else "")}
     )
     return train, val, data
@@ -211,8 +232,14 @@ def _repeats(pairs: list[str], data: list[Path]) -> dict[Path, int]:
         folder, sep, times = pair.rpartition("=")
         if not sep or not times.isdigit() or int(times) < 1:
             raise SystemExit(f"handsdk train: --repeat takes FOLDER=K with K >= 1, got {pair!r}")
-        root = Path(folder)
-        if not any(root.resolve().is_relative_to(Path(d).resolve()) for d in data):
-            raise SystemExit(f"handsdk train: --repeat {folder}: not among --data")
-        out[root] = int(times)
+        out[_among_data("--repeat", Path(folder), data)] = int(times)
     return out
+
+
+def _among_data(flag: str, folder: Path, data: list[Path]) -> Path:
+    """``folder``, checked to be one of (or inside one of) ``--data``."""
+    from handsdk.training.episodes import is_under
+
+    if not is_under(folder, data):
+        raise SystemExit(f"handsdk train: {flag} {folder}: not among --data")
+    return folder

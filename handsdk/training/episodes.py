@@ -56,16 +56,20 @@ def repeat_episodes(paths: Sequence[Path], repeats: Mapping[Path, int]) -> list[
     Weighs a small set (a new object's demonstrations among thousands of older episodes) more per
     epoch. Apply it to the training split only: repeated episodes in validation would count twice.
     """
-    roots = {Path(root).resolve(): times for root, times in repeats.items()}
-    for root, times in roots.items():
+    for root, times in repeats.items():
         if times < 1:
             raise ConfigurationError(f"repeat {root}: times must be at least 1, got {times}")
 
     def times_of(path: Path) -> int:
-        resolved = path.resolve()
-        return max((t for root, t in roots.items() if resolved.is_relative_to(root)), default=1)
+        return max((t for root, t in repeats.items() if is_under(path, [root])), default=1)
 
     return [path for path in paths for _ in range(times_of(path))]
+
+
+def is_under(path: Path, roots: Sequence[str | Path]) -> bool:
+    """Whether ``path`` is one of ``roots`` or inside one (symbolic links resolved)."""
+    resolved = Path(path).resolve()
+    return any(resolved.is_relative_to(Path(root).resolve()) for root in roots)
 
 
 def episode_objects(paths: Sequence[Path]) -> list[str]:

@@ -81,6 +81,26 @@ def test_fine_tuning_keeps_the_controllers_network_and_normalisation(rollouts: P
     assert any(not np.allclose(before[k].numpy(), after[k].numpy(), atol=1e-6) for k in before)
 
 
+def test_distilled_rollouts_learn_the_initial_networks_own_joints(rollouts: Path, tmp_path: Path) -> None:
+    # a step too small to move the weights, a loss on the joints alone: the validation loss (no
+    # dropout) is how far the held-out trial's targets lie from what the initial network predicts
+    args = ["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--epochs", "1", "--max-steps", "60",
+            "--val-fraction", "0.34", "--lr", "1e-12", "--part-weight", "wrench=0", "--part-weight", "tactile=0",
+            "--quiet"]
+    assert main(args + ["--out", str(tmp_path / "labels")]) == 0
+    assert main(args + ["--out", str(tmp_path / "own"), "--distil", str(rollouts / "twist")]) == 0
+    labels, own = read_card(tmp_path / "labels" / "seed002-III"), read_card(tmp_path / "own" / "seed002-III")
+    assert f"joint targets under {rollouts / 'twist'} from the initial network" in own.data.notes
+    assert own.data.n_val == 1 and own.metrics.val_loss is not None and labels.metrics.val_loss is not None
+    assert own.metrics.val_loss < 1e-9 < 1e-4 < labels.metrics.val_loss  # its own joints cost nothing
+    with pytest.raises(SystemExit, match="not among --data"):
+        main(args + ["--out", str(tmp_path / "x"), "--distil", str(tmp_path)])
+    no_init = ["train", "--data", str(rollouts), "--joint-target", "correction", "--distil", str(rollouts),
+               "--out", str(tmp_path / "y"), "--quiet"]
+    with pytest.raises(SystemExit, match="needs --init"):
+        main(no_init)
+
+
 def test_fine_tuning_refuses_new_network_arguments(rollouts: Path, tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="--model-arg"):
         main(["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--model-arg", "dropout=0.1",
