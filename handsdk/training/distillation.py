@@ -61,11 +61,12 @@ class TeacherJoints(Dataset[Item]):
         with torch.no_grad():
             for start in range(0, len(chosen), batch_size):
                 indices = chosen[start:start + batch_size]
-                batch = collate([inner[i] for i in indices])
+                items = [inner[i] for i in indices]
+                batch = collate(items)
                 prediction, _ = teacher(batch)
                 joints = joint_part(prediction) * batch["mask"].unsqueeze(-1)
-                for row, i in enumerate(indices):
-                    self.targets[i] = joints[row, : inner[i]["next_joints"].shape[0]].clone()
+                for row, (i, item) in enumerate(zip(indices, items)):
+                    self.targets[i] = joints[row, : item["next_joints"].shape[0]].clone()
                 bar.update(len(indices))
         bar.close()
         teacher.train(teacher_mode)
