@@ -1,9 +1,14 @@
-"""Averaging the weights of controllers fine-tuned from one network (a "model soup").
+"""Averaging controllers fine-tuned from one network: their weights (a "model soup") or their
+predictions (an output ensemble, :mod:`handsdk.models.ensemble`).
 
 Two fine-tunes of the same network often keep what each learned when their weights are averaged,
 because a fine-tune moves the weights only a little (Wortsman et al., "Model soups", ICML 2022;
 "Robust fine-tuning of zero-shot models", CVPR 2022). This is how a DAgger round that gains one
 task but loses another can be blended with the round before it without data of either.
+
+An ensemble keeps each network whole and averages their predictions at every step instead
+(:func:`ensemble_controllers`): nothing is blended inside a network, at the cost of one forward
+pass per member.
 
 Averaging only makes sense between networks that read and write the same thing: same
 architecture and constructor arguments, same inputs and the same normalisation statistics (a
@@ -28,17 +33,18 @@ import math
 import re
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import torch
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.card import DataSummary, Metrics, ModelCard, load_controller
+from handsdk.models.ensemble import Ensemble
 from handsdk.models.policy import controller_path
 
 # What two cards must share for their weights to be averaged.
-_MUST_MATCH = ("architecture", "class_name", "kwargs", "inputs", "normalisation")
+_MUST_MATCH = ("architecture", "class_name", "kwargs", "ensemble", "inputs", "normalisation")
 
 
 def mixing_weights(weights: Sequence[float] | None, count: int) -> list[float]:
@@ -66,6 +72,52 @@ def _without_count(entry: str) -> str:
     return re.sub(r" x\d+$", "", entry)
 
 
+def _load_matching(sources: Sequence[str | Path], weights: Sequence[float] | None,
+                   ) -> tuple[list[tuple[Controller, ModelCard]], list[float]]:
+    """The sources loaded, and their weights scaled to sum to 1.
+
+    Raises:
+        ConfigurationError: fewer than two sources, one that does not load, cards that differ in
+            what must match, or bad weights.
+    """
+    if len(sources) < 2:
+        raise ConfigurationError("averaging needs at least two controllers")
+    mix = mixing_weights(weights, len(sources))
+    loaded = [load_controller(controller_path(s)) for s in sources]
+    first_card = loaded[0][1]
+    for source, (_, card) in zip(sources[1:], loaded[1:]):
+        for field in _MUST_MATCH:
+            if getattr(card, field) != getattr(first_card, field):
+                raise ConfigurationError(
+                    f"cannot average {sources[0]} and {source}: their {field} differ"
+                    " (only fine-tunes of one network, with its normalisation, can be averaged)")
+    return loaded, mix
+
+
+def _combined_card(sources: Sequence[str | Path], loaded: Sequence[tuple[Controller, ModelCard]],
+                   mix: Sequence[float], how: str, **fields: Any) -> ModelCard:
+    """The first source's card, with a data summary naming every source and its weight (``how``
+    they were combined), no training metrics of its own, and ``fields`` set."""
+    parts = [f"{w:.3g} x {s}" for w, s in zip(mix, sources)]
+    origins = " ".join(f"[{s}: {c.data.source}]" for s, (_, c) in zip(sources, loaded))
+    return loaded[0][1].model_copy(update={
+        "data": DataSummary(
+            source=f"{how} {' + '.join(parts)}, no training of its own. {origins}",
+            tasks=sorted({_without_count(t) for _, c in loaded for t in c.data.tasks}),
+            objects=sorted({_without_count(o) for _, c in loaded for o in c.data.objects}),
+            notes=" ".join(f"[{s}: {c.data.notes}]" for s, (_, c) in zip(sources, loaded) if c.data.notes)),
+        "metrics": Metrics(),
+        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        **fields,
+    })
+
+
+def _provenance(sources: Sequence[str | Path], loaded: Sequence[tuple[Controller, ModelCard]],
+                mix: Sequence[float]) -> list[dict[str, Any]]:
+    return [{"controller": str(s), "weight": w, "created_utc": c.created_utc}
+            for s, w, (_, c) in zip(sources, mix, loaded)]
+
+
 def average_controllers(
     sources: Sequence[str | Path], weights: Sequence[float] | None = None, keep: Sequence[str] = ()
 ) -> tuple[Controller, ModelCard]:
@@ -88,22 +140,12 @@ def average_controllers(
             differ in what must match (see the module docstring), bad weights, or a ``keep``
             prefix that names no tensor.
     """
-    if len(sources) < 2:
-        raise ConfigurationError("averaging needs at least two controllers")
-    mix = mixing_weights(weights, len(sources))
-    loaded = [load_controller(controller_path(s)) for s in sources]
-    first_card = loaded[0][1]
-    for source, (_, card) in zip(sources[1:], loaded[1:]):
-        for field in _MUST_MATCH:
-            if getattr(card, field) != getattr(first_card, field):
-                raise ConfigurationError(
-                    f"cannot average {sources[0]} and {source}: their {field} differ"
-                    " (only fine-tunes of one network, with its normalisation, can be averaged)")
+    loaded, mix = _load_matching(sources, weights)
     states = [model.state_dict() for model, _ in loaded]
     unmatched = [p for p in keep if not any(k.startswith(p) for k in states[0])]
     if unmatched:
         layers = sorted({k.split(".")[0] + "." for k in states[0]})
-        raise ConfigurationError(f"keep prefixes {unmatched} name no tensor of {first_card.architecture}"
+        raise ConfigurationError(f"keep prefixes {unmatched} name no tensor of {loaded[0][1].architecture}"
                                  f" (its tensors start with {layers})")
     averaged = {}
     for key, first in states[0].items():
@@ -114,19 +156,31 @@ def average_controllers(
             averaged[key] = sum((w * s[key].float() for w, s in zip(mix, states)), torch.zeros_like(first))
     model = loaded[0][0]
     model.load_state_dict(averaged)
-    parts = [f"{w:.3g} x {s}" for w, s in zip(mix, sources)]
     kept = f" ({', '.join(keep)} kept from {sources[0]})" if keep else ""
-    origins = " ".join(f"[{s}: {c.data.source}]" for s, (_, c) in zip(sources, loaded))
-    card = first_card.model_copy(update={
-        "data": DataSummary(
-            source=f"weight average of {' + '.join(parts)}{kept}, no training of its own. {origins}",
-            tasks=sorted({_without_count(t) for _, c in loaded for t in c.data.tasks}),
-            objects=sorted({_without_count(o) for _, c in loaded for o in c.data.objects}),
-            notes=" ".join(f"[{s}: {c.data.notes}]" for s, (_, c) in zip(sources, loaded) if c.data.notes)),
-        "metrics": Metrics(),
-        "training": {"average": [
-            {"controller": str(s), "weight": w, "created_utc": c.created_utc}
-            for s, w, (_, c) in zip(sources, mix, loaded)], "kept_from_first": list(keep)},
-        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    })
+    card = _combined_card(sources, loaded, mix, f"weight average{kept} of", training={
+        "average": _provenance(sources, loaded, mix), "kept_from_first": list(keep)})
+    return model.eval(), card
+
+
+def ensemble_controllers(
+    sources: Sequence[str | Path], weights: Sequence[float] | None = None
+) -> tuple[Controller, ModelCard]:
+    """An :class:`~handsdk.models.ensemble.Ensemble` of saved controllers: each network kept
+    whole, their predictions averaged with ``weights`` at every step.
+
+    Args and raises as :func:`average_controllers` (without ``keep``); sources that are
+    ensembles themselves are refused, as their members would be weighted unevenly.
+
+    Returns:
+        The ensemble (eval mode, on the CPU) and its card: the first source's architecture,
+        inputs and normalisation, ``ensemble`` set to the weights, a data summary naming every
+        source and its weight, and no training metrics of its own.
+    """
+    loaded, mix = _load_matching(sources, weights)
+    nested = [str(s) for s, (_, c) in zip(sources, loaded) if c.ensemble]
+    if nested:
+        raise ConfigurationError(f"{nested} are ensembles already: give their member networks instead")
+    model = Ensemble([m for m, _ in loaded], mix)
+    card = _combined_card(sources, loaded, mix, "output ensemble of", ensemble=mix,
+                          training={"ensemble": _provenance(sources, loaded, mix)})
     return model.eval(), card

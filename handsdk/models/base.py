@@ -18,7 +18,7 @@ This module imports torch and :mod:`handsdk.models.contract` only.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import torch
 from torch import nn
@@ -39,7 +39,7 @@ class Controller(nn.Module):
         output_parts: parts of the predicted vector (see :mod:`handsdk.models.contract`).
     """
 
-    is_recurrent: ClassVar[bool] = False
+    is_recurrent: bool = False  # a class constant, except in an ensemble (its members')
     input_keys: tuple[str, ...]
     output_parts: tuple[str, ...]
 

@@ -35,6 +35,7 @@ from handsdk.hands.allegro import INDEX, JOINT_NAMES, THUMB
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.contract import GRID_SHAPE, INPUT_SHAPES, TACTILE_LAYOUT, part_slices
+from handsdk.models.ensemble import Ensemble
 from handsdk.models.normalisation import Normalisation
 from handsdk.models.registry import architecture
 
@@ -112,6 +113,9 @@ class ModelCard(BaseModel):
     data: DataSummary = Field(default_factory=DataSummary)
     metrics: Metrics = Field(default_factory=Metrics)
     training: dict[str, Any] = Field(default_factory=dict)
+    # An output ensemble (handsdk.models.ensemble): one mixing weight per network of this
+    # architecture, whose tensors are saved as members.<i>.*; empty for a single network.
+    ensemble: list[float] = Field(default_factory=list)
     weights_dtype: Literal["float32", "float16"] = "float32"
     created_utc: str = Field(default_factory=lambda: datetime.now(timezone.utc).isoformat(timespec="seconds"))
     versions: dict[str, str] = Field(default_factory=lambda: _versions())
@@ -231,6 +235,8 @@ def load_controller(path: str | Path, *, device: str | torch.device = "cpu") -> 
         )
     try:
         model = arch.cls(**card.kwargs)
+        if card.ensemble:
+            model = Ensemble([model, *(arch.cls(**card.kwargs) for _ in card.ensemble[1:])], card.ensemble)
     except TypeError as err:
         raise ConfigurationError(f"card kwargs do not fit {card.class_name}: {err}") from err
     weights = _stem(path).with_suffix(".safetensors")

@@ -37,7 +37,7 @@ clearly apart. A task parameter between -1 and +1 then interpolates linearly bet
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal, Sequence
+from typing import Literal, Sequence
 
 import torch
 from torch import nn
@@ -69,7 +69,7 @@ class Seed002Net(Controller):
             paper; see :class:`Controller`).
     """
 
-    is_recurrent: ClassVar[bool] = True
+    is_recurrent = True
     task_pb: torch.Tensor  # a buffer (pb_mode 'trial': the PBs chosen for control)
 
     def __init__(

@@ -1,4 +1,4 @@
-"""Averaging fine-tunes' weights: the arithmetic, what must match, the card and the command."""
+"""Averaging fine-tunes: their weights (the arithmetic, what must match, the card, the command) and their outputs."""
 
 from __future__ import annotations
 
@@ -13,8 +13,9 @@ from hypothesis import strategies as st
 
 from handsdk.cli import main
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.models.averaging import average_controllers, mixing_weights
+from handsdk.models.averaging import average_controllers, ensemble_controllers, mixing_weights
 from handsdk.models.card import ModelCard, load_controller, read_card, save_controller
+from handsdk.models.ensemble import Ensemble
 from handsdk.models.normalisation import Normalisation
 from handsdk.models.registry import build
 
@@ -119,3 +120,31 @@ def test_kept_layers_come_from_the_first_controller_unchanged(tmp_path: Path) ->
         average_controllers([a, b], keep=["decoder."])
     assert main(["average", str(a), str(b), "--keep", "encoder.", "--out", str(tmp_path / "k")]) == 0
     assert load_controller(tmp_path / "k")[1].training["kept_from_first"] == ["encoder."]
+
+
+def test_an_ensemble_keeps_each_network_and_averages_their_predictions(tmp_path: Path) -> None:
+    a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
+    model, card = ensemble_controllers([a, b], [1, 3])
+    assert isinstance(model, Ensemble) and card.ensemble == [0.25, 0.75]
+    for i, source in enumerate((a, b)):  # the members' weights are the sources', unblended
+        for key, value in load_controller(source)[0].state_dict().items():
+            torch.testing.assert_close(model.state_dict()[f"members.{i}.{key}"], value)
+    assert [x["weight"] for x in card.training["ensemble"]] == [0.25, 0.75]
+    assert card.normalisation == NORM and card.metrics.epochs_run == 0
+    assert all(text in card.data.source for text in ("output ensemble of 0.25 x", "source of a", "source of b"))
+    with pytest.raises(ConfigurationError, match="differ"):
+        ensemble_controllers([a, saved(tmp_path, "c", 2, hidden=(50, 100))])
+    save_controller(tmp_path / "e", model, card)
+    with pytest.raises(ConfigurationError, match="ensembles already"):
+        ensemble_controllers([tmp_path / "e", tmp_path / "e"])
+
+
+def test_the_command_writes_an_ensemble_with_outputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
+    assert main(["average", str(a), str(b), "--outputs", "--out", str(tmp_path / "e")]) == 0
+    assert "ensemble): 0.5 x" in capsys.readouterr().out
+    model, card = load_controller(tmp_path / "e")
+    assert isinstance(model, Ensemble) and card.ensemble == [0.5, 0.5]
+    assert main(["average", str(a), str(b), "--outputs", "--keep", "encoder.", "--out", str(tmp_path / "x")]) == 2
+    assert "--keep applies to a weight average" in capsys.readouterr().err
+    assert not (tmp_path / "x.safetensors").exists()
