@@ -168,6 +168,9 @@ def _initial(args: argparse.Namespace) -> Any:
         return None
     policy = ControllerPolicy.load(args.init)
     card = policy.card
+    if card.ensemble:
+        raise SystemExit(f"--init {args.init} is an ensemble of {len(card.ensemble)} networks: fine-tune each of"
+                         " them and ensemble the results again (handsdk average --outputs)")
     args.arch = card.architecture
     args.joint_target = card.inputs.joint_output
     if args.model_arg:
