@@ -3,8 +3,8 @@
     python scripts/battery_summary.py OUT [OUT ...]
 
 One block per evaluation: success totals per controller and task, grid 3/3 counts, the sweep,
-and the trials where interpolation fails (the issue's goal), totalled when several objects
-have them. ``--cells`` also lists every object's cell.
+and the trials where interpolation fails (the issue's goal), totalled with a 95% interval
+when several objects have them. ``--cells`` also lists every object's cell.
 """
 
 from __future__ import annotations
@@ -13,6 +13,8 @@ import argparse
 import json
 from pathlib import Path
 from typing import Any
+
+from handsdk.evaluation.intervals import interval_text
 
 
 def summarise(results: dict[str, Any], cells: bool = False) -> list[str]:
@@ -43,7 +45,7 @@ def summarise(results: dict[str, Any], cells: bool = False) -> list[str]:
         got[1] += h["trials"]
         got[2] += 1
     # over several objects (the untrained ones), the goal's measure is their total
-    lines += [f"  where interpolation fails ({protocol}) {controller} {task}, all {n} objects: {s}/{t}"
+    lines += [f"  where interpolation fails ({protocol}) {controller} {task}, all {n} objects: {interval_text(s, t)}"
               for (protocol, controller, task), (s, t, n) in fails.items() if n > 1]
     return head + lines
 

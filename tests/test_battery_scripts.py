@@ -66,7 +66,7 @@ def test_summary_totals_objects_and_names_each_table() -> None:
     assert "  grid  net twist sphere_40: 29 of 38 positions 3/3" in lines
     assert "  sweep net: -1: 9/9, +0.5: 8/9" in lines
     assert "  where interpolation fails (success) net twist sphere_40: 3/3" in lines
-    assert "  where interpolation fails (success) net twist, all 2 objects: 3/4" in lines
+    assert "  where interpolation fails (success) net twist, all 2 objects: 3/4 (30-96%)" in lines
     assert not any("cell" in line for line in lines)
     assert sum("cell" in line for line in _summary_module().summarise(RESULTS, cells=True)) == 3
 

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.evaluation.intervals import interval_text, wilson_interval
 from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.protocols import BASELINE, Results, grid_axis, task_label
 
@@ -161,6 +162,7 @@ def hard_summary(results: Results) -> list[dict[str, Any]]:
                     "object": obj, "offsets": len(hard), "baseline_trials": len(base_hard),
                     "baseline_successes": sum(o.success for o in base_hard),
                     "trials": len(got), "successes": sum(o.success for o in got),
+                    "interval_95": list(wilson_interval(sum(o.success for o in got), len(got))),
                 })
     return rows
 
@@ -278,14 +280,15 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
                                  [[k, *(row.get(v, "n/a") for v in values)] for k, row in by.items()])]
     if hard:
         rows = [[h["controller"], h["task_name"], h["object"], h["protocol"], h["offsets"],
-                 f"{h['baseline_successes']}/{h['baseline_trials']}", f"{h['successes']}/{h['trials']}"]
+                 f"{h['baseline_successes']}/{h['baseline_trials']}", interval_text(h["successes"], h["trials"])]
                 for h in hard]
         parts += [f"## Where interpolation control succeeds in fewer than half (offsets within"
                   f" {cfg.square}; the issue's goal: at least 90%)",
                   markdown_table(["controller", "task", "object", "from", "offsets", "interpolation there",
-                                  "controller there"], rows),
+                                  "controller there (95% interval)"], rows),
                   "`success`: the random offsets where interpolation failed its trial; `grid`: the grid"
-                  " positions inside that square where it succeeded in fewer than half of the repeats."]
+                  " positions inside that square where it succeeded in fewer than half of the repeats."
+                  " The interval is Wilson's, on the controller's success probability there."]
     if results.skipped:
         parts += ["## Skipped", "\n".join(f"- {s}" for s in results.skipped)]
     return "\n\n".join(parts) + "\n"

@@ -281,6 +281,8 @@ def test_hard_offsets_are_where_interpolation_succeeds_in_fewer_than_half(tmp_pa
     assert "fewer than half" in (tmp_path / "report.md").read_text()
     saved = json.loads((tmp_path / "results.json").read_text())["where_interpolation_fails"]
     assert [r["successes"] for r in saved] == [1, 3]
+    assert saved[1]["interval_95"][1] == 1.0 and 0.43 < saved[1]["interval_95"][0] < 0.44  # 3 of 3
+    assert "3/3 (43-100%)" in (tmp_path / "report.md").read_text()
     # a square of +-1 mm about (2.5 mm, 0) holds seeds 2 and 3 and the (2.5 mm, 0) grid position
     # (not hard), not (0, 0)
     aimed = Results(config.model_copy(update={"centre": (0.0025, 0.0), "half_width": 0.001}),
