@@ -6,6 +6,8 @@
 2. One evaluation episode (fresh rig, grasp, 4.5 s of closed-loop control, judging) with the
    learned skill against the same episode with interpolation control: what the network costs the
    protocols, as a ratio, and episodes per second.
+3. A ``ControllerPolicy`` call of a two-network output ensemble (``handsdk average --outputs``)
+   against one network's: what the ensemble costs a control step, as a ratio.
 
 Blocks of the two alternate so machine load hits both alike; best block of each is reported.
 One torch thread. Run: ``.venv/bin/python benchmarks/bench_eval.py [--steps N] [--episodes N]``
@@ -22,6 +24,7 @@ import torch
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.protocols import ObjectSpec, Trial, run_trial
 from handsdk.models import ControllerPolicy, ModelCard, build
+from handsdk.models.ensemble import Ensemble
 from handsdk.rig import Rig
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.learned import LearnedSkill
@@ -56,8 +59,14 @@ def main() -> None:
         obs = rig.observe()
     skill.reset(obs)
     joints, wrench, taxels = skill.inputs(obs)
+
+    def skill_step() -> None:
+        if (skill.info.steps + 1) * skill.period > skill.duration:  # past it, the skill holds its
+            skill.reset(obs)                                          # last prediction: no network
+        skill.step(obs)
+
     skill_s, policy_s = best_per_call(
-        [lambda: skill.step(obs), lambda: policy(joints, wrench, taxels, -1.0)], args.steps, args.blocks)
+        [skill_step, lambda: policy(joints, wrench, taxels, -1.0)], args.steps, args.blocks)
     print(f"LearnedSkill.step vs ControllerPolicy call (seed002-III): {skill_s * 1e6:.0f} vs "
           f"{policy_s * 1e6:.0f} us, ratio {skill_s / policy_s:.2f} (N={args.steps * args.blocks})")
 
@@ -70,6 +79,15 @@ def main() -> None:
     print(f"evaluation episode, learned seed002-III vs interpolation: {learned_ep:.3f} vs {interp_ep:.3f} s, "
           f"ratio {learned_ep / interp_ep:.2f} ({1 / learned_ep:.1f} vs {1 / interp_ep:.1f} episodes/s, "
           f"N={args.episodes * args.blocks})")
+
+    pair = Ensemble([net, build("seed002-III")], [0.5, 0.5])
+    pair_card = ModelCard.for_model("seed002-III", net).model_copy(update={"ensemble": [0.5, 0.5]})
+    ensemble = ControllerPolicy(pair, pair_card)
+    ensemble_s, single_s = best_per_call(
+        [lambda: ensemble(joints, wrench, taxels, -1.0), lambda: policy(joints, wrench, taxels, -1.0)],
+        args.steps, args.blocks)
+    print(f"ControllerPolicy call, ensemble of two seed002-III vs one: {ensemble_s * 1e6:.0f} vs "
+          f"{single_s * 1e6:.0f} us, ratio {ensemble_s / single_s:.2f} (N={args.steps * args.blocks})")
 
 
 if __name__ == "__main__":
