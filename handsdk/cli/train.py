@@ -73,6 +73,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--dtype", default="float32", choices=["float32", "float16"], help="saved weights")
     p.add_argument("--out", type=Path, default=Path("out/train"), help="output folder")
+    p.add_argument("--freeze", action="append", default=[], metavar="PREFIX",
+                   help="keep the parameters whose names start with PREFIX (e.g. encoder., lstm.) as they"
+                        " are and train the rest (repeatable; for fine-tunes with --init)")
     p.add_argument("--init", default=None, metavar="CONTROLLER",
                    help="fine-tune a saved controller (a stem, or pretrained:NAME for shipped weights):"
                         " its architecture, network arguments, joint target and normalisation are kept,"
@@ -112,6 +115,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         if not 0.0 <= args.start_windows <= 1.0:
             raise SystemExit(f"handsdk train: --start-windows takes a fraction in [0, 1], got {args.start_windows}")
         over["start_windows"] = args.start_windows
+    if args.freeze:
+        over["frozen"] = tuple(args.freeze)
     if args.part_weight:
         over["part_weights"] = {k: float(v) for k, v in _model_args(args.part_weight).items()}
     return over

@@ -60,6 +60,10 @@ class TrainConfig(BaseModel):
         default_factory=dict, description="loss weight per output part (joints, wrench, tactile,"
         " tactile_z); missing parts weigh 1, as in the seeds' plain MSE"
     )
+    frozen: tuple[str, ...] = Field(
+        (), description="parameter-name prefixes (e.g. encoder., lstm.) kept as they are: only the"
+        " other parameters learn. For fine-tunes that must not move what the frozen layers hold"
+    )
     seed: int = Field(0, description="seeds torch, the data order and the windows")
     device: Literal["auto", "cpu", "cuda"] = Field("auto", description="auto = CUDA when available")
     val_batch_size: int = Field(64, ge=1, description="items per validation batch")

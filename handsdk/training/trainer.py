@@ -25,7 +25,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import torch
 from torch.utils.data import DataLoader, Dataset
@@ -135,14 +135,36 @@ def _check_trials(model: Controller, train: Dataset[Item]) -> None:
         )
 
 
+def _unfrozen(model: Controller, frozen: Sequence[str]) -> list[tuple[str, torch.nn.Parameter]]:
+    """The named parameters that learn; the others (names starting with a ``frozen`` prefix) stop
+    taking gradients until :func:`fit` returns, so neither the optimiser nor gradient clipping
+    sees them.
+
+    Raises:
+        ConfigurationError: a prefix that names no parameter, or prefixes that freeze them all.
+    """
+    named = list(model.named_parameters())
+    unmatched = [p for p in frozen if not any(n.startswith(p) for n, _ in named)]
+    if unmatched:
+        layers = sorted({n.split(".")[0] + "." for n, _ in named})
+        raise ConfigurationError(f"frozen prefixes {unmatched} name no parameter (they start with {layers})")
+    for name, param in named:
+        param.requires_grad_(not name.startswith(tuple(frozen)))
+    learning = [(n, p) for n, p in named if p.requires_grad]
+    if not learning:
+        raise ConfigurationError(f"frozen prefixes {list(frozen)} freeze every parameter: nothing would learn")
+    return learning
+
+
 class _Run:
     """One training run; :func:`fit` is its public face."""
 
     def __init__(self, model: Controller, config: TrainConfig, device: torch.device) -> None:
         self.model, self.config, self.device = model.to(device), config, device
         self.generator = torch.Generator().manual_seed(config.seed)
-        pb = [p for n, p in model.named_parameters() if n == "pb"]
-        groups: list[dict[str, Any]] = [{"params": [p for n, p in model.named_parameters() if n != "pb"]}]
+        learning = _unfrozen(model, config.frozen)
+        pb = [p for n, p in learning if n == "pb"]
+        groups: list[dict[str, Any]] = [{"params": [p for n, p in learning if n != "pb"]}]
         if pb:
             groups.append({"params": pb, "lr": config.pb_learning_rate or config.learning_rate})
         self.optimiser = torch.optim.Adam(
@@ -249,50 +271,53 @@ def fit(
     """
     config = config or TrainConfig()
     device = resolve_device(config.device)
-    run = _Run(model, config, device)
-    _check_trials(model, train)
-    train_loader, val_loader = run.loaders(train, val)
-    card = ModelCard.for_model(
-        architecture, model, joint_output=getattr(train, "joint_target", "measured"),
-        normalisation=_normalisation(normalisation, train),
-        data=data or summarise(train, val), training=config.model_dump(mode="json"),
-    )
-    out = Path(out_dir) if out_dir is not None else None
-    paths: dict[str, Path] = {}
-    best_loss, best_epoch, best_state, stale = math.inf, 0, copy.deepcopy(model.state_dict()), 0
-    history: list[dict[str, float]] = []
-    start = time.perf_counter()
-    logger.info("training %s on %s: %d parameters", architecture, device, sum(p.numel() for p in model.parameters()))
-    bar = tqdm(range(1, config.epochs + 1), unit="epoch", desc=architecture, disable=quiet or not sys.stderr.isatty())
-    epoch = 0
-    for epoch in bar:
-        train_loss = run.train_epoch(train_loader)
-        val_loss = run.evaluate(val_loader) if val_loader is not None else train_loss
-        history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss, "seconds": time.perf_counter() - start})
-        bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
-        logger.debug("epoch %d: train %.5g, val %.5g", epoch, train_loss, val_loss)
-        if not math.isfinite(train_loss):
-            logger.warning("training loss is %s at epoch %d; stopping", train_loss, epoch)
-            break
-        if val_loss < best_loss - config.min_delta:
-            best_loss, best_epoch, stale = val_loss, epoch, 0
-            best_state = copy.deepcopy(model.state_dict())
-            if out is not None:
-                paths["best"] = _checkpoint(out / "best", model, card, run, history, best_epoch, start, device)
-        else:
-            stale += 1
-        if out is not None and epoch % config.checkpoint_every == 0:
+    try:
+        run = _Run(model, config, device)
+        _check_trials(model, train)
+        train_loader, val_loader = run.loaders(train, val)
+        card = ModelCard.for_model(
+            architecture, model, joint_output=getattr(train, "joint_target", "measured"),
+            normalisation=_normalisation(normalisation, train),
+            data=data or summarise(train, val), training=config.model_dump(mode="json"),
+        )
+        out = Path(out_dir) if out_dir is not None else None
+        paths: dict[str, Path] = {}
+        best_loss, best_epoch, best_state, stale = math.inf, 0, copy.deepcopy(model.state_dict()), 0
+        history: list[dict[str, float]] = []
+        start = time.perf_counter()
+        logger.info("training %s on %s: %d parameters", architecture, device, sum(p.numel() for p in model.parameters()))
+        bar = tqdm(range(1, config.epochs + 1), unit="epoch", desc=architecture, disable=quiet or not sys.stderr.isatty())
+        epoch = 0
+        for epoch in bar:
+            train_loss = run.train_epoch(train_loader)
+            val_loss = run.evaluate(val_loader) if val_loader is not None else train_loss
+            history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss, "seconds": time.perf_counter() - start})
+            bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
+            logger.debug("epoch %d: train %.5g, val %.5g", epoch, train_loss, val_loss)
+            if not math.isfinite(train_loss):
+                logger.warning("training loss is %s at epoch %d; stopping", train_loss, epoch)
+                break
+            if val_loss < best_loss - config.min_delta:
+                best_loss, best_epoch, stale = val_loss, epoch, 0
+                best_state = copy.deepcopy(model.state_dict())
+                if out is not None:
+                    paths["best"] = _checkpoint(out / "best", model, card, run, history, best_epoch, start, device)
+            else:
+                stale += 1
+            if out is not None and epoch % config.checkpoint_every == 0:
+                paths["last"] = _checkpoint(out / "last", model, card, run, history, best_epoch, start, device)
+            if config.patience is not None and stale >= config.patience:
+                logger.info("early stop at epoch %d: no improvement for %d epochs", epoch, stale)
+                break
+        bar.close()
+        if out is not None:
             paths["last"] = _checkpoint(out / "last", model, card, run, history, best_epoch, start, device)
-        if config.patience is not None and stale >= config.patience:
-            logger.info("early stop at epoch %d: no improvement for %d epochs", epoch, stale)
-            break
-    bar.close()
-    if out is not None:
-        paths["last"] = _checkpoint(out / "last", model, card, run, history, best_epoch, start, device)
-    model.load_state_dict(best_state)
-    card = card.model_copy(update={"metrics": _metrics(history, best_epoch, run, start, device, epoch < config.epochs)})
-    logger.info("trained %s: best val %.5g at epoch %d of %d", architecture, best_loss, best_epoch, epoch)
-    return TrainResult(model.eval(), card, paths)
+        model.load_state_dict(best_state)
+        card = card.model_copy(update={"metrics": _metrics(history, best_epoch, run, start, device, epoch < config.epochs)})
+        logger.info("trained %s: best val %.5g at epoch %d of %d", architecture, best_loss, best_epoch, epoch)
+        return TrainResult(model.eval(), card, paths)
+    finally:
+        model.requires_grad_(True)  # frozen parameters are frozen for this run only
 
 
 def _metrics(

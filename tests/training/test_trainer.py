@@ -107,3 +107,26 @@ def test_part_weights_and_residual_joints() -> None:
     with pytest.raises(ConfigurationError):
         train_small(config=FAST.model_copy(update={"part_weights": {"wrench": 2.0}}), use_wrench=False,
                     output_parts=("joints",))
+
+
+def test_frozen_layers_keep_their_weights_and_the_rest_learns() -> None:
+    seed_everything(0)
+    net = build("seed002-III", **SMALL)
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    config = FAST.model_copy(update={"frozen": ("encoder.", "lstm.")})
+    result = train_small(config=config)
+    after = result.model.state_dict()
+    for key, value in before.items():
+        frozen = key.startswith(("encoder.", "lstm."))
+        assert torch.equal(after[key], value) == frozen, key
+    assert result.card.training["frozen"] == ["encoder.", "lstm."]
+    assert all(p.requires_grad for p in result.model.parameters())  # frozen for that run only
+
+
+def test_frozen_prefixes_that_name_nothing_or_everything_are_refused() -> None:
+    for frozen, message in ((("decoder.",), "name no parameter"), (("",), "freeze every parameter")):
+        net = build("seed002-III", **SMALL)
+        with pytest.raises(ConfigurationError, match=message):
+            fit(net, SyntheticTrials(4, 20), None, FAST.model_copy(update={"frozen": frozen}),
+                architecture="seed002-III", quiet=True)
+        assert all(p.requires_grad for p in net.parameters())
