@@ -35,6 +35,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--epochs", type=int, help="override the preset")
     p.add_argument("--batch-size", type=int, help="override the preset")
     p.add_argument("--lr", type=float, help="override the preset's learning rate")
+    p.add_argument("--optimiser", choices=["adam", "sgd"], help="override the preset's optimiser (adam; sgd:"
+                   " with momentum 0.9, steps in proportion to each weight's gradient)")
     p.add_argument("--patience", type=int, help="early-stopping patience in epochs (0: off)")
     p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
     p.add_argument("--start-windows", type=float, default=None, metavar="F",
@@ -115,6 +117,8 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         if not 0.0 <= args.start_windows <= 1.0:
             raise SystemExit(f"handsdk train: --start-windows takes a fraction in [0, 1], got {args.start_windows}")
         over["start_windows"] = args.start_windows
+    if args.optimiser is not None:
+        over["optimiser"] = args.optimiser
     if args.freeze:
         over["frozen"] = tuple(args.freeze)
     if args.part_weight:

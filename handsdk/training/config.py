@@ -37,7 +37,12 @@ class TrainConfig(BaseModel):
 
     epochs: int = Field(60, ge=1, description="upper bound on passes over the training data")
     batch_size: int = Field(16, ge=1, description="items per minibatch (steps or windows)")
-    learning_rate: float = Field(1e-3, gt=0, description="Adam step size")
+    optimiser: Literal["adam", "sgd"] = Field(
+        "adam", description="adam (the seeds'), or sgd with momentum: a step in proportion to each"
+        " weight's gradient, where Adam moves every weight by about the learning rate"
+    )
+    momentum: float = Field(0.9, ge=0, lt=1, description="sgd only: the momentum")
+    learning_rate: float = Field(1e-3, gt=0, description="step size")
     pb_learning_rate: float | None = Field(
         1e-2, gt=0, description="Adam step size of parametric-bias values (None: learning_rate); PB"
         " vectors see one trial's gradient each, so they need a larger step than shared weights"

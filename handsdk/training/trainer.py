@@ -167,9 +167,14 @@ class _Run:
         groups: list[dict[str, Any]] = [{"params": [p for n, p in learning if n != "pb"]}]
         if pb:
             groups.append({"params": pb, "lr": config.pb_learning_rate or config.learning_rate})
-        self.optimiser = torch.optim.Adam(
-            groups, lr=config.learning_rate, betas=config.betas, eps=config.eps, weight_decay=config.weight_decay
-        )
+        self.optimiser: torch.optim.Optimizer
+        if config.optimiser == "sgd":
+            self.optimiser = torch.optim.SGD(groups, lr=config.learning_rate, momentum=config.momentum,
+                                             weight_decay=config.weight_decay)
+        else:
+            self.optimiser = torch.optim.Adam(
+                groups, lr=config.learning_rate, betas=config.betas, eps=config.eps, weight_decay=config.weight_decay
+            )
         self.steps = 0
         self.weights: torch.Tensor | None = None
         if config.part_weights:

@@ -100,7 +100,8 @@ def test_train_command_synthetic_and_list(tmp_path: Path, capsys: pytest.Capture
     assert json.loads((tmp_path / "seed001-IV.json").read_text())["data"]["source"] == "synthetic"
     frozen = tmp_path / "frozen"
     assert main(["train", "--synthetic", "--arch", "seed001-IV", "--epochs", "1", "--freeze", "body.",
-                 "--out", str(frozen), "--quiet"]) == 0
-    assert json.loads((frozen / "seed001-IV.json").read_text())["training"]["frozen"] == ["body."]
+                 "--optimiser", "sgd", "--out", str(frozen), "--quiet"]) == 0
+    training = json.loads((frozen / "seed001-IV.json").read_text())["training"]
+    assert training["frozen"] == ["body."] and training["optimiser"] == "sgd"
     with pytest.raises(SystemExit):
         main(["train", "--out", str(tmp_path), "--quiet"])  # neither --data nor --synthetic

@@ -130,3 +130,12 @@ def test_frozen_prefixes_that_name_nothing_or_everything_are_refused() -> None:
             fit(net, SyntheticTrials(4, 20), None, FAST.model_copy(update={"frozen": frozen}),
                 architecture="seed002-III", quiet=True)
         assert all(p.requires_grad for p in net.parameters())
+
+
+def test_sgd_learns_and_the_card_names_it() -> None:
+    result = train_small(config=FAST.model_copy(update={"optimiser": "sgd", "learning_rate": 0.05}))
+    history = result.card.metrics.history
+    assert history[-1]["val_loss"] < history[0]["val_loss"]
+    assert result.card.training["optimiser"] == "sgd" and result.card.training["momentum"] == 0.9
+    adam = train_small()
+    assert not torch.equal(result.model.head.weight, adam.model.head.weight)
