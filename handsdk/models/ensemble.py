@@ -54,7 +54,7 @@ class Ensemble(Controller):
                                      f" summing to 1; got {list(weights)}")
         super().__init__(first.output_parts)
         self.members = nn.ModuleList(members)
-        self.weights = [float(w) for w in weights]
+        self.mix = [float(w) for w in weights]  # the weight of each member's prediction
         self.input_keys = first.input_keys
         self.is_recurrent = first.is_recurrent
         self._remember(**first.config())  # what a card stores: the members' arguments (its
@@ -69,7 +69,7 @@ class Ensemble(Controller):
             prediction, new_state = member(batch, member_state)
             predictions.append(prediction)
             new_states.append(new_state)
-        mean = sum((w * p for w, p in zip(self.weights, predictions)), torch.zeros_like(predictions[0]))
+        mean = sum((w * p for w, p in zip(self.mix, predictions)), torch.zeros_like(predictions[0]))
         if not self.is_recurrent:
             return mean, None
         return mean, (torch.cat([s[0] for s in new_states if s is not None]),
