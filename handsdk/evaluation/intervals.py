@@ -37,10 +37,12 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     centre = (rate + z2 / (2 * trials)) / (1 + z2 / trials)
     half = z * math.sqrt(rate * (1 - rate) / trials + z2 / (4 * trials * trials)) / (1 + z2 / trials)
     # at 0 or all successes the bound is exactly the count's rate, which rounding can miss
-    return (0.0 if successes == 0 else max(0.0, centre - half)), (1.0 if successes == trials else min(1.0, centre + half))
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == trials else min(1.0, centre + half)
+    return low, high
 
 
 def interval_text(successes: int, trials: int) -> str:
-    """``"43/48 (78-95%)"``: a count with its 95% interval, in whole percent."""
+    """``"43/48 (77-96%)"``: a count with its 95% interval, in whole percent rounded outwards."""
     lo, hi = wilson_interval(successes, trials)
     return f"{successes}/{trials} ({math.floor(100 * lo)}-{math.ceil(100 * hi)}%)"

@@ -157,12 +157,12 @@ def hard_summary(results: Results) -> list[dict[str, Any]]:
                 if not ran:
                     continue
                 got = [o for o in ran if o.grasped and key(o) in hard]
+                wins = sum(o.success for o in got)
                 rows.append({
                     "protocol": protocol, "controller": c.label, "task": task, "task_name": task_label(task),
                     "object": obj, "offsets": len(hard), "baseline_trials": len(base_hard),
                     "baseline_successes": sum(o.success for o in base_hard),
-                    "trials": len(got), "successes": sum(o.success for o in got),
-                    "interval_95": list(wilson_interval(sum(o.success for o in got), len(got))),
+                    "trials": len(got), "successes": wins, "interval_95": list(wilson_interval(wins, len(got))),
                 })
     return rows
 

@@ -234,9 +234,8 @@ def load_controller(path: str | Path, *, device: str | torch.device = "cpu") -> 
             f"card says {card.architecture} is a {card.class_name}, but it is a {arch.cls.__name__} here"
         )
     try:
-        model = arch.cls(**card.kwargs)
-        if card.ensemble:
-            model = Ensemble([model, *(arch.cls(**card.kwargs) for _ in card.ensemble[1:])], card.ensemble)
+        members = [arch.cls(**card.kwargs) for _ in card.ensemble or [1.0]]
+        model = Ensemble(members, card.ensemble) if card.ensemble else members[0]
     except TypeError as err:
         raise ConfigurationError(f"card kwargs do not fit {card.class_name}: {err}") from err
     weights = _stem(path).with_suffix(".safetensors")

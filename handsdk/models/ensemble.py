@@ -57,8 +57,8 @@ class Ensemble(Controller):
         self.mix = [float(w) for w in weights]  # the weight of each member's prediction
         self.input_keys = first.input_keys
         self.is_recurrent = first.is_recurrent
-        self._remember(**first.config())  # what a card stores: the members' arguments (its
-        # ``ensemble`` field holds the weights)
+        # what a card stores as kwargs: the members' arguments (its ``ensemble`` holds the mix)
+        self._remember(**first.config())
 
     def forward(self, batch: Batch, state: State = None) -> tuple[torch.Tensor, State]:
         states: list[State] = [None] * len(self.members)
