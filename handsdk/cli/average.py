@@ -5,6 +5,8 @@ predictions at every step (an output ensemble)::
 
     handsdk average pretrained:twist_push experiments/twist_push/round30 --weights 0.5 0.5 --out soup/r20_r30
     handsdk average experiments/twist_push/round20 soup/r20_r30 --outputs --out ensemble/r20_soup
+    handsdk average experiments/twist_push/round20 pretrained:twist_push --outputs --weights 0 1 \
+        --push-weights 0.5 0.5 --out ensemble/push_borrows   # the mix follows the task parameter
 
 Writes ``<out>.safetensors`` and ``<out>.json``, for ``handsdk eval --controller <out>``.
 """
@@ -28,6 +30,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--outputs", action="store_true",
                    help="keep every network whole and average their predictions at each step (an"
                         " ensemble: one forward pass per network) instead of their weights")
+    p.add_argument("--push-weights", type=float, nargs="+", default=None, metavar="W",
+                   help="with --outputs: the mix at task parameter +1 (push), --weights then holding at"
+                        " -1 (twist) and the two mixed linearly between")
     p.add_argument("--dtype", default="float16", choices=["float32", "float16"], help="saved weights")
     p.add_argument("--out", type=Path, required=True, metavar="STEM", help="where to write the average")
     p.set_defaults(handler=run)
@@ -42,8 +47,10 @@ def run(args: argparse.Namespace) -> int:
         if args.outputs and args.keep:
             raise ConfigurationError("--keep applies to a weight average; an ensemble (--outputs) keeps every"
                                      " network whole")
+        if args.push_weights is not None and not args.outputs:
+            raise ConfigurationError("--push-weights mixes an ensemble's predictions: add --outputs")
         if args.outputs:
-            model, card = ensemble_controllers(args.controllers, args.weights)
+            model, card = ensemble_controllers(args.controllers, args.weights, args.push_weights)
         else:
             model, card = average_controllers(args.controllers, args.weights, args.keep)
         weights, _ = save_controller(args.out, model, card, dtype=args.dtype)
@@ -52,5 +59,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     kind = "ensemble" if args.outputs else "average"
     mix = ", ".join(f"{a['weight']:.3g} x {a['controller']}" for a in card.training[kind])
+    if card.ensemble_push:
+        push = ", ".join(f"{a['weight']:.3g} x {a['controller']}" for a in card.training["ensemble_push"])
+        mix = f"at twist {mix}; at push {push}"
     print(f"wrote {weights} ({card.architecture} {kind}): {mix}")
     return 0

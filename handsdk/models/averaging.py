@@ -44,7 +44,7 @@ from handsdk.models.ensemble import Ensemble
 from handsdk.models.policy import controller_path
 
 # What two cards must share for their weights to be averaged.
-_MUST_MATCH = ("architecture", "class_name", "kwargs", "ensemble", "inputs", "normalisation")
+_MUST_MATCH = ("architecture", "class_name", "kwargs", "ensemble", "ensemble_push", "inputs", "normalisation")
 
 
 def mixing_weights(weights: Sequence[float] | None, count: int) -> list[float]:
@@ -163,24 +163,33 @@ def average_controllers(
 
 
 def ensemble_controllers(
-    sources: Sequence[str | Path], weights: Sequence[float] | None = None
+    sources: Sequence[str | Path], weights: Sequence[float] | None = None,
+    push_weights: Sequence[float] | None = None,
 ) -> tuple[Controller, ModelCard]:
     """An :class:`~handsdk.models.ensemble.Ensemble` of saved controllers: each network kept
     whole, their predictions averaged with ``weights`` at every step.
 
-    Args and raises as :func:`average_controllers` (without ``keep``); sources that are
-    ensembles themselves are refused, as their members would be weighted unevenly.
+    Args and raises as :func:`average_controllers` (without ``keep``), and ``push_weights``:
+    when given (scaled to sum to 1 like ``weights``), the mix follows the task parameter, with
+    ``weights`` at twist (-1) and these at push (+1). Sources that are ensembles themselves are
+    refused, as their members would be weighted unevenly.
 
     Returns:
         The ensemble (eval mode, on the CPU) and its card: the first source's architecture,
-        inputs and normalisation, ``ensemble`` set to the weights, a data summary naming every
-        source and its weight, and no training metrics of its own.
+        inputs and normalisation, ``ensemble`` (and ``ensemble_push``) set to the weights, a
+        data summary naming every source and its weight, and no training metrics of its own.
     """
     loaded, mix = _load_matching(sources, weights)
     nested = [str(s) for s, (_, c) in zip(sources, loaded) if c.ensemble]
     if nested:
         raise ConfigurationError(f"{nested} are ensembles already: give their member networks instead")
-    model = Ensemble([m for m, _ in loaded], mix)
-    card = _combined_card(sources, loaded, mix, "output ensemble of", ensemble=mix,
-                          training={"ensemble": _provenance(sources, loaded, mix)})
+    push_mix = None if push_weights is None else mixing_weights(push_weights, len(sources))
+    model = Ensemble([m for m, _ in loaded], mix, push_mix)
+    how = "output ensemble of" if push_mix is None else (
+        f"output ensemble, at push {' + '.join(f'{w:.3g} x {s}' for w, s in zip(push_mix, sources))}, at twist")
+    training: dict[str, Any] = {"ensemble": _provenance(sources, loaded, mix)}
+    if push_mix is not None:
+        training["ensemble_push"] = _provenance(sources, loaded, push_mix)
+    card = _combined_card(sources, loaded, mix, how, ensemble=mix, ensemble_push=push_mix or [],
+                          training=training)
     return model.eval(), card

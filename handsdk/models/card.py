@@ -116,6 +116,9 @@ class ModelCard(BaseModel):
     # An output ensemble (handsdk.models.ensemble): one mixing weight per network of this
     # architecture, whose tensors are saved as members.<i>.*; empty for a single network.
     ensemble: list[float] = Field(default_factory=list)
+    # Where the mix follows the task parameter: the weights at +1 (push), ``ensemble`` then
+    # holding at -1 (twist); empty for one mix at every task.
+    ensemble_push: list[float] = Field(default_factory=list)
     weights_dtype: Literal["float32", "float16"] = "float32"
     created_utc: str = Field(default_factory=lambda: datetime.now(timezone.utc).isoformat(timespec="seconds"))
     versions: dict[str, str] = Field(default_factory=lambda: _versions())
@@ -235,7 +238,7 @@ def load_controller(path: str | Path, *, device: str | torch.device = "cpu") -> 
         )
     try:
         members = [arch.cls(**card.kwargs) for _ in card.ensemble or [1.0]]
-        model = Ensemble(members, card.ensemble) if card.ensemble else members[0]
+        model = Ensemble(members, card.ensemble, card.ensemble_push or None) if card.ensemble else members[0]
     except TypeError as err:
         raise ConfigurationError(f"card kwargs do not fit {card.class_name}: {err}") from err
     weights = _stem(path).with_suffix(".safetensors")

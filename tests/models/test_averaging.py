@@ -150,3 +150,20 @@ def test_the_command_writes_an_ensemble_with_outputs(tmp_path: Path, capsys: pyt
     assert main(["average", str(a), str(b), "--outputs", "--keep", "encoder.", "--out", str(tmp_path / "x")]) == 2
     assert "--keep applies to a weight average" in capsys.readouterr().err
     assert not (tmp_path / "x.safetensors").exists()
+
+
+def test_an_ensemble_whose_mix_follows_the_task(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
+    model, card = ensemble_controllers([a, b], [0, 1], push_weights=[1, 1])  # scaled to 0.5, 0.5
+    assert isinstance(model, Ensemble) and model.push_mix == [0.5, 0.5]
+    assert card.ensemble == [0.0, 1.0] and card.ensemble_push == [0.5, 0.5]
+    assert [x["weight"] for x in card.training["ensemble_push"]] == [0.5, 0.5]
+    assert "at push 0.5 x" in card.data.source and ", at twist 0 x" in card.data.source
+    with pytest.raises(ConfigurationError, match="one each"):
+        ensemble_controllers([a, b], push_weights=[1.0])
+    out = tmp_path / "g"
+    assert main(["average", str(a), str(b), "--outputs", "--weights", "0", "1", "--push-weights", "0.5", "0.5",
+                 "--out", str(out)]) == 0
+    assert "at twist 0 x" in capsys.readouterr().out and load_controller(out)[1].ensemble_push == [0.5, 0.5]
+    assert main(["average", str(a), str(b), "--push-weights", "0.5", "0.5", "--out", str(tmp_path / "x")]) == 2
+    assert "add --outputs" in capsys.readouterr().err and not (tmp_path / "x.safetensors").exists()

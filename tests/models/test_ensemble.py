@@ -94,3 +94,53 @@ def test_a_saved_ensemble_loads_as_one_from_its_card(tmp_path: Path) -> None:
     save_controller(tmp_path / "one", Ensemble([a, b], [0.5, 0.5]), broken)
     with pytest.raises(ConfigurationError, match="at least two"):
         load_controller(tmp_path / "one")
+
+
+def test_a_mix_that_follows_the_task_serves_each_task_its_own_mix() -> None:
+    a, b = members("seed002-III")
+    ensemble = Ensemble([a, b], [0.0, 1.0], push_weights=[0.5, 0.5]).eval()
+    trial = trial_batch(5)
+    with torch.no_grad():
+        predictions = {}
+        for task in (-1.0, 0.0, 1.0, 3.0):
+            batch = {**trial, "task": torch.full((1, 5, 1), task)}
+            predictions[task] = (ensemble(batch)[0], a(batch)[0], b(batch)[0])
+    got, pa, pb = predictions[-1.0]
+    assert torch.equal(got, pb)  # bit for bit: a member weighted 1 at twist predicts as it does alone
+    got, pa, pb = predictions[1.0]
+    torch.testing.assert_close(got, 0.5 * pa + 0.5 * pb)
+    got, pa, pb = predictions[0.0]  # half way between the two mixes: 0.25, 0.75
+    torch.testing.assert_close(got, 0.25 * pa + 0.75 * pb)
+    got, pa, pb = predictions[3.0]  # outside [-1, 1] the push mix holds
+    torch.testing.assert_close(got, 0.5 * pa + 0.5 * pb)
+
+
+def test_a_batch_of_tasks_mixes_each_sample_by_its_own_task() -> None:
+    a, b = members("seed002-III")
+    ensemble = Ensemble([a, b], [1.0, 0.0], push_weights=[0.0, 1.0]).eval()
+    batch = {key: v.expand(2, *v.shape[1:]).clone() for key, v in trial_batch(3).items()}
+    batch["task"] = torch.tensor([-1.0, 1.0]).view(2, 1, 1).expand(2, 3, 1)
+    with torch.no_grad():
+        got, pa, pb = ensemble(batch)[0], a(batch)[0], b(batch)[0]
+    assert torch.equal(got[0], pa[0]) and torch.equal(got[1], pb[1])
+
+
+def test_a_task_mix_is_refused_where_it_cannot_apply() -> None:
+    a, b = members("seed001-IV")  # reads no task parameter
+    with pytest.raises(ConfigurationError, match="read the task parameter"):
+        Ensemble([a, b], [0.5, 0.5], push_weights=[0.0, 1.0])
+    c, d = members("seed002-III")
+    for bad in ([1.0], [0.7, 0.7], [-0.5, 1.5]):
+        with pytest.raises(ConfigurationError, match="weight"):
+            Ensemble([c, d], [0.5, 0.5], push_weights=bad)
+
+
+def test_a_saved_task_mix_loads_with_its_card(tmp_path: Path) -> None:
+    a, b = members("seed002-III")
+    card = ModelCard.for_model("seed002-III", a).model_copy(update={"ensemble": [0.0, 1.0], "ensemble_push": [0.5, 0.5]})
+    save_controller(tmp_path / "e", Ensemble([a, b], [0.0, 1.0], [0.5, 0.5]), card)
+    loaded, loaded_card = load_controller(tmp_path / "e")
+    assert isinstance(loaded, Ensemble) and loaded.push_mix == [0.5, 0.5] and loaded_card.ensemble_push == [0.5, 0.5]
+    push = trial_batch(4)  # task +1
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(push)[0], (a(push)[0] + b(push)[0]) / 2)
