@@ -8,6 +8,7 @@ Examples::
     handsdk train --synthetic --arch seed002-IV --epochs 5             # smoke test, no data
     handsdk train --data demos rollouts --init pretrained:twist_push --joint-target correction  # DAgger
     handsdk train --data old new --init pretrained:twist_push --distil old  # old keeps the network's own joints
+    handsdk train --data d --init pretrained:twist_push --distil d --teacher ens  # one network learns ens's joints
 
 Writes ``<out>/<arch>.safetensors`` and ``<out>/<arch>.json`` (best weights) and checkpoints in
 ``<out>/checkpoints/<arch>/``, so several architectures can share one ``--out``. The progress bar
@@ -66,6 +67,10 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                         " network's own joint predictions instead of their recorded labels (rehearsal"
                         " by distillation: it keeps doing what it did on them while the other folders"
                         " teach new corrections); repeatable")
+    p.add_argument("--teacher", default=None, metavar="CONTROLLER",
+                   help="with --distil: the controller whose joint predictions those episodes learn"
+                        " (default: the --init network), e.g. an ensemble to compress into one network;"
+                        " it must share the --init network's inputs, joint outputs and normalisation")
     p.add_argument("--model-arg", action="append", default=[], metavar="KEY=JSON",
                    help="network kwarg, e.g. dropout=0.1 or residual_joints=true")
     p.add_argument("--part-weight", action="append", default=[], metavar="PART=W",
@@ -146,8 +151,9 @@ def run(args: argparse.Namespace) -> int:
     if args.distil and (start is None or not recurrent):
         raise SystemExit("handsdk train: --distil needs --init with a recurrent network (the teacher is the"
                          " initial network, run over whole trials)")
+    teacher = _teacher(args, start)
     train, val, data = _datasets(args, recurrent, None if start is None else normalizer_from_dict(
-        start.card.normalisation.model_dump()), teacher=None if start is None else start.model)
+        start.card.normalisation.model_dump()), teacher=teacher)
     model_args = _model_args(args.model_arg)
     if model_args.get("pb_mode") == "trial":
         model_args.setdefault("n_pb", getattr(train, "n_episodes", len(train)))
@@ -187,6 +193,26 @@ def _initial(args: argparse.Namespace) -> Any:
     print(f"fine-tuning {args.init} ({card.architecture}, {card.inputs.joint_output} joints, its normalisation)",
           file=sys.stderr)
     return policy
+
+
+def _teacher(args: argparse.Namespace, start: Any) -> Any:
+    """The network ``--distil`` episodes learn from: ``--teacher``, else the ``--init`` network."""
+    from handsdk.models.policy import ControllerPolicy
+
+    if args.teacher is None:
+        return None if start is None else start.model
+    if not args.distil:
+        raise SystemExit("handsdk train: --teacher labels the --distil episodes: name them with --distil")
+    teacher = ControllerPolicy.load(args.teacher)
+    # its predictions become targets in the student's units: they must mean the same thing
+    differ = [field for field in ("architecture", "inputs", "normalisation")
+              if getattr(teacher.card, field) != getattr(start.card, field)]
+    if differ:
+        raise SystemExit(f"handsdk train: --teacher {args.teacher} and --init {args.init} differ in their"
+                         f" {', '.join(differ)}: a teacher's predictions are targets only for a network that"
+                         " reads and writes what it does")
+    print(f"distilling {args.teacher} into the episodes under {', '.join(map(str, args.distil))}", file=sys.stderr)
+    return teacher.model
 
 
 def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None,
@@ -230,8 +256,9 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None,
                 "tasks": tasks,
                 "notes": f"joint outputs: {args.joint_target} joints"
                          + (f"; fine-tuned from {args.init}" if args.init else "")
-                         + (f"; joint targets under {', '.join(map(str, distil))} from the initial network"
-                            " (distilled)" if distil else "")
+                         + (f"; joint targets under {', '.join(map(str, distil))} from"
+                            f" {'the initial network' if args.teacher is None else args.teacher} (distilled)"
+                            if distil else "")
                          + ("; dropped rollouts cut where their grasp was lost" if args.cut_lost_grasps else "")}
     )
     return train, val, data

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,7 +21,8 @@ from handsdk.data.features import GRASP_LOST_MARGIN, StepArrays, step_arrays
 from handsdk.evaluation.dagger import BlendedSkill, RelabelReport, relabel_rollouts
 from handsdk.evaluation.episode import grasp
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.models.card import read_card, shipped_path
+from handsdk.models.card import read_card, save_controller, shipped_path
+from handsdk.models.normalisation import Normalisation
 from handsdk.models.policy import ControllerPolicy
 from handsdk.rig import Rig
 from handsdk.skills.base import PUSH, TWIST
@@ -99,6 +101,29 @@ def test_distilled_rollouts_learn_the_initial_networks_own_joints(rollouts: Path
                "--out", str(tmp_path / "y"), "--quiet"]
     with pytest.raises(SystemExit, match="needs --init"):
         main(no_init)
+
+
+def test_distilled_rollouts_learn_a_named_teachers_joints(rollouts: Path, tmp_path: Path) -> None:
+    # a teacher that predicts other joints than the initial network: the held-out trial's
+    # targets are its predictions, so the (unmoved) student's validation loss is no longer zero
+    shipped = ControllerPolicy.pretrained("twist_push")
+    state = {k: v + 0.05 * torch.randn_like(v) if k.startswith("head.") else v
+             for k, v in shipped.model.state_dict().items()}
+    shipped.model.load_state_dict(state)
+    save_controller(tmp_path / "teacher", shipped.model, shipped.card)
+    args = ["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--epochs", "1", "--max-steps", "60",
+            "--val-fraction", "0.34", "--lr", "1e-12", "--part-weight", "wrench=0", "--part-weight", "tactile=0",
+            "--distil", str(rollouts), "--quiet"]
+    assert main(args + ["--teacher", str(tmp_path / "teacher"), "--out", str(tmp_path / "taught")]) == 0
+    taught = read_card(tmp_path / "taught" / "seed002-III")
+    assert f"from {tmp_path / 'teacher'} (distilled)" in taught.data.notes
+    assert taught.metrics.val_loss is not None and taught.metrics.val_loss > 1e-6
+    with pytest.raises(SystemExit, match="name them with --distil"):
+        main(args[:-3] + ["--quiet", "--teacher", str(tmp_path / "teacher"), "--out", str(tmp_path / "x")])
+    other = shipped.card.model_copy(update={"normalisation": Normalisation()})
+    save_controller(tmp_path / "stranger", shipped.model, other)
+    with pytest.raises(SystemExit, match="differ in their normalisation"):
+        main(args + ["--teacher", str(tmp_path / "stranger"), "--out", str(tmp_path / "y")])
 
 
 def test_fine_tuning_refuses_new_network_arguments(rollouts: Path, tmp_path: Path) -> None:
