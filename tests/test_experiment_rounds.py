@@ -30,8 +30,8 @@ def test_kept_round_loads_like_the_shipped_controller(stem: str) -> None:
 
 
 def test_the_shipped_twist_push_comes_back_from_the_kept_rounds() -> None:
-    """Shipped = rounds 20 and 30 averaged, round 20's tactile encoder kept (docs/architecture.md,
-    issue 6 item 13): the recipe on its card rebuilds it tensor for tensor."""
+    """Shipped = rounds 20 and 30 averaged, round 20's tactile encoder kept (docs/measurements.md,
+    item 13): the recipe on its card rebuilds it tensor for tensor."""
     card = read_card(shipped_path("twist_push"))
     recipe = card.training["average"]
     assert [a["controller"] for a in recipe] == ["experiments/twist_push/round20", "experiments/twist_push/round30"]

@@ -72,7 +72,7 @@ SETTLE_TOLERANCE = 0.01  # rad; targets moving less than this over ``hold`` coun
 # demonstrations' corrections start from zero (the motion starts at the grasp), but a network
 # run from a zero LSTM state predicts 0.01-0.03 rad at once: enough to drop a weak start grasp
 # (the 40 mm sphere's push from the -x, -y corner: 6 of 30 without, 24 of 30 with 0.3 s, 29 with
-# 0.5 s; 0.3 s keeps the 40 mm cylinder's twist, docs/architecture.md item 9).
+# 0.5 s; 0.3 s keeps the 40 mm cylinder's twist, docs/measurements.md item 9).
 SOFT_START = 0.3
 
 
