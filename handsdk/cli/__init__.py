@@ -2,7 +2,9 @@
 
 Every module in this package that defines ``register(subparsers)`` adds one subcommand, so a new
 command is a new file here and nothing else changes. Subcommand modules import their heavy
-dependencies inside their handler, so ``handsdk --help`` stays fast.
+dependencies inside their handler, so ``handsdk --help`` stays fast. A handsdk error that a
+handler does not handle itself (a missing controller file, a bad setting, an unreachable
+device) ends the command with one line naming it and exit status 2; ``-v`` shows its traceback.
 """
 
 from __future__ import annotations
@@ -34,8 +36,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * args.verbose
     logging.basicConfig(level=max(level, logging.DEBUG), format="%(levelname)s %(name)s: %(message)s")
+    from handsdk.interfaces.errors import HandsdkError
+
     try:
         return int(args.handler(args) or 0)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except HandsdkError as err:  # a bad file, setting or device: one line, not a traceback
+        if args.verbose:
+            raise
+        print(f"handsdk {args.command}: {err} (handsdk -v shows its traceback)", file=sys.stderr)
+        return 2
