@@ -280,7 +280,8 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
                                  [[k, *(row.get(v, "n/a") for v in values)] for k, row in by.items()])]
     if hard:
         rows = [[h["controller"], h["task_name"], h["object"], h["protocol"], h["offsets"],
-                 f"{h['baseline_successes']}/{h['baseline_trials']}", interval_text(h["successes"], h["trials"])]
+                 f"{h['baseline_successes']}/{h['baseline_trials']}",
+                 interval_text(h["successes"], h["trials"]) if h["trials"] else "-"]  # no trials to judge
                 for h in hard]
         parts += [f"## Where interpolation control succeeds in fewer than half (offsets within"
                   f" {cfg.square}; the issue's goal: at least 90%)",

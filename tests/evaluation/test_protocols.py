@@ -288,3 +288,7 @@ def test_hard_offsets_are_where_interpolation_succeeds_in_fewer_than_half(tmp_pa
     aimed = Results(config.model_copy(update={"centre": (0.0025, 0.0), "half_width": 0.001}),
                     [interpolation_controller(), net], outcomes)
     assert [(r["protocol"], r["offsets"]) for r in hard_summary(aimed)] == [("success", 1), ("grid", 0)]
+    write_report(aimed, tmp_path / "aimed")  # no grid position is hard there: nothing to judge, no interval
+    grid_row = next(line for line in (tmp_path / "aimed" / "report.md").read_text().splitlines()
+                    if line.startswith("| net | twist | sphere_40 | grid"))
+    assert grid_row.endswith("| 0 | 0/0 | - |")
