@@ -79,3 +79,14 @@ def test_summary_reads_folders_and_refuses_empty_ones(tmp_path: Path, capsys: py
     assert f"== {tmp_path / 'a'}" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         main([str(tmp_path / "a" / "missing")])
+
+
+def test_pool_totals_where_interpolation_fails_over_evaluations(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    for seed in ("seed3", "seed5"):
+        (tmp_path / seed).mkdir()
+        (tmp_path / seed / "results.json").write_text(json.dumps(RESULTS))
+    assert _summary_module().main([str(tmp_path / "seed3"), str(tmp_path / "seed5"), "--pool"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    pooled = out[out.index("== pooled over 2 evaluations") + 1:]
+    assert pooled == ["  where interpolation fails (success) net twist: 6/8 (40-93%)"]
