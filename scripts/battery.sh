@@ -5,6 +5,7 @@
 #
 #   scripts/battery.sh CONTROLLER OUT [extra handsdk eval args, e.g. --soft-start 0]
 #   python scripts/battery_summary.py OUT
+#   python scripts/battery_summary.py --pool OUT/untrained OUT/untrained_seed9   # both seeds' total
 #
 # CONTROLLER is what `handsdk eval --controller` takes (pretrained, a saved stem, ...).
 # JOBS: evaluations at a time (default 2); HANDSDK: the handsdk command (default: the one on PATH).
@@ -21,9 +22,11 @@ untrained="cylinder_35 cylinder_45 cylinder_55 sphere_25 sphere_35 sphere_45 sph
 trained="sphere_40 cylinder_40 cylinder_50 cylinder_60 sphere_60 sphere_30 egg_40 sphere_50"
 # One line per evaluation, its folder last; the 40 mm sphere unless --objects says otherwise. The
 # longest first (the untrained objects, with interpolation beside them: the goal counts the trials
-# where it fails), so the two lanes end together.
+# where it fails; two seeds, as one seed's few dozen such trials can favour a candidate the next
+# does not: pool them with battery_summary.py --pool), so the two lanes end together.
 cat > "$out/jobs" <<JOBS
 $eval_ --trials 20 --seed 3 --objects $untrained --out $out/untrained
+$eval_ --trials 20 --seed 9 --objects $untrained --out $out/untrained_seed9
 $eval_ --trials 20 --half-width 5 --grid 7.5 --sweep --seed 0 --out $out/seed0_grid_sweep
 $tasks twist $* --objects sphere_50 --trials 100 --seed 19 --out $out/sphere50_twist
 $eval_ --trials 20 --objects cylinder_40 --seed 0 --out $out/cylinder40_seed0

@@ -32,11 +32,12 @@ def test_battery_runs_every_evaluation_with_the_extra_arguments(tmp_path: Path) 
     folders = sorted(c.split("--out ")[1] for c in calls)
     assert folders == sorted(str(out / n) for n in (
         "seed0_grid_sweep", "sphere50_twist", "cylinder40_seed0", "cylinder40_seed1", "cylinder40_seed2",
-        "cylinder40_grid", "fresh150", "untrained", "trained_sizes"))
+        "cylinder40_grid", "fresh150", "untrained", "untrained_seed9", "trained_sizes"))
     assert all("--controller some/stem" in c and "--soft-start 0" in c for c in calls)
     assert sum("--sweep" in c for c in calls) == 1
-    untrained = next(c for c in calls if c.endswith("/untrained"))
-    assert "--no-baseline" not in untrained  # held-out objects: the goal counts where interpolation fails
+    untrained = [c for c in calls if "/untrained" in c]
+    assert len(untrained) == 2 and {c.split("--seed ")[1].split()[0] for c in untrained} == {"3", "9"}
+    assert not any("--no-baseline" in c for c in untrained)  # the goal counts where interpolation fails
 
 
 def test_battery_needs_a_controller_and_a_folder() -> None:
