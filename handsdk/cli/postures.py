@@ -27,6 +27,12 @@ def run(args: argparse.Namespace) -> int:
     except (ValueError, RuntimeError) as err:  # RuntimeError: the centred trial drops the object
         print(f"handsdk postures: {err}", file=sys.stderr)
         return 2
+    from handsdk.skills.base import PUSH, TRANSLATE, TWIST
+
+    missing = sorted(({TRANSLATE} if args.translate else {TWIST, PUSH}) - set(postures.goals))
+    if missing:  # a cube does not roll: its push stays, its twist goes
+        print(f"handsdk postures: no goal at task {', '.join(f'{t:+g}' for t in missing)}: its centred reference"
+              " trial dropped the object", file=sys.stderr)
     if args.out is None:
         sys.stdout.write(postures.to_json())
     else:

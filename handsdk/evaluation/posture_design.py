@@ -93,19 +93,33 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
 
 
 def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:
-    """Run the centred reference trial of each task and store where it left the contacts."""
+    """Run the centred reference trial of each task and store where it left the contacts.
+
+    A task whose reference trial drops the object loses its goal (a cube does not roll, so it
+    has no twist; its push stays), and the postures' ``source`` says so.
+
+    Raises:
+        RuntimeError: every task's reference trial dropped the object.
+    """
     from handsdk.evaluation.episode import run_episode, world_of
     from handsdk.skills.interpolation import InterpolationSkill
 
-    finals = {}
+    finals, dropped = {}, []
     with Rig.from_config(seed_rig_config(object=obj.model_dump())) as rig:
         for tau in postures.goals:
             outcome = run_episode(rig, InterpolationSkill(postures), postures, tau)
             if outcome.dropped:
-                raise RuntimeError(f"the centred reference trial of task {tau} dropped the object")
+                dropped.append(tau)
+                continue
             world = world_of(rig)
             finals[tau] = np.array([world.contact_location("index"), world.contact_location("thumb")])
-    return replace(postures, final_contacts=finals)
+    if not finals:
+        raise RuntimeError(f"the centred reference trial of every task ({', '.join(map(str, dropped))})"
+                           " dropped the object")
+    source = postures.source + (f"; no goal at task {', '.join(f'{t:+g}' for t in dropped)}: its centred"
+                                " reference trial dropped the object" if dropped else "")
+    return replace(postures, goals={t: g for t, g in postures.goals.items() if t in finals},
+                   final_contacts=finals, source=source)
 
 
 def design(obj: ObjectConfig, task_design: TaskDesign = TaskDesign(), translate: bool = False) -> Postures:

@@ -439,6 +439,17 @@ def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -
     )
 
 
+def _runs_on(postures: Postures | None, task: str | float) -> bool:
+    """Whether ``postures`` were designed and have a goal for ``task``."""
+    if postures is None:
+        return False
+    try:
+        postures.check_task(task)
+    except ConfigurationError:
+        return False
+    return True
+
+
 def evaluate(
     controllers: Sequence[EvalController],
     config: EvalConfig | None = None,
@@ -477,7 +488,12 @@ def evaluate(
                 results.skipped.append(f"{postures_key}: no postures ({err})")
                 logger.warning("%s: no postures, its trials are skipped (%s)", postures_key, err)
     by_label = {c.label: c for c in controllers}
-    runnable = [t for t in trials if designed[postures_name(t.object, t.task)] is not None]
+    runnable = [t for t in trials if _runs_on(designed[postures_name(t.object, t.task)], t.task)]
+    for object_name, task in dict.fromkeys((t.object, t.task) for t in trials):  # each once, in order
+        p = designed[postures_name(object_name, task)]
+        if p is not None and not _runs_on(p, task):
+            results.skipped.append(f"{object_name}: no {task_label(task)} goal (its centred reference trial"
+                                   " dropped the object)")
     bar = tqdm(total=len(runnable), desc="handsdk eval", unit="ep",
                disable=quiet or not sys.stderr.isatty())
     try:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -9,10 +12,17 @@ import pytest
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.episode import run_episode, world_of
+from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.samples import HandState, Observation
 from handsdk.rig import Rig
-from handsdk.skills.base import TWIST
+from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
+
+
+def _observation() -> Observation:
+    return Observation(0.0, HandState(0.0, "hand", load_postures("sphere_40").start, np.zeros(16)))
 
 
 def roll_axis(before: np.ndarray, after: np.ndarray) -> np.ndarray:
@@ -37,6 +47,31 @@ def test_the_centred_twist_rolls_the_cylinder_about_its_axis() -> None:
         assert abs(cylinder_axis[0]) > 0.9
 
 
-def test_an_object_the_twist_drops_is_a_clear_error(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["postures", "--shape", "cube"]) == 2
-    assert "handsdk postures:" in capsys.readouterr().err
+def test_an_object_the_twist_drops_keeps_its_push_alone(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # a cube does not roll: the twist's centred reference trial drops it, the push holds it
+    assert main(["postures", "--shape", "cube", "--out", str(tmp_path / "cube_40.json")]) == 0
+    assert "no goal at task -1: its centred reference trial dropped the object" in capsys.readouterr().err
+    cube = load_postures(str(tmp_path / "cube_40.json"))
+    assert set(cube.goals) == {PUSH} == set(cube.final_contacts) and "no goal at task -1" in cube.source
+    cube.check_task("push")
+    for task in ("twist", TWIST, 0.0):  # would run the push's motion: refused
+        with pytest.raises(ConfigurationError, match="goals at task parameters \\[1.0\\] only"):
+            cube.check_task(task)
+    with pytest.raises(ConfigurationError, match="goals at task parameters"):
+        InterpolationSkill(cube).reset(_observation(), "twist")
+
+
+def test_an_object_every_task_drops_is_a_clear_error(monkeypatch: pytest.MonkeyPatch,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    import handsdk.evaluation.episode as episode
+
+    real = episode.run_episode
+    monkeypatch.setattr(episode, "run_episode", lambda *a, **kw: dataclasses.replace(real(*a, **kw), dropped=True))
+    assert main(["postures", "--shape", "sphere"]) == 2
+    assert "the centred reference trial of every task (-1.0, 1.0) dropped the object" in capsys.readouterr().err
+
+
+def test_an_evaluation_skips_the_task_an_object_has_no_goal_for() -> None:
+    results = evaluate([interpolation_controller()], EvalConfig(tasks=("twist", "push"), objects=("cube_40",), trials=1))
+    assert "cube_40: no twist goal (its centred reference trial dropped the object)" in results.skipped
+    assert [o.extra["task"] for o in results.outcomes] == [PUSH]

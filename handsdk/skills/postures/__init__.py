@@ -20,6 +20,7 @@ import numpy as np
 
 from handsdk.control.interpolation import blend, interpolate
 from handsdk.interfaces.errors import ConfigurationError
+from handsdk.skills.base import task_parameter
 
 
 TRANSLATE_SUFFIX = "_translate"
@@ -58,13 +59,23 @@ class Postures:
         return self.name.endswith(TRANSLATE_SUFFIX)
 
     def check_task(self, task: str | float | None) -> None:
-        """Raises ConfigurationError when a named task does not run on these postures
-        (``"translate"`` on twist-push postures or ``"twist"``/``"push"`` on translate ones),
-        which would otherwise run whatever motion sits at its task parameter."""
+        """Raises ConfigurationError when a task does not run on these postures
+        (``"translate"`` on twist-push postures or ``"twist"``/``"push"`` on translate ones, or a
+        task parameter outside the goals': a twist on postures with a push goal only), which
+        would otherwise run whatever motion sits nearest its task parameter."""
         if isinstance(task, str) and (task == "translate") != self.translate:
             raise ConfigurationError(
                 f"task {task!r} does not run on postures {self.name!r}; load"
                 f" {postures_name(self.name.removesuffix(TRANSLATE_SUFFIX), task)!r}")
+        if task is None or self.translate:
+            return
+        # a task parameter beyond the goals would run the nearest goal's motion instead (a cube
+        # has a push goal and no twist goal: it does not roll)
+        tau, keys = task_parameter(task), sorted(self.goals)
+        if not keys[0] - 1e-9 <= tau <= keys[-1] + 1e-9:
+            raise ConfigurationError(
+                f"postures {self.name!r} have goals at task parameters {keys} only, not {task!r};"
+                f" a task whose centred reference trial drops the object gets none")
 
     def goal(self, task: float) -> np.ndarray:
         return blend(self.goals, task)
