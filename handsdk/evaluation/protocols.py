@@ -439,15 +439,13 @@ def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -
     )
 
 
-def _runs_on(postures: Postures | None, task: str | float) -> bool:
-    """Whether ``postures`` were designed and have a goal for ``task``."""
-    if postures is None:
-        return False
+def _why_not(postures: Postures, task: str | float) -> str | None:
+    """Why ``task`` does not run on ``postures`` (no goal for it), or None when it does."""
     try:
         postures.check_task(task)
-    except ConfigurationError:
-        return False
-    return True
+    except ConfigurationError as err:
+        return str(err)
+    return None
 
 
 def evaluate(
@@ -488,12 +486,13 @@ def evaluate(
                 results.skipped.append(f"{postures_key}: no postures ({err})")
                 logger.warning("%s: no postures, its trials are skipped (%s)", postures_key, err)
     by_label = {c.label: c for c in controllers}
-    runnable = [t for t in trials if _runs_on(designed[postures_name(t.object, t.task)], t.task)]
+    unrunnable: dict[tuple[str, TaskSpec], str | None] = {}  # (object, task): why not, None if it runs
     for object_name, task in dict.fromkeys((t.object, t.task) for t in trials):  # each once, in order
         p = designed[postures_name(object_name, task)]
-        if p is not None and not _runs_on(p, task):
-            results.skipped.append(f"{object_name}: no {task_label(task)} goal (its centred reference trial"
-                                   " dropped the object)")
+        unrunnable[object_name, task] = "no postures" if p is None else _why_not(p, task)
+        if p is not None and unrunnable[object_name, task]:
+            results.skipped.append(f"{object_name} {task_label(task)}: {unrunnable[object_name, task]}")
+    runnable = [t for t in trials if unrunnable[t.object, t.task] is None]
     bar = tqdm(total=len(runnable), desc="handsdk eval", unit="ep",
                disable=quiet or not sys.stderr.isatty())
     try:
