@@ -43,6 +43,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from handsdk.data.features import keep_postures
     from handsdk.evaluation.collect import collect, write_reports
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.postures import Postures
@@ -53,8 +54,15 @@ def run(args: argparse.Namespace) -> int:
     reports = []
     designed: dict[str, Postures] = {}  # twist and push share theirs
     half_width, centre = offset_square(args)
+    try:  # every task's postures before any episode is written
+        postures_of = {task: _postures(args, obj, task, designed) for task in args.tasks}
+    except RuntimeError as err:  # no task's centred reference trial holds the object
+        print(f"handsdk collect: {err}", file=sys.stderr)
+        return 2
+    for kept in designed.values():
+        keep_postures(args.out, kept)
     for k, task in enumerate(args.tasks):
-        postures = _postures(args, obj, task, designed)
+        postures = postures_of[task]
         report = collect(args.out / str(task), postures, task, obj, trials=args.trials,
                          seed=args.seed + 1000 * k, half_width=half_width, centre=centre,
                          keep_failures=args.keep_failures, progress=False if args.quiet else None,
@@ -83,20 +91,26 @@ def _learner(args: argparse.Namespace) -> "ControllerPolicy | None":
 def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,
               designed: "dict[str, Postures]") -> "Postures":
     """``--postures``, else the shipped postures ``task`` runs on for the object, else designed
-    (and saved with the episodes: training on correction targets needs the designed motion)."""
-    from handsdk.data.features import keep_postures
+    (into ``designed``, which the caller saves with the episodes: training on correction targets
+    needs the designed motion).
+
+    Raises:
+        ConfigurationError: postures with no goal for ``task``.
+        RuntimeError: no postures could be designed (no task's reference trial holds the object).
+    """
     from handsdk.evaluation.posture_design import design
     from handsdk.interfaces import ConfigurationError
     from handsdk.skills.postures import load_postures, postures_name
 
     name = args.postures or postures_name(f"{obj.shape}_{round(obj.size * 1000)}", task)
     if name in designed:
-        return designed[name]
-    try:
-        return load_postures(name)
-    except ConfigurationError:
-        print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
-              file=sys.stderr)
-    postures = designed[name] = design(obj, translate=task == "translate")
-    keep_postures(args.out, postures)
+        postures = designed[name]
+    else:
+        try:
+            postures = load_postures(name)
+        except ConfigurationError:
+            print(f"no shipped postures {name!r}; designing them for {obj.shape} {obj.size * 1000:.0f} mm",
+                  file=sys.stderr)
+            postures = designed[name] = design(obj, translate=task == "translate")
+    postures.check_task(task)  # a cube has a push goal and no twist goal
     return postures

@@ -59,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
                                      f" parameters {sorted(maps)})")
         cache = PostureCache()
         postures = {task: cache.get(obj, task) for task in args.tasks}
+        for task, p in postures.items():  # before anything is written: a cube has no twist goal
+            p.check_task(task)
     except (ConfigurationError, ValueError, RuntimeError) as err:  # RuntimeError: no postures hold it
         print(f"handsdk rollouts: {err}", file=sys.stderr)
         return 2

@@ -175,7 +175,8 @@ def test_rollouts_on_designed_postures_keep_them_for_training(tmp_path: Path) ->
     assert len(dataset) == 1
 
 
-def test_rollouts_refuse_an_object_no_postures_hold(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_rollouts_refuse_a_task_the_objects_postures_lack(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the cube does not roll: its postures have a push goal and no twist goal
     assert main(["rollouts", "--learner", "pretrained:twist_push", "--out", str(tmp_path), "--tasks", "twist",
                  "--object", "cube_40", "--trials", "1", "--quiet"]) == 2
     assert "dropped" in capsys.readouterr().err and not any(tmp_path.iterdir())

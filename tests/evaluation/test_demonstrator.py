@@ -256,3 +256,13 @@ def test_collect_aimed_at_a_corner_starts_inside_its_square(tmp_path: Path) -> N
     for ep in episodes:
         x, y, _ = ep.attrs["stage_offset"]
         assert 0.001 <= x <= 0.003 and -0.004 <= y <= -0.002
+
+
+def test_collect_refuses_a_task_the_objects_postures_lack(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from handsdk.cli import main
+
+    # the cube does not roll: its designed postures have a push goal and no twist goal
+    assert main(["collect", "--out", str(tmp_path / "x"), "--tasks", "push", "twist", "--trials", "1",
+                 "--shape", "cube", "--quiet"]) == 2
+    assert "have goals at task parameters [1.0] only, not 'twist'" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()  # nothing collected, no postures kept

@@ -73,6 +73,6 @@ def test_an_object_every_task_drops_is_a_clear_error(monkeypatch: pytest.MonkeyP
 
 def test_an_evaluation_skips_the_task_an_object_has_no_goal_for() -> None:
     results = evaluate([interpolation_controller()], EvalConfig(tasks=("twist", "push"), objects=("cube_40",), trials=1))
-    assert "cube_40 twist: postures 'cube_40' have goals at task parameters [1.0] only, not -1.0; a task whose" \
-           " centred reference trial drops the object gets none" in results.skipped
+    assert [s for s in results.skipped if s.startswith("cube_40 twist: postures 'cube_40' have goals at task"
+                                                       " parameters [1.0] only, not -1.0")]
     assert [o.extra["task"] for o in results.outcomes] == [PUSH]

@@ -74,8 +74,8 @@ class Postures:
         tau, keys = task_parameter(task), sorted(self.goals)
         if not keys[0] - 1e-9 <= tau <= keys[-1] + 1e-9:
             raise ConfigurationError(
-                f"postures {self.name!r} have goals at task parameters {keys} only, not {task!r};"
-                f" a task whose centred reference trial drops the object gets none")
+                f"postures {self.name!r} have goals at task parameters {keys} only, not {task!r} (a task"
+                f" whose centred reference trial dropped the object was left without one)")
 
     def goal(self, task: float) -> np.ndarray:
         return blend(self.goals, task)
