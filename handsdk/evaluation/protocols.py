@@ -45,6 +45,7 @@ from handsdk.sim.config import ObjectConfig
 from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures, postures_name
+from handsdk.stems import stem_of
 
 logger = logging.getLogger(__name__)
 
@@ -214,7 +215,7 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
         label = label or f"pretrained {shipped} ({policy.card.architecture})"
     elif path is not None:
         policy = ControllerPolicy.from_file(path)
-        label = label or Path(path).with_suffix("").name
+        label = label or stem_of(path).name
     else:
         raise ConfigurationError("learned_controller needs a path or a shipped name")
     card = policy.card
@@ -240,7 +241,7 @@ def correction_map_controller(stem: str | Path, label: str | None = None) -> Eva
 
     maps, estimator, _ = load_correction_maps(stem)
     return EvalController(
-        label=label or Path(stem).with_suffix("").name,
+        label=label or stem_of(stem).name,
         make_skill=lambda postures: CorrectionMapSkill(postures, maps, estimator),
         reads_task=False,
         trained_tasks=tuple(task_label(t) for t in sorted(maps)),
@@ -252,7 +253,7 @@ def saved_controller(path: str | Path, options: SkillOptions = SkillOptions()) -
     """A saved controller of either kind: a correction map (by its card) or a network."""
     from handsdk.skills.correction_map import read_map_card
 
-    if read_map_card(Path(path).with_suffix("")) is not None:
+    if read_map_card(stem_of(path)) is not None:
         return correction_map_controller(path)
     return learned_controller(path, options=options)
 
@@ -295,7 +296,7 @@ def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptio
 
             out.append(correction_map_controller(shipped_map(), label=f"pretrained {SHIPPED} correction map"))
         elif Path(spec).is_dir():
-            stems = sorted(p.with_suffix("") for p in Path(spec).glob("*.safetensors"))
+            stems = sorted(stem_of(p) for p in Path(spec).glob("*.safetensors"))
             if not stems:
                 raise ConfigurationError(f"no *.safetensors controller in folder {spec}")
             out.extend(saved_controller(s, options) for s in stems)

@@ -32,6 +32,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from handsdk.hands.allegro import INDEX, JOINT_NAMES, THUMB
+from handsdk.stems import card_file, stem_of, weights_file
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.contract import GRID_SHAPE, INPUT_SHAPES, TACTILE_LAYOUT, part_slices
@@ -147,11 +148,6 @@ def _versions() -> dict[str, str]:
     return {"handsdk": handsdk_version, "torch": torch.__version__}
 
 
-def _stem(path: str | Path) -> Path:
-    path = Path(path)
-    return path.with_suffix("") if path.suffix in (".safetensors", ".json") else path
-
-
 def save_controller(
     path: str | Path, model: Controller, card: ModelCard, *, dtype: Literal["float32", "float16"] = "float32"
 ) -> tuple[Path, Path]:
@@ -163,7 +159,7 @@ def save_controller(
         card: its card; ``weights_dtype`` is set to ``dtype``.
         dtype: ``"float16"`` halves the file for shipping; loading casts back to float32.
     """
-    stem = _stem(path)
+    stem = stem_of(path)
     stem.parent.mkdir(parents=True, exist_ok=True)
     card = card.model_copy(update={"weights_dtype": dtype})
     text = card.model_dump_json(indent=2)
@@ -172,7 +168,7 @@ def save_controller(
         k: (v.detach().to("cpu", torch_dtype) if v.is_floating_point() else v.detach().cpu()).contiguous()
         for k, v in model.state_dict().items()
     }
-    weights, card_path = stem.with_suffix(".safetensors"), stem.with_suffix(".json")
+    weights, card_path = weights_file(stem), card_file(stem)
     save_file(tensors, str(weights), metadata={_META_KEY: text})
     card_path.write_text(text + "\n")
     logger.debug("saved %s (%s) to %s", card.architecture, dtype, weights)
@@ -181,8 +177,8 @@ def save_controller(
 
 def read_card(path: str | Path) -> ModelCard:
     """The card of a saved controller: the JSON file if present, else the weights' header."""
-    stem = _stem(path)
-    card_path, weights = stem.with_suffix(".json"), stem.with_suffix(".safetensors")
+    stem = stem_of(path)
+    card_path, weights = card_file(stem), weights_file(stem)
     try:
         if card_path.exists():
             return ModelCard.model_validate_json(card_path.read_text())
@@ -241,7 +237,7 @@ def load_controller(path: str | Path, *, device: str | torch.device = "cpu") -> 
         model = Ensemble(members, card.ensemble, card.ensemble_push or None) if card.ensemble else members[0]
     except TypeError as err:
         raise ConfigurationError(f"card kwargs do not fit {card.class_name}: {err}") from err
-    weights = _stem(path).with_suffix(".safetensors")
+    weights = weights_file(path)
     try:
         tensors = load_file(str(weights), device="cpu")
     except (FileNotFoundError, SafetensorError, OSError) as err:

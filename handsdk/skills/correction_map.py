@@ -36,6 +36,7 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.skills.base import task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
+from handsdk.stems import card_file, stem_of, weights_file
 
 logger = logging.getLogger(__name__)
 
@@ -282,14 +283,14 @@ class CorrectionMapSkill(InterpolationSkill):
 def save_correction_maps(stem: str | Path, maps: Mapping[float, CorrectionMap], estimator: OffsetEstimator,
                          source: str = "") -> tuple[Path, Path]:
     """Write ``stem.safetensors`` (arrays only) and ``stem.json`` (the card)."""
-    stem = Path(stem)
+    stem = stem_of(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     tensors = {"estimator.mean": estimator.mean, "estimator.scale": estimator.scale,
                "estimator.weights": estimator.weights, "estimator.intercept": estimator.intercept}
     for tau, cmap in maps.items():
         tensors[f"map{tau:+g}.places"] = cmap.places
         tensors[f"map{tau:+g}.corrections"] = cmap.corrections
-    weights, card = stem.with_suffix(".safetensors"), stem.with_suffix(".json")
+    weights, card = weights_file(stem), card_file(stem)
     save_file({k: np.ascontiguousarray(v, dtype=np.float64) for k, v in tensors.items()}, str(weights))
     card.write_text(json.dumps({
         "format": MAP_FORMAT,
@@ -307,12 +308,12 @@ def load_correction_maps(stem: str | Path) -> tuple[dict[float, CorrectionMap], 
     Raises:
         ConfigurationError: missing files, or not a correction-map card.
     """
-    stem = Path(stem).with_suffix("")
+    stem = stem_of(stem)
     card = read_map_card(stem)
     if card is None:
         raise ConfigurationError(f"{stem}.json is not a {MAP_FORMAT} card")
     try:
-        arrays = load_file(str(stem.with_suffix(".safetensors")))
+        arrays = load_file(str(weights_file(stem)))
         estimator = OffsetEstimator(arrays["estimator.mean"], arrays["estimator.scale"],
                                     arrays["estimator.weights"], arrays["estimator.intercept"])
         maps = {float(t): CorrectionMap(arrays[f"map{t}.places"], arrays[f"map{t}.corrections"],
@@ -341,7 +342,7 @@ def shipped_map(name: str = SHIPPED) -> Path:
 
 def read_map_card(stem: str | Path) -> dict[str, Any] | None:
     """The card at ``stem.json`` if it is a correction-map card, else None."""
-    path = Path(stem).with_suffix(".json")
+    path = card_file(stem)
     try:
         card = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):

@@ -45,6 +45,21 @@ def test_round_trip_gives_the_same_network(tmp_path: Path) -> None:
     assert not loaded.training
 
 
+def test_a_stem_with_a_dot_keeps_it(tmp_path: Path) -> None:
+    # "soup_0.5" is a stem, not "soup_0" with a suffix: two averages must not overwrite each other
+    torch.manual_seed(0)
+    nets = {w: build("seed001-IV").eval() for w in ("0.5", "0.3")}
+    for w, net in nets.items():
+        weights, card = save_controller(tmp_path / f"soup_{w}", net, ModelCard.for_model("seed001-IV", net))
+        assert (weights.name, card.name) == (f"soup_{w}.safetensors", f"soup_{w}.json")
+    batch = {"joints": torch.zeros(1, 8), "wrench": torch.ones(1, 12)}
+    for w, net in nets.items():
+        for name in (f"soup_{w}", f"soup_{w}.json", f"soup_{w}.safetensors"):
+            loaded, _ = load_controller(tmp_path / name)
+            with torch.no_grad():
+                torch.testing.assert_close(loaded(batch)[0], net(batch)[0])
+
+
 def test_float16_weights_are_half_the_size_and_close(tmp_path: Path) -> None:
     net, stem32 = saved(tmp_path / "a")
     _, stem16 = saved(tmp_path / "b", dtype="float16")
