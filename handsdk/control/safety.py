@@ -29,8 +29,9 @@ class TargetGuard:
 
     >>> from handsdk.hands.allegro import allegro_spec
     >>> guard = TargetGuard(allegro_spec())
-    >>> sent = guard.apply(JointTarget([9.0] * 16), reference=np.zeros(16))
-    >>> bool(np.all(sent.positions <= guard.spec.max_step))
+    >>> reference = np.clip(np.zeros(16), guard.spec.lower, guard.spec.upper)
+    >>> sent = guard.apply(JointTarget([9.0] * 16), reference=reference)
+    >>> bool(np.all(sent.positions - reference <= guard.spec.max_step + 1e-12))  # one step at most
     True
     """
 
