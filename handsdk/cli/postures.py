@@ -19,20 +19,18 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.posture_design import design
+    from handsdk.evaluation.posture_design import design, no_goal_note
     from handsdk.sim.config import ObjectConfig
+    from handsdk.skills.base import PUSH, TRANSLATE, TWIST
 
     try:
         postures = design(ObjectConfig(shape=args.shape, size=args.size), translate=args.translate)
     except (ValueError, RuntimeError) as err:  # RuntimeError: the centred trial drops the object
         print(f"handsdk postures: {err}", file=sys.stderr)
         return 2
-    from handsdk.skills.base import PUSH, TRANSLATE, TWIST
-
     missing = sorted(({TRANSLATE} if args.translate else {TWIST, PUSH}) - set(postures.goals))
     if missing:  # a cube does not roll: its push stays, its twist goes
-        print(f"handsdk postures: no goal at task {', '.join(f'{t:+g}' for t in missing)}: its centred reference"
-              " trial dropped the object", file=sys.stderr)
+        print(f"handsdk postures: {no_goal_note(missing)}", file=sys.stderr)
     if args.out is None:
         sys.stdout.write(postures.to_json())
     else:

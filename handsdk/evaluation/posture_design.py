@@ -11,6 +11,7 @@ against. ``handsdk postures`` writes the result as the JSON data the skills load
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Iterable
 
 import numpy as np
 
@@ -116,10 +117,14 @@ def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:
     if not finals:
         raise RuntimeError(f"the centred reference trial of every task ({', '.join(map(str, dropped))})"
                            " dropped the object")
-    source = postures.source + (f"; no goal at task {', '.join(f'{t:+g}' for t in dropped)}: its centred"
-                                " reference trial dropped the object" if dropped else "")
+    source = postures.source + (f"; {no_goal_note(dropped)}" if dropped else "")
     return replace(postures, goals={t: g for t, g in postures.goals.items() if t in finals},
                    final_contacts=finals, source=source)
+
+
+def no_goal_note(tasks: Iterable[float]) -> str:
+    """What the postures say of the tasks :func:`measure_final_contacts` left without a goal."""
+    return f"no goal at task {', '.join(f'{t:+g}' for t in tasks)}: its centred reference trial dropped the object"
 
 
 def design(obj: ObjectConfig, task_design: TaskDesign = TaskDesign(), translate: bool = False) -> Postures:

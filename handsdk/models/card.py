@@ -32,13 +32,13 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from handsdk.hands.allegro import INDEX, JOINT_NAMES, THUMB
-from handsdk.stems import card_file, stem_of, weights_file
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.contract import GRID_SHAPE, INPUT_SHAPES, TACTILE_LAYOUT, part_slices
 from handsdk.models.ensemble import Ensemble
 from handsdk.models.normalisation import Normalisation
 from handsdk.models.registry import architecture
+from handsdk.stems import card_file, stem_of, weights_file
 
 logger = logging.getLogger(__name__)
 
