@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from handsdk.cli._postures import add_postures_argument
+
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
     p = sub.add_parser("ceiling", help="success of the demonstrations' corrections at the true offset "
@@ -23,6 +25,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--data", nargs="+", type=Path, required=True, help="handsdk collect folders")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
     p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
+    add_postures_argument(p)
     p.add_argument("--trials", type=int, default=20, help="random offsets per task")
     p.add_argument("--half-width", type=float, default=5.0, help="mm, offsets uniform in +-this")
     p.add_argument("--seed", type=int, default=0, help="as handsdk eval --seed: the same offsets")
@@ -57,10 +60,10 @@ def run(args: argparse.Namespace) -> int:
         episodes = [ep for root in args.data for ep in open_episodes(root)] or args.data
         maps = {t: CorrectionMap.from_episodes(episodes, t, args.neighbours) for t in args.tasks}
         estimator = OffsetEstimator.fit(episodes) if args.estimate or args.save else None
+        cache = PostureCache(files=args.postures)  # per task: translate runs on its own postures
     except ConfigurationError as err:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
-    cache = PostureCache()  # per task: translate runs on its own postures
     if args.grid is None:
         offsets = random_offsets(args.trials, args.half_width / 1000, args.seed)
         where = f"seed {args.seed}, +-{args.half_width:g} mm"

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from handsdk.cli._offsets import add_centre_argument, centre
+from handsdk.cli._postures import add_postures_argument
 from handsdk.cli._threads import add_threads_argument, apply_threads
 
 
@@ -61,6 +62,7 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p.add_argument("--seed", type=int, default=0, help="offsets and simulation seeds")
     p.add_argument("--postures-cache", type=Path, default=None,
                    help=f"designed postures (default {_default_cache()})")
+    add_postures_argument(p)
     add_threads_argument(p)
     p.add_argument("--out", type=Path, default=Path("out/eval"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -91,12 +93,12 @@ def run(args: argparse.Namespace) -> int:
             "grid_half_width": None if args.grid is None else args.grid / 1000, "grid_repeats": args.grid_repeats,
             "sweep": SWEEP if args.sweep else (), "sweep_trials": args.sweep_trials, "seed": args.seed,
         })
+        postures = PostureCache(args.postures_cache or _default_cache(), files=args.postures)
     except (ConfigurationError, ValueError) as err:
         print(f"handsdk eval: {err}", file=sys.stderr)
         return 2
     print(f"handsdk eval: {', '.join(c.label for c in controllers)} on {', '.join(config.objects)}", file=sys.stderr)
-    results = evaluate(controllers, config, postures=PostureCache(args.postures_cache or _default_cache()),
-                       quiet=args.quiet)
+    results = evaluate(controllers, config, postures=postures, quiet=args.quiet)
     written = write_report(results, args.out)
     print(written[0].read_text())
     print(f"wrote {len(written)} files under {args.out}", file=sys.stderr)

@@ -14,17 +14,22 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--size", type=float, default=0.040, help="m (default 0.040)")
     p.add_argument("--translate", action="store_true",
                    help="the translate postures (<object>_translate) instead of twist and push")
+    p.add_argument("--start-flex", type=float, default=0.0, metavar="RAD",
+                   help="flex the start grasp's index j1 and thumb j2 this much past the solved pinch, "
+                        "for a firmer grip (0.02 holds the 40 mm sphere at every push-grid position; default 0, "
+                        "as shipped)")
     p.add_argument("--out", type=Path, default=None, help="file to write (default: stdout)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.posture_design import design, no_goal_note
+    from handsdk.evaluation.posture_design import TaskDesign, design, no_goal_note
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.base import PUSH, TRANSLATE, TWIST
 
     try:
-        postures = design(ObjectConfig(shape=args.shape, size=args.size), translate=args.translate)
+        postures = design(ObjectConfig(shape=args.shape, size=args.size),
+                          TaskDesign(start_flex=args.start_flex), translate=args.translate)
     except (ValueError, RuntimeError) as err:  # RuntimeError: the centred trial drops the object
         print(f"handsdk postures: {err}", file=sys.stderr)
         return 2

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from handsdk.cli._offsets import add_offset_arguments, offset_square
+from handsdk.cli._postures import add_postures_argument
 from handsdk.cli._threads import add_threads_argument, apply_threads
 
 
@@ -28,6 +29,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
     p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
+    add_postures_argument(p)
     p.add_argument("--trials", type=int, default=100, help="grasped rollouts per task")
     add_offset_arguments(p)
     p.add_argument("--mix", type=float, default=0.0,
@@ -57,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         if missing:
             raise ConfigurationError(f"the expert {args.expert} has no map for {missing} (it has task"
                                      f" parameters {sorted(maps)})")
-        cache = PostureCache()
+        cache = PostureCache(files=args.postures)
         postures = {task: cache.get(obj, task) for task in args.tasks}
         for task, p in postures.items():  # before anything is written: a cube has no twist goal
             p.check_task(task)

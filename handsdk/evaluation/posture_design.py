@@ -26,6 +26,10 @@ from handsdk.skills.postures import Postures, postures_name
 # Bumped whenever designs change, so cached designs of an older version are not reused.
 DESIGN_VERSION = 3  # 3: the cylinder lies along x
 
+# Index j1 and thumb j2: the joints that close the pinch (the pregrasp opens them, a firmer start
+# flexes them further).
+CLOSING_JOINTS = (allegro.INDEX[1], allegro.THUMB[2])
+
 # A natural index-thumb pinch to start the solver from (index flexed at the MCP, thumb opposed).
 NATURAL = allegro.HOME.copy()
 NATURAL[list(allegro.INDEX + allegro.THUMB)] = [0.0, 1.3, 0.5, 0.0, 1.3, 0.0, 0.4, -0.1]
@@ -59,6 +63,13 @@ class TaskDesign:
     # 12 tries, brings back 33 of 40 offsets within +-5 mm, against 28 with none).
     joint_margin: float = 0.3
     pregrasp_open: float = 0.25  # rad each on index j1 and thumb j2
+    # rad the start grasp flexes index j1 and thumb j2 past the solved pinch (pregrasp with it;
+    # the goals stay those solved from the pinch). The solved squeeze holds the 40 mm sphere at
+    # only 38 of the push grid's 49 positions (+-7.5 mm): towards the base of the index pad (stage
+    # x = -7.5 mm) it slips out as the stage lets go. 0.01 rad holds 44, 0.02 all 49
+    # (docs/measurements.md item 17). The shipped postures use 0: the shipped network and the
+    # correction map were trained on the solved start.
+    start_flex: float = 0.0
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
 
 
@@ -80,9 +91,11 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
     goals = {tau: solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal),
                                margin=design.joint_margin)[0]
              for tau, goal in tasks.items()}
+    closing = list(CLOSING_JOINTS)
+    start[closing] += design.start_flex
+    start = np.clip(start, allegro.LOWER, allegro.UPPER)
     pregrasp = start.copy()
-    pregrasp[1] -= design.pregrasp_open
-    pregrasp[14] -= design.pregrasp_open
+    pregrasp[closing] -= design.pregrasp_open
     pregrasp = np.clip(pregrasp, allegro.LOWER, allegro.UPPER)
     object_name = name or f"{obj.shape}_{round(obj.size * 1000)}"
     return Postures(name=postures_name(object_name, "translate" if translate else "twist"),
@@ -90,7 +103,9 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
                     goals=goals, final_contacts={t: np.zeros((2, 2)) for t in goals},
                     duration=design.duration,
                     source="handsdk.evaluation.posture_design (pinch goals solved on the MuJoCo "
-                           "model; final contacts from the centred reference trial)")
+                           "model; final contacts from the centred reference trial)"
+                    + (f"; start grasp flexed {design.start_flex:g} rad further on index j1 and thumb j2"
+                       if design.start_flex else ""))
 
 
 def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:

@@ -114,9 +114,21 @@ class PostureCache:
     centred reference trials); the file makes later evaluations reuse it. Delete it to redesign.
     """
 
-    def __init__(self, folder: Path | None = None) -> None:
+    def __init__(self, folder: Path | None = None, files: Sequence[str | Path] = ()) -> None:
+        """``files``: postures JSON files that serve the postures they name (their ``name``,
+        e.g. ``sphere_40``) instead of the shipped or designed ones: a start grasp designed
+        otherwise (``handsdk postures --start-flex``), say.
+
+        Raises:
+            ConfigurationError: a file that does not load, or two files naming the same postures.
+        """
         self.folder = folder
         self._memory: dict[str, Postures] = {}
+        for path in files:
+            postures = load_postures(str(path))
+            if postures.name in self._memory:
+                raise ConfigurationError(f"two postures files name {postures.name!r}: {path} and another")
+            self._memory[postures.name] = postures
 
     def get(self, obj: ObjectSpec, task: TaskSpec = TWIST) -> Postures:
         """The postures ``task`` runs on for ``obj`` (:func:`postures_name`).

@@ -18,7 +18,7 @@ from handsdk.interfaces.samples import HandState, Observation
 from handsdk.rig import Rig
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.interpolation import InterpolationSkill
-from handsdk.skills.postures import load_postures
+from handsdk.skills.postures import Postures, load_postures
 
 
 def _observation() -> Observation:
@@ -76,3 +76,57 @@ def test_an_evaluation_skips_the_task_an_object_has_no_goal_for() -> None:
     assert [s for s in results.skipped if s.startswith("cube_40 twist: postures 'cube_40' have goals at task"
                                                        " parameters [1.0] only, not -1.0")]
     assert [o.extra["task"] for o in results.outcomes] == [PUSH]
+
+
+def _held_after_grasp(postures: Postures, offset: tuple[float, float, float]) -> bool:
+    from handsdk.evaluation.episode import grasp
+
+    with Rig.from_config(seed_rig_config(object={"shape": "sphere", "size": 0.04})) as rig:
+        grasp(rig, postures, offset)
+        world = world_of(rig)
+        return not world.is_dropped() and None not in (world.contact_location("index"),
+                                                       world.contact_location("thumb"))
+
+
+def test_a_firmer_start_grasp_holds_the_sphere_towards_the_index_pads_base(tmp_path: Path) -> None:
+    # Stage x = -7.5 mm, the push grid's edge towards the base of the index pad: the solved
+    # pinch lets the 40 mm sphere slip out as the stage lets go; 0.02 rad more flexion holds it.
+    assert main(["postures", "--out", str(tmp_path / "solved.json")]) == 0
+    assert main(["postures", "--start-flex", "0.02", "--out", str(tmp_path / "firm.json")]) == 0
+    solved, firm = load_postures(str(tmp_path / "solved.json")), load_postures(str(tmp_path / "firm.json"))
+    np.testing.assert_allclose((firm.start - solved.start)[[1, 14]], 0.02)
+    np.testing.assert_allclose(firm.start - firm.pregrasp, solved.start - solved.pregrasp)
+    for tau in solved.goals:  # the goals are the solved pinch's, whatever the start's squeeze
+        np.testing.assert_allclose(firm.goals[tau], solved.goals[tau], atol=1e-6)
+    assert "flexed 0.02 rad" in firm.source
+    edge = (-0.0075, 0.0, 0.0)
+    assert not _held_after_grasp(solved, edge)
+    assert _held_after_grasp(firm, edge)
+
+
+def test_the_shipped_sphere_postures_are_the_design() -> None:
+    from handsdk.evaluation.posture_design import solve_postures
+    from handsdk.sim.config import ObjectConfig
+
+    solved = solve_postures(ObjectConfig(shape="sphere", size=0.04))
+    shipped = load_postures("sphere_40")
+    np.testing.assert_allclose(shipped.start, solved.start, atol=1e-9)
+    np.testing.assert_allclose(shipped.pregrasp, solved.pregrasp, atol=1e-9)
+    for tau in shipped.goals:
+        np.testing.assert_allclose(shipped.goals[tau], solved.goals[tau], atol=1e-6)
+
+
+def test_a_postures_file_replaces_the_postures_it_names(tmp_path: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    from handsdk.evaluation.protocols import ObjectSpec, PostureCache
+
+    firm = load_postures("sphere_40")
+    firm = dataclasses.replace(firm, start=firm.start + 0.01)
+    firm.save(tmp_path / "firm.json")
+    sphere = ObjectSpec.parse("sphere_40")
+    np.testing.assert_array_equal(PostureCache(files=[tmp_path / "firm.json"]).get(sphere).start, firm.start)
+    np.testing.assert_array_equal(PostureCache().get(sphere).start, load_postures("sphere_40").start)
+    with pytest.raises(ConfigurationError, match="two postures files name 'sphere_40'"):
+        PostureCache(files=[tmp_path / "firm.json", tmp_path / "firm.json"])
+    assert main(["eval", "--trials", "1", "--postures", str(tmp_path / "none.json"), "--out", str(tmp_path)]) == 2
+    assert "no postures named" in capsys.readouterr().err
