@@ -18,7 +18,7 @@ KEPT = sorted(f.stem for f in ROUNDS.glob("round*.safetensors"))  # every kept r
 
 
 def test_the_rounds_the_docs_name_are_kept() -> None:
-    assert {"round20", "round27", "round28", "round30"} <= set(KEPT)
+    assert {"round20", "round27", "round28", "round30", "round43"} <= set(KEPT)
 
 
 @pytest.mark.parametrize("stem", KEPT)
