@@ -99,6 +99,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     print(f"handsdk eval: {', '.join(c.label for c in controllers)} on {', '.join(config.objects)}", file=sys.stderr)
     results = evaluate(controllers, config, postures=postures, quiet=args.quiet)
+    if postures.unused:
+        print(f"handsdk eval: warning: --postures named {', '.join(postures.unused)}, which no trial ran on",
+              file=sys.stderr)
     written = write_report(results, args.out)
     print(written[0].read_text())
     print(f"wrote {len(written)} files under {args.out}", file=sys.stderr)

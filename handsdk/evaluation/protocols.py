@@ -129,6 +129,7 @@ class PostureCache:
             if postures.name in self._memory:
                 raise ConfigurationError(f"two postures files name {postures.name!r}: {path} and another")
             self._memory[postures.name] = postures
+        self._unused = set(self._memory)  # files' postures no get() has asked for yet
 
     def get(self, obj: ObjectSpec, task: TaskSpec = TWIST) -> Postures:
         """The postures ``task`` runs on for ``obj`` (:func:`postures_name`).
@@ -137,9 +138,15 @@ class PostureCache:
             RuntimeError: the design's centred reference trial dropped the object.
         """
         name = postures_name(obj.name, task)
+        self._unused.discard(name)
         if name not in self._memory:
             self._memory[name] = self._load(obj, name, translate=task == "translate")
         return self._memory[name]
+
+    @property
+    def unused(self) -> list[str]:
+        """Postures that a file supplied and nothing has asked for (a file for another object)."""
+        return sorted(self._unused)
 
     def _load(self, obj: ObjectSpec, name: str, translate: bool) -> Postures:
         try:

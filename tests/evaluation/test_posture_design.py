@@ -124,7 +124,10 @@ def test_a_postures_file_replaces_the_postures_it_names(tmp_path: Path,
     firm = dataclasses.replace(firm, start=firm.start + 0.01)
     firm.save(tmp_path / "firm.json")
     sphere = ObjectSpec.parse("sphere_40")
-    np.testing.assert_array_equal(PostureCache(files=[tmp_path / "firm.json"]).get(sphere).start, firm.start)
+    cache = PostureCache(files=[tmp_path / "firm.json"])
+    assert cache.unused == ["sphere_40"]
+    np.testing.assert_array_equal(cache.get(sphere).start, firm.start)
+    assert cache.unused == []
     np.testing.assert_array_equal(PostureCache().get(sphere).start, load_postures("sphere_40").start)
     with pytest.raises(ConfigurationError, match="two postures files name 'sphere_40'"):
         PostureCache(files=[tmp_path / "firm.json", tmp_path / "firm.json"])
