@@ -124,11 +124,13 @@ class PostureCache:
         """
         self.folder = folder
         self._memory: dict[str, Postures] = {}
+        from_file: dict[str, str | Path] = {}  # postures name -> the file that gave it
         for path in files:
             postures = load_postures(str(path))
-            if postures.name in self._memory:
-                raise ConfigurationError(f"two postures files name {postures.name!r}: {path} and another")
-            self._memory[postures.name] = postures
+            if postures.name in from_file:
+                raise ConfigurationError(
+                    f"two postures files name {postures.name!r}: {from_file[postures.name]} and {path}")
+            self._memory[postures.name], from_file[postures.name] = postures, path
         self._unused = set(self._memory)  # files' postures no get() has asked for yet
 
     def get(self, obj: ObjectSpec, task: TaskSpec = TWIST) -> Postures:

@@ -12,6 +12,7 @@ import pytest
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.episode import run_episode, world_of
+from handsdk.evaluation.posture_design import CLOSING_JOINTS
 from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import HandState, Observation
@@ -94,7 +95,7 @@ def test_a_firmer_start_grasp_holds_the_sphere_towards_the_index_pads_base(tmp_p
     assert main(["postures", "--out", str(tmp_path / "solved.json")]) == 0
     assert main(["postures", "--start-flex", "0.02", "--out", str(tmp_path / "firm.json")]) == 0
     solved, firm = load_postures(str(tmp_path / "solved.json")), load_postures(str(tmp_path / "firm.json"))
-    np.testing.assert_allclose((firm.start - solved.start)[[1, 14]], 0.02)
+    np.testing.assert_allclose((firm.start - solved.start)[list(CLOSING_JOINTS)], 0.02)
     np.testing.assert_allclose(firm.start - firm.pregrasp, solved.start - solved.pregrasp)
     for tau in solved.goals:  # the goals are the solved pinch's, whatever the start's squeeze
         np.testing.assert_allclose(firm.goals[tau], solved.goals[tau], atol=1e-6)
