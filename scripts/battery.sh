@@ -9,7 +9,9 @@
 #   python scripts/battery_summary.py --pool OUT/untrained OUT/untrained_seed9   # both seeds' total
 #
 # CONTROLLER is what `handsdk eval --controller` takes (pretrained, a saved stem, ...).
-# JOBS: evaluations at a time (default 2); HANDSDK: the handsdk command (default: the one on PATH).
+# JOBS: evaluations at a time (default 2); HANDSDK: the handsdk command (default: the one on PATH);
+# BASELINE: an earlier battery's OUT, whose interpolation episodes the evaluations reuse instead of
+# running them (handsdk eval --baseline-from: same postures, so give both the same extra args).
 # Each evaluation's errors go to OUT/eval.log; the script exits non-zero if any evaluation failed.
 set -euo pipefail
 [ $# -ge 2 ] || { echo "usage: $0 CONTROLLER OUT [eval args]" >&2; exit 2; }
@@ -37,5 +39,8 @@ $eval_ --no-baseline --trials 20 --objects cylinder_40 --grid 7.5 --seed 0 --out
 $eval_ --trials 150 --seed 16 --out $out/fresh150
 $eval_ --no-baseline --trials 20 --seed 1 --objects $trained --out $out/trained_sizes
 JOBS
+if [ -n "${BASELINE:-}" ]; then  # interpolation's episodes from an earlier battery's folders, not run again
+  sed -i "/--no-baseline/! s|--out $out/\(.*\)$|--baseline-from $BASELINE/\1 --out $out/\1|" "$out/jobs"
+fi
 xargs -P "${JOBS:-2}" -I{} bash -c "{} > /dev/null 2>> '$out/eval.log'" < "$out/jobs"
 echo "battery done: python scripts/battery_summary.py $out"

@@ -21,23 +21,38 @@ def _summary_module() -> ModuleType:
     return module
 
 
-def test_battery_runs_every_evaluation_with_the_extra_arguments(tmp_path: Path) -> None:
-    fake = tmp_path / "handsdk"  # stands in for handsdk: records each call's arguments
+def _battery_calls(tmp_path: Path, *args: str, **env: str) -> list[str]:
+    """Run battery.sh with a stand-in for handsdk that records each call's arguments; the calls."""
+    fake = tmp_path / "handsdk"
     fake.write_text(f"#!/usr/bin/env bash\necho \"$@\" >> {tmp_path / 'calls'}\n")
     fake.chmod(0o755)
+    subprocess.run([str(SCRIPTS / "battery.sh"), *args], check=True, capture_output=True,
+                   env={"HANDSDK": str(fake), "PATH": "/usr/bin:/bin", **env})
+    return (tmp_path / "calls").read_text().splitlines()
+
+
+def test_battery_runs_every_evaluation_with_the_extra_arguments(tmp_path: Path) -> None:
     out = tmp_path / "battery"
-    subprocess.run([str(SCRIPTS / "battery.sh"), "some/stem", str(out), "--soft-start", "0"],
-                   check=True, env={"HANDSDK": str(fake), "PATH": "/usr/bin:/bin"}, capture_output=True)
-    calls = (tmp_path / "calls").read_text().splitlines()
+    calls = _battery_calls(tmp_path, "some/stem", str(out), "--soft-start", "0")
     folders = sorted(c.split("--out ")[1] for c in calls)
     assert folders == sorted(str(out / n) for n in (
         "seed0_grid_sweep", "sphere50_twist", "cylinder40_seed0", "cylinder40_seed1", "cylinder40_seed2",
         "cylinder40_grid", "fresh150", "untrained", "untrained_seed9", "trained_sizes"))
     assert all("--controller some/stem" in c and "--soft-start 0" in c for c in calls)
+    assert not any("--baseline-from" in c for c in calls)  # interpolation runs unless BASELINE says
     assert sum("--sweep" in c for c in calls) == 1
     untrained = [c for c in calls if "/untrained" in c]
     assert len(untrained) == 2 and {c.split("--seed ")[1].split()[0] for c in untrained} == {"3", "9"}
     assert not any("--no-baseline" in c for c in untrained)  # the goal counts where interpolation fails
+
+
+def test_battery_reuses_an_earlier_batterys_interpolation_episodes(tmp_path: Path) -> None:
+    calls = _battery_calls(tmp_path, "some/stem", str(tmp_path / "battery"), BASELINE="/earlier")
+    for call in calls:
+        name = call.split("--out ")[1].rsplit("/", 1)[1]
+        reused = "--no-baseline" not in call
+        assert (f"--baseline-from /earlier/{name} --out" in call) == reused, call
+    assert sum("--baseline-from" in c for c in calls) == 8
 
 
 def test_battery_needs_a_controller_and_a_folder() -> None:

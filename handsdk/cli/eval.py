@@ -10,7 +10,8 @@ Each ``--controller`` is ``interpolation``, ``pretrained`` (every shipped networ
 translate), ``pretrained:NAME`` (one of them, e.g. ``pretrained:twist_push``), ``pretrained-map``
 (the shipped correction map), a saved controller (``out/train/seed002-III`` or its
 ``.safetensors``; or a correction map from ``handsdk ceiling --save``) or a folder of them.
-Interpolation control is added for comparison unless ``--no-baseline``. Writes ``report.md``,
+Interpolation control is added for comparison unless ``--no-baseline``; ``--baseline-from RUN``
+takes its episodes from an earlier run's ``--out`` instead (same offsets and postures). Writes ``report.md``,
 ``results.json``, ``outcomes.jsonl`` and one ``grid_*.png`` per grid under ``--out``.
 """
 
@@ -46,6 +47,9 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
                    help="learned skills fade their targets in from posture interpolation's over S s"
                         " (default: 0.3 for networks trained on correction targets, else 0)")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
+    p.add_argument("--baseline-from", type=Path, default=None, metavar="RUN",
+                   help="take interpolation control's episodes from an earlier handsdk eval --out RUN (same"
+                        " objects, tasks, offsets and postures) instead of running them again")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"],
                    help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
     p.add_argument("--objects", nargs="+", default=["sphere_40"],
@@ -73,14 +77,20 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.evaluation.protocols import (
         SWEEP, EvalConfig, PostureCache, SkillOptions, evaluate, resolve_controllers,
     )
+    from handsdk.evaluation.baseline import load_baseline
     from handsdk.evaluation.report import write_report
     from handsdk.interfaces.errors import ConfigurationError
 
     apply_threads(args)
     specs = list(args.controller or ["pretrained"])
-    if not args.no_baseline and "interpolation" not in specs:
+    if args.baseline_from is not None and (args.no_baseline or "interpolation" in specs):
+        print("handsdk eval: --baseline-from reuses interpolation control's episodes: leave out --no-baseline"
+              " and --controller interpolation", file=sys.stderr)
+        return 2
+    if not args.no_baseline and args.baseline_from is None and "interpolation" not in specs:
         specs.insert(0, "interpolation")
     try:
+        baseline = None if args.baseline_from is None else load_baseline(args.baseline_from)
         options = SkillOptions(keep_squeeze=args.keep_squeeze == "on", soft_start=args.soft_start)
         controllers = resolve_controllers(specs, options)
         if args.keep_squeeze == "both":
@@ -97,8 +107,14 @@ def run(args: argparse.Namespace) -> int:
     except (ConfigurationError, ValueError) as err:
         print(f"handsdk eval: {err}", file=sys.stderr)
         return 2
-    print(f"handsdk eval: {', '.join(c.label for c in controllers)} on {', '.join(config.objects)}", file=sys.stderr)
-    results = evaluate(controllers, config, postures=postures, quiet=args.quiet)
+    reusing = "" if baseline is None else f" (interpolation from {args.baseline_from})"
+    print(f"handsdk eval: {', '.join(c.label for c in controllers)} on {', '.join(config.objects)}{reusing}",
+          file=sys.stderr)
+    try:
+        results = evaluate(controllers, config, postures=postures, baseline=baseline, quiet=args.quiet)
+    except ConfigurationError as err:
+        print(f"handsdk eval: {err}", file=sys.stderr)
+        return 2
     if postures.unused:
         print(f"handsdk eval: warning: --postures named {', '.join(postures.unused)}, which no trial ran on",
               file=sys.stderr)

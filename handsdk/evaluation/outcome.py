@@ -58,6 +58,16 @@ class Outcome:
     def to_json(self) -> str:
         return json.dumps(asdict(self))
 
+    @classmethod
+    def from_record(cls, record: dict[str, Any]) -> "Outcome":
+        """The outcome of one ``outcomes.jsonl`` line (``handsdk eval --out``), where an
+        infinite contact error (no contact) was written as null."""
+        fields = dict(record)
+        fields["offset"] = tuple(record["offset"])
+        fields["contact_errors"] = tuple(float("inf") if e is None else e for e in record["contact_errors"])
+        fields["final_contacts"] = tuple(None if c is None else tuple(c) for c in record["final_contacts"])
+        return cls(**fields)
+
 
 def pad_distance(a: tuple[float, float], b: np.ndarray) -> float:
     """Approximate distance on the pad surface between two (height, angle) points, m."""

@@ -457,7 +457,8 @@ def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -
     # the task parameter: 0 for translate and for the sweep's midpoint alike)
     return dataclasses.replace(
         outcome, controller=trial.controller,
-        extra={"protocol": trial.protocol, "object": trial.object, "seed": trial.seed, "task": trial.task},
+        extra={"protocol": trial.protocol, "object": trial.object, "seed": trial.seed, "task": trial.task,
+               "postures": postures.digest()},
     )
 
 
@@ -475,6 +476,7 @@ def evaluate(
     config: EvalConfig | None = None,
     *,
     postures: PostureCache | None = None,
+    baseline: Sequence[Outcome] | None = None,
     quiet: bool = False,
     on_outcome: Callable[[Outcome], None] | None = None,
 ) -> Results:
@@ -484,9 +486,21 @@ def evaluate(
         controllers: from :func:`resolve_controllers`; interpolation control is the baseline.
         config: which protocols and how many trials (default: the success protocol, 10 trials).
         postures: where designed postures are cached (default: in memory only).
+        baseline: interpolation control's outcomes from an earlier evaluation
+            (:func:`handsdk.evaluation.baseline.load_baseline`), taken instead of running it:
+            interpolation joins the controllers, and its planned trials must all be in there
+            (checked before any episode runs).
         quiet: no progress bar (it is also off when stderr is not a terminal).
-        on_outcome: called after every episode (a log line, a live table).
+        on_outcome: called after every episode run (a log line, a live table).
+
+    Raises:
+        ConfigurationError: ``baseline`` lacks a planned trial or ran it on other postures, or
+            interpolation is among ``controllers`` as well.
     """
+    if baseline is not None:
+        if any(c.label == BASELINE for c in controllers):
+            raise ConfigurationError(f"{BASELINE} is both a controller and the reused baseline")
+        controllers = [interpolation_controller(), *controllers]
     config = config or EvalConfig.model_validate({})
     if 0 < config.trials < MIN_TRIALS:
         logger.warning("%d trials per cell; the seeds' Table II uses %d", config.trials, MIN_TRIALS)
@@ -515,6 +529,14 @@ def evaluate(
         if p is not None and unrunnable[object_name, task]:
             results.skipped.append(f"{object_name} {task_label(task)}: {unrunnable[object_name, task]}")
     runnable = [t for t in trials if unrunnable[t.object, t.task] is None]
+    if baseline is not None:
+        from handsdk.evaluation.baseline import reuse_baseline  # it imports this module
+
+        digests = {(t.object, t.task): designed[postures_name(t.object, t.task)].digest()  # type: ignore[union-attr]
+                   for t in runnable}
+        reused = reuse_baseline([t for t in runnable if t.controller == BASELINE], baseline, digests)
+        results.outcomes += reused.values()
+        runnable = [t for t in runnable if t not in reused]
     bar = tqdm(total=len(runnable), desc="handsdk eval", unit="ep",
                disable=quiet or not sys.stderr.isatty())
     try:

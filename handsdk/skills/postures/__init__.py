@@ -10,6 +10,7 @@ pre-grasp, and one goal at task parameter 0 (:func:`postures_name` says which fi
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 from typing import Any
@@ -100,6 +101,11 @@ class Postures:
     def to_json(self) -> str:
         """The JSON text of a postures file (what :func:`load_postures` reads)."""
         return json.dumps(self.to_dict(), indent=1) + "\n"
+
+    def digest(self) -> str:
+        """A short hash of :meth:`to_json`: episodes record it, so that outcomes of other
+        postures are never taken for these (``handsdk eval --baseline-from``)."""
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
 
     def save(self, path: str | Path) -> Path:
         """Write :meth:`to_json` to ``path`` (its folder is made); returns the path."""
