@@ -532,8 +532,8 @@ def evaluate(
     if baseline is not None:
         from handsdk.evaluation.baseline import reuse_baseline  # it imports this module
 
-        digests = {(t.object, t.task): designed[postures_name(t.object, t.task)].digest()  # type: ignore[union-attr]
-                   for t in runnable}
+        digests = {(o, task): designed[postures_name(o, task)].digest()  # type: ignore[union-attr]
+                   for o, task in unrunnable if unrunnable[o, task] is None}  # once per postures, not per trial
         reused = reuse_baseline([t for t in runnable if t.controller == BASELINE], baseline, digests)
         results.outcomes += reused.values()
         runnable = [t for t in runnable if t not in reused]
