@@ -38,6 +38,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--lr", type=float, help="override the preset's learning rate")
     p.add_argument("--optimiser", choices=["adam", "sgd"], help="override the preset's optimiser (adam; sgd:"
                    " with momentum 0.9, steps in proportion to each weight's gradient)")
+    p.add_argument("--anchor", type=float, default=None, metavar="A",
+                   help="with --init: L2-SP, a loss of A/2 times the squared distance of the weights from"
+                        " the initial network's (default 0: none)")
     p.add_argument("--patience", type=int, help="early-stopping patience in epochs (0: off)")
     p.add_argument("--window", type=int, help="recurrent: steps per training window (0: whole trials)")
     p.add_argument("--start-windows", type=float, default=None, metavar="F",
@@ -124,6 +127,10 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
         over["start_windows"] = args.start_windows
     if args.optimiser is not None:
         over["optimiser"] = args.optimiser
+    if args.anchor is not None:
+        if args.anchor < 0:
+            raise SystemExit(f"handsdk train: --anchor takes a weight >= 0, got {args.anchor}")
+        over["anchor"] = args.anchor
     if args.freeze:
         over["frozen"] = tuple(args.freeze)
     if args.part_weight:
@@ -147,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
     if args.threads:
         torch.set_num_threads(args.threads)
     start = _initial(args)
+    if args.anchor and start is None:
+        raise SystemExit("handsdk train: --anchor pulls towards the --init network's weights; give --init")
     recurrent = architecture(args.arch).cls.is_recurrent
     if args.distil and (start is None or not recurrent):
         raise SystemExit("handsdk train: --distil needs --init with a recurrent network (the teacher is the"

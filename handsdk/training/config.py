@@ -50,6 +50,11 @@ class TrainConfig(BaseModel):
     betas: tuple[float, float] = Field((0.9, 0.999), description="Adam decay rates (seeds: 0.9, 0.999)")
     eps: float = Field(1e-8, gt=0, description="Adam epsilon (seeds: 1e-8)")
     weight_decay: float = Field(0.0, ge=0, description="L2 penalty; the seeds use none")
+    anchor: float = Field(
+        0.0, ge=0, description="L2-SP: adds anchor/2 * sum((w - w_start)^2) over the learning weights to"
+        " the training loss, pulling a fine-tune towards the weights it started from (0: none). Unlike"
+        " an average of the start and a fine-tune, it moves most the weights the new data needs"
+    )
     grad_clip: float | None = Field(1.0, gt=0, description="max gradient norm; guards the LSTM against spikes")
     patience: int | None = Field(15, ge=1, description="epochs without validation improvement before stopping")
     min_delta: float = Field(0.0, ge=0, description="smallest validation loss decrease that counts")

@@ -176,6 +176,8 @@ class _Run:
                 groups, lr=config.learning_rate, betas=config.betas, eps=config.eps, weight_decay=config.weight_decay
             )
         self.steps = 0
+        # L2-SP's anchor: the learning weights as the fine-tune found them
+        self.anchor = [(p, p.detach().clone()) for _, p in learning] if config.anchor > 0 else []
         self.weights: torch.Tensor | None = None
         if config.part_weights:
             unknown = set(config.part_weights) - set(model.output_parts)
@@ -224,7 +226,7 @@ class _Run:
                 self.trial_task[batch["trial"].long()] = batch["task"].reshape(len(batch["trial"]), -1)[:, 0].cpu()
             loss, w = self.loss(batch)
             self.optimiser.zero_grad(set_to_none=True)
-            torch.autograd.backward(loss)
+            torch.autograd.backward(loss + self.anchor_penalty())
             if self.config.grad_clip is not None:
                 torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.config.grad_clip)
             self.optimiser.step()
@@ -234,6 +236,14 @@ class _Run:
         if update is not None and len(self.trial_task):
             update(self.trial_task.to(self.device))
         return total / max(weight, 1.0)
+
+    def anchor_penalty(self) -> torch.Tensor:
+        """``anchor``/2 times the squared distance of the learning weights from their start (the
+        reported losses leave it out, so they compare across anchors)."""
+        if not self.anchor:
+            return torch.zeros((), device=self.device)
+        distance = torch.stack([((p - start) ** 2).sum() for p, start in self.anchor]).sum()
+        return 0.5 * self.config.anchor * distance
 
     @torch.no_grad()
     def evaluate(self, loader: DataLoader[Item]) -> float:

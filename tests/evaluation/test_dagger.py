@@ -83,6 +83,17 @@ def test_fine_tuning_keeps_the_controllers_network_and_normalisation(rollouts: P
     assert any(not np.allclose(before[k].numpy(), after[k].numpy(), atol=1e-6) for k in before)
 
 
+def test_an_anchored_fine_tune_records_its_anchor_and_needs_an_initial_network(rollouts: Path, tmp_path: Path) -> None:
+    args = ["train", "--data", str(rollouts), "--epochs", "1", "--max-steps", "60", "--val-fraction", "0", "--quiet"]
+    init = ["--init", "pretrained:twist_push"]
+    assert main(args + init + ["--anchor", "0.5", "--out", str(tmp_path / "a")]) == 0
+    assert read_card(tmp_path / "a" / "seed002-III").training["anchor"] == 0.5
+    with pytest.raises(SystemExit, match="give --init"):
+        main(args + ["--joint-target", "correction", "--anchor", "0.5", "--out", str(tmp_path / "b")])
+    with pytest.raises(SystemExit, match=">= 0"):
+        main(args + init + ["--anchor", "-1", "--out", str(tmp_path / "c")])
+
+
 def test_distilled_rollouts_learn_the_initial_networks_own_joints(rollouts: Path, tmp_path: Path) -> None:
     # a step too small to move the weights, a loss on the joints alone: the validation loss (no
     # dropout) is how far the held-out trial's targets lie from what the initial network predicts

@@ -132,6 +132,25 @@ def test_frozen_prefixes_that_name_nothing_or_everything_are_refused() -> None:
         assert all(p.requires_grad for p in net.parameters())
 
 
+def test_an_anchor_holds_the_weights_near_their_start_and_still_learns() -> None:
+    def distance_moved(anchor: float):  # type: ignore[no-untyped-def]
+        seed_everything(0)
+        start = {k: v.clone() for k, v in build("seed002-III", **SMALL).state_dict().items()}
+        result = train_small(config=FAST.model_copy(update={"anchor": anchor, "learning_rate": 3e-3}))
+        moved = sum(float(((result.model.state_dict()[k] - v) ** 2).sum()) for k, v in start.items())
+        return moved, result
+
+    free, plain = distance_moved(0.0)
+    held, anchored = distance_moved(0.1)
+    assert held < 0.1 * free
+    assert anchored.card.training["anchor"] == 0.1 and plain.card.training["anchor"] == 0.0
+    history = anchored.card.metrics.history
+    assert history[-1]["val_loss"] < history[0]["val_loss"]
+    same = train_small(config=FAST.model_copy(update={"learning_rate": 3e-3}))
+    for key, value in same.model.state_dict().items():  # anchor 0: the run without one
+        assert torch.equal(value, plain.model.state_dict()[key]), key
+
+
 def test_sgd_learns_and_the_card_names_it() -> None:
     result = train_small(config=FAST.model_copy(update={"optimiser": "sgd", "learning_rate": 0.05}))
     history = result.card.metrics.history
