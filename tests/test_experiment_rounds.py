@@ -42,31 +42,3 @@ def test_the_shipped_twist_push_comes_back_from_the_kept_rounds() -> None:
     for key, value in rebuilt.state_dict().items():  # shipped in float16, as `handsdk average` saves
         assert torch.equal(value.to(torch.float16), shipped[key].to(torch.float16)), key
 
-
-def test_the_guarded_close_experiment_holds_where_the_solved_start_slips() -> None:
-    # item 19: at x = -7.5 mm the solved start touches neither pad and the sphere slips out;
-    # flexed on until both pads press, the grasp holds, and the skill starts from that grasp
-    import importlib.util
-
-    import numpy as np
-
-    from handsdk.config import seed_rig_config
-    from handsdk.evaluation.episode import run_episode
-    from handsdk.rig import Rig
-    from handsdk.skills.interpolation import InterpolationSkill
-    from handsdk.skills.postures import load_postures
-
-    spec = importlib.util.spec_from_file_location("guarded_close", ROUNDS / "guarded_close.py")
-    assert spec is not None and spec.loader is not None
-    guarded = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(guarded)
-    postures, offset = load_postures("sphere_40"), (-0.0075, 0.0, 0.0)
-    config = seed_rig_config(object={"shape": "sphere", "size": 0.04}, seed=0)
-    with Rig.from_config(config) as rig:
-        assert run_episode(rig, InterpolationSkill(postures), postures, "push", offset, max_steps=1).reason == "no grasp"
-    with Rig.from_config(config) as rig:
-        skill = InterpolationSkill(postures)
-        outcome = guarded.guarded_run(rig, skill, postures, "push", offset, max_steps=1)
-    assert outcome.grasped
-    flexed = skill.postures.start - postures.start
-    assert np.all(flexed[list(guarded.CLOSING_JOINTS)] > 0) and np.count_nonzero(flexed) == 2

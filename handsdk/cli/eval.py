@@ -46,6 +46,9 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p.add_argument("--soft-start", type=float, default=None, metavar="S",
                    help="learned skills fade their targets in from posture interpolation's over S s"
                         " (default: 0.3 for networks trained on correction targets, else 0)")
+    p.add_argument("--grip-reflex", type=float, default=None, metavar="N",
+                   help="learned skills squeeze on (index j1, thumb j2) while either pad's taxels read"
+                        " less than N newtons of normal force in all (not in the seeds; default: off)")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
     p.add_argument("--baseline-from", type=Path, default=None, metavar="RUN",
                    help="take interpolation control's episodes from an earlier handsdk eval --out RUN (same"
@@ -91,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
         specs.insert(0, "interpolation")
     try:
         baseline = None if args.baseline_from is None else load_baseline(args.baseline_from)
-        options = SkillOptions(keep_squeeze=args.keep_squeeze == "on", soft_start=args.soft_start)
+        options = SkillOptions(keep_squeeze=args.keep_squeeze == "on", soft_start=args.soft_start,
+                               grip_floor=args.grip_reflex)
         controllers = resolve_controllers(specs, options)
         if args.keep_squeeze == "both":
             learned = [s for s in specs if s != "interpolation"]
@@ -103,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
             "grid_half_width": None if args.grid is None else args.grid / 1000, "grid_repeats": args.grid_repeats,
             "sweep": SWEEP if args.sweep else (), "sweep_trials": args.sweep_trials, "seed": args.seed,
         })
-        postures = PostureCache(args.postures_cache or _default_cache(), files=args.postures)
+        postures = PostureCache(args.postures_cache or _default_cache(), files=args.postures,
+                                grasp_force=args.grasp_force)
     except (ConfigurationError, ValueError) as err:
         print(f"handsdk eval: {err}", file=sys.stderr)
         return 2

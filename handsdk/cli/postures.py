@@ -18,19 +18,25 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                    help="flex the start grasp's index j1 and thumb j2 this much past the solved pinch, "
                         "for a firmer grip (0.02 holds the 40 mm sphere at every push-grid position; default 0, "
                         "as shipped)")
+    p.add_argument("--grasp-force", type=float, default=None, metavar="N",
+                   help="press each pad to N newtons before the stage lets go: the close flexes index j1"
+                        " and thumb j2 on only where the pads do not press yet (0.05 holds the 40 mm sphere"
+                        " at 48 of the push grid's 49 positions; default: off, as shipped)")
     p.add_argument("--out", type=Path, default=None, help="file to write (default: stdout)")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.evaluation.posture_design import TaskDesign, design, no_goal_note
+    from handsdk.interfaces.errors import ConfigurationError
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.base import PUSH, TRANSLATE, TWIST
 
     try:
         postures = design(ObjectConfig(shape=args.shape, size=args.size),
-                          TaskDesign(start_flex=args.start_flex), translate=args.translate)
-    except (ValueError, RuntimeError) as err:  # RuntimeError: the centred trial drops the object
+                          TaskDesign(start_flex=args.start_flex, grasp_force=args.grasp_force),
+                          translate=args.translate)
+    except (ValueError, RuntimeError, ConfigurationError) as err:  # RuntimeError: the centred trial drops the object
         print(f"handsdk postures: {err}", file=sys.stderr)
         return 2
     missing = sorted(({TRANSLATE} if args.translate else {TWIST, PUSH}) - set(postures.goals))

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         if missing:
             raise ConfigurationError(f"the expert {args.expert} has no map for {missing} (it has task"
                                      f" parameters {sorted(maps)})")
-        cache = PostureCache(files=args.postures)
+        cache = PostureCache(files=args.postures, grasp_force=args.grasp_force)
         postures = {task: cache.get(obj, task) for task in args.tasks}
         for task, p in postures.items():  # before anything is written: a cube has no twist goal
             p.check_task(task)

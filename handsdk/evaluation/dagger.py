@@ -67,6 +67,9 @@ class BlendedSkill(Skill):
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         self.learner.reset(obs, task)
 
+    def start_from(self, start: np.ndarray) -> None:
+        self.learner.start_from(start)
+
     def step(self, obs: Observation) -> JointTarget:
         target = self.learner.step(obs)
         if self.mix == 0.0:

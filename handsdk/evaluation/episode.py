@@ -2,9 +2,11 @@
 
 1. The hand opens to the pre-grasp; the stage brings the object to ``offset`` (m, stage frame:
    from the centre between the fingertips, seed 002 Fig. 5) and holds it.
-2. The fingers close to the start posture (``close_time``), the stage lets go, the grasp settles.
-   If the object is not held then (an offset too far out for the start grasp), the trial ends
-   with reason ``"no grasp"`` and the skill never runs.
+2. The fingers close to the start posture (``close_time``); with ``postures.grasp_force`` they
+   press on until each pad reads that force (:func:`press_on`). The stage lets go, the grasp
+   settles. If the object is not held then (an offset too far out for the start grasp), the
+   trial ends with reason ``"no grasp"`` and the skill never runs; else it starts from the grasp
+   as it was reached (``Skill.start_from``).
 3. The skill runs closed loop: observe, ``skill.step``, ``hand.command`` (through the safety
    layer), ``rig.tick``, until it is done.
 4. The outcome is judged from the simulation's ground truth.
@@ -23,6 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.control.interpolation import interpolate
+from handsdk.hands import allegro
 from handsdk.evaluation.outcome import Outcome, judge
 from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
@@ -33,6 +36,13 @@ from handsdk.skills.postures import Postures
 
 StepCallback = Callable[[Observation, JointTarget], object]
 
+# The contact-guarded close: small steps, each given time to press, to at most 0.04 rad. At
+# 0.05 N it holds the 40 mm sphere at 48 of the push grid's 49 positions and flexes none within
+# +-2.5 mm of the centre (docs/measurements.md item 19).
+PRESS_STEP = 0.0025  # rad per step, on index j1 and thumb j2 each
+PRESS_SETTLE = 5  # control steps between steps
+PRESS_STEPS = 16  # steps at most
+
 
 def world_of(rig: Rig) -> World:
     try:
@@ -41,9 +51,28 @@ def world_of(rig: Rig) -> World:
         raise TypeError("episodes with ground-truth outcomes need a MuJoCo rig") from err
 
 
+def press_on(rig: Rig, start: npt.NDArray[np.float64], force: float) -> npt.NDArray[np.float64]:
+    """Flex the closing joints of ``start`` (16,) on, each while its pad's taxels read less than
+    ``force`` N of normal force in all, commanding each step; returns the start so reached."""
+    start = np.array(start, dtype=float)
+    for _ in range(PRESS_STEPS):
+        obs = rig.observe()
+        light = [float(np.sum(obs.tactile[pad].forces[:, 2])) < force for pad in ("index", "thumb")]
+        if not any(light):
+            break
+        for joint, flex in zip(allegro.CLOSING_JOINTS, light):
+            start[joint] += PRESS_STEP if flex else 0.0
+        for _ in range(PRESS_SETTLE):
+            rig.hand.command(JointTarget(start))
+            rig.tick()
+    return start
+
+
 def grasp(rig: Rig, postures: Postures, offset: npt.ArrayLike, close_time: float = 0.5,
-          settle_time: float = 0.3) -> None:
-    """Phases 1 and 2: place the object at ``offset`` with the stage and close the fingers on it."""
+          settle_time: float = 0.3) -> npt.NDArray[np.float64]:
+    """Phases 1 and 2: place the object at ``offset`` with the stage and close the fingers on it;
+    returns the start posture the fingers hold (``postures.start``, or further with
+    ``postures.grasp_force``)."""
     world = world_of(rig)
     stage = rig.stage
     assert isinstance(stage, MujocoStage)
@@ -58,10 +87,12 @@ def grasp(rig: Rig, postures: Postures, offset: npt.ArrayLike, close_time: float
     for _ in range(int(round(settle_time / rig.period))):
         rig.hand.command(JointTarget(postures.start))
         rig.tick()
+    start = postures.start if postures.grasp_force is None else press_on(rig, postures.start, postures.grasp_force)
     stage.release()
     for _ in range(int(round(settle_time / rig.period))):
-        rig.hand.command(JointTarget(postures.start))
+        rig.hand.command(JointTarget(start))
         rig.tick()
+    return np.array(start, dtype=float)
 
 
 def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = "twist",
@@ -73,7 +104,7 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
     ``on_start`` sees the observation the skill is reset with; ``on_step`` each later one.
     """
     tau = task_parameter(task)
-    grasp(rig, postures, offset)
+    skill.start_from(grasp(rig, postures, offset))
     at_start = judge(world_of(rig), postures, tau, np.asarray(offset, dtype=float), 0, skill.name)
     if at_start.dropped:  # nothing to manipulate: the offset is not a grasp
         return dataclasses.replace(at_start, success=False, grasped=False, reason="no grasp")

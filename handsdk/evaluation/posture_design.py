@@ -26,9 +26,7 @@ from handsdk.skills.postures import Postures, postures_name
 # Bumped whenever designs change, so cached designs of an older version are not reused.
 DESIGN_VERSION = 3  # 3: the cylinder lies along x
 
-# Index j1 and thumb j2: the joints that close the pinch (the pregrasp opens them, a firmer start
-# flexes them further).
-CLOSING_JOINTS = (allegro.INDEX[1], allegro.THUMB[2])
+CLOSING_JOINTS = allegro.CLOSING_JOINTS
 
 # A natural index-thumb pinch to start the solver from (index flexed at the MCP, thumb opposed).
 NATURAL = allegro.HOME.copy()
@@ -70,6 +68,10 @@ class TaskDesign:
     # (docs/measurements.md item 17). The shipped postures use 0: the shipped network and the
     # correction map were trained on the solved start.
     start_flex: float = 0.0
+    # N each pad is pressed to before the stage lets go (Postures.grasp_force: the close flexes
+    # on only where the pads do not press yet); None: the start as solved, as shipped. 0.05 N
+    # holds 48 of the push grid's 49 positions and changes nothing within +-2.5 mm (item 19).
+    grasp_force: float | None = None
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
 
 
@@ -101,7 +103,7 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
     return Postures(name=postures_name(object_name, "translate" if translate else "twist"),
                     pregrasp=pregrasp, start=start,
                     goals=goals, final_contacts={t: np.zeros((2, 2)) for t in goals},
-                    duration=design.duration,
+                    duration=design.duration, grasp_force=design.grasp_force,
                     source="handsdk.evaluation.posture_design (pinch goals solved on the MuJoCo "
                            "model; final contacts from the centred reference trial)"
                     + (f"; start grasp flexed {design.start_flex:g} rad further on index j1 and thumb j2"

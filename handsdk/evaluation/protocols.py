@@ -24,6 +24,7 @@ as JSON. :mod:`handsdk.evaluation.report` writes the tables and pictures.
 from __future__ import annotations
 
 import dataclasses
+import math
 import logging
 import re
 import sys
@@ -43,6 +44,7 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
 from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
+from handsdk.skills.grip_reflex import GripReflex
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures, postures_name
 from handsdk.stems import stem_of
@@ -114,19 +116,25 @@ class PostureCache:
     centred reference trials); the file makes later evaluations reuse it. Delete it to redesign.
     """
 
-    def __init__(self, folder: Path | None = None, files: Sequence[str | Path] = ()) -> None:
+    def __init__(self, folder: Path | None = None, files: Sequence[str | Path] = (),
+                 grasp_force: float | None = None) -> None:
         """``files``: postures JSON files that serve the postures they name (their ``name``,
         e.g. ``sphere_40``) instead of the shipped or designed ones: a start grasp designed
-        otherwise (``handsdk postures --start-flex``), say.
+        otherwise (``handsdk postures --start-flex``), say. ``grasp_force``: N every postures
+        served presses each pad to before the stage lets go (``Postures.grasp_force``; None:
+        as each postures says).
 
         Raises:
             ConfigurationError: a file that does not load, or two files naming the same postures.
         """
+        if grasp_force is not None and not (math.isfinite(grasp_force) and grasp_force > 0):
+            raise ConfigurationError(f"grasp force must be a finite N > 0, got {grasp_force}")
         self.folder = folder
+        self.grasp_force = grasp_force
         self._memory: dict[str, Postures] = {}
         from_file: dict[str, str | Path] = {}  # postures name -> the file that gave it
         for path in files:
-            postures = load_postures(str(path))
+            postures = self._pressing(load_postures(str(path)))
             if postures.name in from_file:
                 raise ConfigurationError(
                     f"two postures files name {postures.name!r}: {from_file[postures.name]} and {path}")
@@ -142,8 +150,11 @@ class PostureCache:
         name = postures_name(obj.name, task)
         self._unused.discard(name)
         if name not in self._memory:
-            self._memory[name] = self._load(obj, name, translate=task == "translate")
+            self._memory[name] = self._pressing(self._load(obj, name, translate=task == "translate"))
         return self._memory[name]
+
+    def _pressing(self, postures: Postures) -> Postures:
+        return postures if self.grasp_force is None else dataclasses.replace(postures, grasp_force=self.grasp_force)
 
     @property
     def unused(self) -> list[str]:
@@ -212,11 +223,20 @@ class SkillOptions:
 
     keep_squeeze: bool = False
     soft_start: float | None = None  # s; None: the skill's default
+    grip_floor: float | None = None  # N: a grip reflex with this floor (skills.grip_reflex); None: none
+
+    def __post_init__(self) -> None:
+        self.grip_reflex()  # a floor that is not a finite N > 0 stops here, before any episode
 
     @property
     def suffix(self) -> str:
         return (" +squeeze" if self.keep_squeeze else "") + (
-            "" if self.soft_start is None else f" soft start {self.soft_start:g} s")
+            "" if self.soft_start is None else f" soft start {self.soft_start:g} s") + (
+            "" if self.grip_floor is None else f" grip reflex {self.grip_floor:g} N")
+
+    def grip_reflex(self) -> GripReflex | None:
+        """A fresh reflex for one skill (it keeps state over a motion), or None."""
+        return None if self.grip_floor is None else GripReflex(floor=self.grip_floor)
 
 
 def learned_controller(path: str | Path | None = None, label: str | None = None,
@@ -244,7 +264,7 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
     return EvalController(
         label=label,
         make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=options.keep_squeeze,
-                                                 soft_start=options.soft_start),
+                                                 soft_start=options.soft_start, grip_reflex=options.grip_reflex()),
         reads_task="task" in card.inputs.keys,
         trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
         trained_objects=tuple(object_label(o) for o in card.data.objects),

@@ -47,6 +47,9 @@ HOME = np.deg2rad([0, -10, 45, 45, 0, -10, 45, 45, 5, -5, 50, 45, 60, 25, 15, 45
 
 INDEX = tuple(range(0, 4))
 THUMB = tuple(range(12, 16))
+# Index j1 and thumb j2: the joints that close the index-thumb pinch (a pre-grasp opens them, a
+# firmer start or a grip reflex flexes them further).
+CLOSING_JOINTS = (INDEX[1], THUMB[2])
 
 
 def allegro_spec(max_step: float = 0.05, active_joints: tuple[int, ...] = INDEX + THUMB) -> HandSpec:

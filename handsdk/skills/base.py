@@ -18,6 +18,8 @@ import enum
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+import numpy as np
+
 from handsdk.interfaces.samples import JointTarget, Observation
 
 TWIST = -1.0
@@ -87,3 +89,8 @@ class Skill(ABC):
     @abstractmethod
     def step(self, obs: Observation) -> JointTarget:
         """The next joint target."""
+
+    def start_from(self, start: np.ndarray) -> None:
+        """The grasp holds ``start`` (16,) rad, not the designed start posture: a contact-guarded
+        close (``Postures.grasp_force``) flexed on past it. Skills whose motion starts from the
+        start posture move from ``start`` from the next ``reset`` on; the others ignore it."""

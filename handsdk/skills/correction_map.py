@@ -262,6 +262,10 @@ class CorrectionMapSkill(InterpolationSkill):
             raise ConfigurationError(
                 f"no demonstrations of task parameter {tau:+g}; this map has {known}") from None
 
+    def start_from(self, start: np.ndarray) -> None:
+        self.nominal = self.nominal.starting_at(start)
+        super().start_from(start)
+
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         self.nominal.check_task(task)
         tau = task_parameter(task)

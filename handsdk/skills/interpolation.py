@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.skills.base import DoneReason, Skill, SkillInfo, task_parameter
 from handsdk.skills.postures import Postures
@@ -40,6 +42,9 @@ class InterpolationSkill(Skill):
         tau = task_parameter(task)
         self._steps = 0
         self._info = SkillInfo(task=tau)
+
+    def start_from(self, start: np.ndarray) -> None:
+        self.postures = self.postures.starting_at(start)
 
     def step(self, obs: Observation) -> JointTarget:
         self._steps += 1

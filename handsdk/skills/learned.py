@@ -59,6 +59,7 @@ from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.models.card import shipped_controllers
 from handsdk.models.policy import ControllerPolicy
 from handsdk.skills.base import PUSH, TRANSLATE, TWIST, DoneReason, Skill, SkillInfo, task_parameter
+from handsdk.skills.grip_reflex import GripReflex
 from handsdk.skills.postures import Postures, load_postures, postures_name
 
 logger = logging.getLogger(__name__)
@@ -102,6 +103,8 @@ class LearnedSkill(Skill):
             time t the skill commands ``nominal + min(1, t / soft_start) * (predicted - nominal)``.
             Default :data:`SOFT_START` for controllers trained on ``correction`` targets, 0 (off)
             for the others. Not in the seeds.
+        grip_reflex: squeezes on under the network's targets while a pad goes light
+            (:class:`~handsdk.skills.grip_reflex.GripReflex`); None: off. Not in the seeds.
     """
 
     name = "learned"
@@ -120,6 +123,7 @@ class LearnedSkill(Skill):
         name: str | None = None,
         keep_squeeze: bool = False,
         soft_start: float | None = None,
+        grip_reflex: GripReflex | None = None,
     ) -> None:
         super().__init__()
         self.name = name or type(self).name
@@ -149,6 +153,7 @@ class LearnedSkill(Skill):
         self.fingertips = tuple(fingertips)
         self._active = np.array(ACTIVE_JOINTS)
         self.keep_squeeze = keep_squeeze
+        self.grip_reflex = grip_reflex
         self._squeeze = np.zeros(len(ACTIVE_JOINTS))
         self._steps = 0
         self._recent: deque[npt.NDArray[np.float64]] = deque(maxlen=int(round(hold / period)) + 1)
@@ -175,7 +180,12 @@ class LearnedSkill(Skill):
         self._steps = 0
         self._recent.clear()
         self._last = self.park.copy()
+        if self.grip_reflex is not None:
+            self.grip_reflex.reset()
         self._info = SkillInfo(task=tau)
+
+    def start_from(self, start: np.ndarray) -> None:
+        self.postures = self.postures.starting_at(start)
 
     @property
     def total_duration(self) -> float:
@@ -215,7 +225,8 @@ class LearnedSkill(Skill):
         self._info = dataclasses.replace(
             self._info, steps=self._steps, progress=min(1.0, elapsed / self.total_duration), reason=reason
         )
-        return JointTarget(self._last.copy(), timestamp=obs.time)
+        target = self._last.copy() if self.grip_reflex is None else self.grip_reflex(obs, self._last)
+        return JointTarget(target, timestamp=obs.time)
 
     def inputs(
         self, obs: Observation

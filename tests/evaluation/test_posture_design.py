@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import mujoco
@@ -103,6 +104,28 @@ def test_a_firmer_start_grasp_holds_the_sphere_towards_the_index_pads_base(tmp_p
     edge = (-0.0075, 0.0, 0.0)
     assert not _held_after_grasp(solved, edge)
     assert _held_after_grasp(firm, edge)
+
+
+def test_a_guarded_close_presses_on_only_where_the_pads_are_light(tmp_path: Path) -> None:
+    # item 19: at x = -7.5 mm the solved start touches neither pad and the sphere slips out; a
+    # close that presses each pad to 0.05 N holds it, the skill starts from the grasp reached,
+    # and at the centre the close presses on not at all
+    assert main(["postures", "--grasp-force", "0.05", "--out", str(tmp_path / "guarded.json")]) == 0
+    guarded = load_postures(str(tmp_path / "guarded.json"))
+    assert main(["postures", "--grasp-force", "0", "--out", str(tmp_path / "none.json")]) == 2
+    assert not (tmp_path / "none.json").exists()
+    assert guarded.grasp_force == 0.05 and json.loads((tmp_path / "guarded.json").read_text())["grasp_force_n"] == 0.05
+    solved = dataclasses.replace(guarded, grasp_force=None)
+    edge = (-0.0075, 0.0, 0.0)
+    assert not _held_after_grasp(solved, edge)
+    for offset, flexed in ((edge, True), ((0.0, 0.0, 0.0), False)):
+        with Rig.from_config(seed_rig_config(object={"shape": "sphere", "size": 0.04}, seed=0)) as rig:
+            skill = InterpolationSkill(guarded)
+            outcome = run_episode(rig, skill, guarded, "push", offset, max_steps=1)
+        assert outcome.grasped
+        added = skill.postures.start - guarded.start
+        assert np.all(added[list(CLOSING_JOINTS)] > 0) == flexed and np.count_nonzero(added) == (2 if flexed else 0)
+        np.testing.assert_array_equal(skill.postures.goals[1.0], guarded.goals[1.0])
 
 
 def test_the_shipped_sphere_postures_are_the_design() -> None:

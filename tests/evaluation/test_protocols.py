@@ -141,6 +141,23 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
     assert (tmp_path / f"sphere_30_translate.v{posture_design.DESIGN_VERSION}.json").exists()
 
 
+def test_a_posture_cache_with_a_grasp_force_serves_every_postures_pressing(tmp_path: Path) -> None:
+    from handsdk.skills.postures import load_postures
+
+    shipped = load_postures("sphere_40")
+    shipped.save(tmp_path / "file.json")
+    pressing = PostureCache(files=[tmp_path / "file.json"], grasp_force=0.05)
+    for obj, task in ((ObjectSpec("sphere", 0.04), TWIST), (ObjectSpec("sphere", 0.04), "translate")):
+        served = pressing.get(obj, task)
+        assert served.grasp_force == 0.05
+        assert dataclasses.replace(served, grasp_force=None).digest() == PostureCache().get(obj, task).digest()
+    assert PostureCache().get(ObjectSpec("sphere", 0.04)).grasp_force is None
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ConfigurationError, match="grasp force"):
+            PostureCache(grasp_force=bad)
+    assert main(["eval", "--grasp-force", "-1", "--trials", "1", "--quiet", "--out", str(tmp_path / "x")]) == 2
+
+
 def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     learned = protocols.learned_controller(save_tiny(tmp_path / "net"))
     config = EvalConfig(tasks=(TWIST,), objects=("sphere_40", "cube_30"), trials=1, grid_half_width=0.0025,
@@ -211,6 +228,13 @@ def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
     assert squeezing.make_skill(postures).keep_squeeze and not plain.make_skill(postures).keep_squeeze
     (abrupt,) = resolve_controllers([str(stem)], SkillOptions(soft_start=0.0))
     assert abrupt.label == "net soft start 0 s" and abrupt.make_skill(postures).soft_start == 0.0
+    (reflexed,) = resolve_controllers([str(stem)], SkillOptions(grip_floor=0.1))
+    first, second = reflexed.make_skill(postures), reflexed.make_skill(postures)
+    assert reflexed.label == "net grip reflex 0.1 N" and plain.make_skill(postures).grip_reflex is None
+    assert first.grip_reflex is not None and first.grip_reflex.floor == 0.1
+    assert first.grip_reflex is not second.grip_reflex  # each skill its own (it keeps state over a motion)
+    with pytest.raises(ConfigurationError, match="floor"):
+        SkillOptions(grip_floor=-0.1)
     out = tmp_path / "eval"
     assert main(["eval", "--controller", str(stem), "--keep-squeeze", "both", "--tasks", "push", "--trials", "1",
                  "--out", str(out), "--postures-cache", str(tmp_path), "--quiet"]) == 0

@@ -206,6 +206,23 @@ def test_keep_squeeze_adds_the_start_grasps_offset() -> None:
     np.testing.assert_allclose(squeezing.step(obs).positions[list(ACTIVE_JOINTS)], 0.5 + offset)
 
 
+def test_a_grip_reflex_squeezes_under_the_networks_targets() -> None:
+    from handsdk.hands.allegro import CLOSING_JOINTS
+    from handsdk.skills.grip_reflex import GripReflex
+
+    obs = observation(scale=0.001)  # pads all but untouched: 24 taxels of at most 1 mN
+    plain, reflexed = LearnedSkill(_ConstantPolicy()), LearnedSkill(_ConstantPolicy(), grip_reflex=GripReflex(rate=0.01))
+    for skill in (plain, reflexed):
+        skill.reset(obs)
+    for step in range(1, 4):
+        gap = reflexed.step(obs).positions - plain.step(obs).positions
+        np.testing.assert_allclose(gap[list(CLOSING_JOINTS)], 0.01 * step)
+        assert np.count_nonzero(gap) == 2
+    reflexed.reset(obs)  # a new motion starts without the squeeze: one step's worth again
+    gap = reflexed.step(obs).positions - plain.step(obs).positions
+    np.testing.assert_allclose(gap[list(CLOSING_JOINTS)], 0.01)
+
+
 def correction_policy(bound: float = 0.1, joint_output: str = "correction", centre: float = 0.0,
                       **norm: tuple[np.ndarray, np.ndarray]) -> ControllerPolicy:
     """A seed002-III whose every weight is zero: it predicts the middle of its output range,

@@ -10,8 +10,10 @@ pre-grasp, and one goal at task parameter 0 (:func:`postures_name` says which fi
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 from importlib import resources
@@ -44,6 +46,9 @@ class Postures:
         final_contacts: by task parameter, (index (height m, angle rad), thumb (...)) the pad
             points the object should touch at the end.
         duration: s, the interpolation's length.
+        grasp_force: N of taxel normal force each pad is pressed to before the stage lets go:
+            the close flexes index j1 and thumb j2 on past ``start`` until it reads that much (a
+            contact-guarded close, ``handsdk.evaluation.episode.grasp``); None: ``start`` as it is.
     """
 
     name: str
@@ -53,6 +58,12 @@ class Postures:
     final_contacts: dict[float, np.ndarray]
     duration: float
     source: str
+    grasp_force: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.grasp_force is not None and not (math.isfinite(self.grasp_force) and self.grasp_force > 0):
+            raise ConfigurationError(f"postures {self.name!r}: grasp_force must be a finite N > 0 or unset,"
+                                     f" got {self.grasp_force}")
 
     @property
     def translate(self) -> bool:
@@ -78,6 +89,11 @@ class Postures:
                 f"postures {self.name!r} have goals at task parameters {keys} only, not {task!r} (a task"
                 f" whose centred reference trial dropped the object was left without one)")
 
+    def starting_at(self, start: np.ndarray) -> "Postures":
+        """These postures with the grasp's start where it ended (a contact-guarded close flexes
+        on past the designed start); the goals stay."""
+        return dataclasses.replace(self, start=np.array(start, dtype=float))
+
     def goal(self, task: float) -> np.ndarray:
         return blend(self.goals, task)
 
@@ -96,6 +112,8 @@ class Postures:
             "pregrasp": self.pregrasp.tolist(), "start": self.start.tolist(),
             "goals": {str(k): v.tolist() for k, v in self.goals.items()},
             "final_contacts": {str(k): v.tolist() for k, v in self.final_contacts.items()},
+            # written only when set, so that postures without it keep their files and digests
+            **({} if self.grasp_force is None else {"grasp_force_n": self.grasp_force}),
         }
 
     def to_json(self) -> str:
@@ -121,6 +139,7 @@ class Postures:
             pregrasp=np.array(data["pregrasp"]), start=np.array(data["start"]),
             goals={float(k): np.array(v) for k, v in data["goals"].items()},
             final_contacts={float(k): np.array(v) for k, v in data["final_contacts"].items()},
+            grasp_force=None if data.get("grasp_force_n") is None else float(data["grasp_force_n"]),
         )
 
 
