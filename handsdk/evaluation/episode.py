@@ -25,8 +25,8 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.control.interpolation import interpolate
-from handsdk.hands import allegro
 from handsdk.evaluation.outcome import Outcome, judge
+from handsdk.hands import allegro
 from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
 from handsdk.sim.backends import WORLD_KEY, MujocoStage
