@@ -60,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
         episodes = [ep for root in args.data for ep in open_episodes(root)] or args.data
         maps = {t: CorrectionMap.from_episodes(episodes, t, args.neighbours) for t in args.tasks}
         estimator = OffsetEstimator.fit(episodes) if args.estimate or args.save else None
-        cache = PostureCache(files=args.postures, grasp_force=args.grasp_force)  # per task: translate runs on its own postures
+        # per task: translate runs on its own postures
+        cache = PostureCache(files=args.postures, grasp_force=args.grasp_force)
     except ConfigurationError as err:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2

@@ -32,6 +32,7 @@ from handsdk.rig import Rig
 from handsdk.sim.backends import WORLD_KEY, MujocoStage
 from handsdk.sim.world import World
 from handsdk.skills.base import Skill, task_parameter
+from handsdk.skills.grip_reflex import light_pads
 from handsdk.skills.postures import Postures
 
 StepCallback = Callable[[Observation, JointTarget], object]
@@ -56,8 +57,7 @@ def press_on(rig: Rig, start: npt.NDArray[np.float64], force: float) -> npt.NDAr
     ``force`` N of normal force in all, commanding each step; returns the start so reached."""
     start = np.array(start, dtype=float)
     for _ in range(PRESS_STEPS):
-        obs = rig.observe()
-        light = [float(np.sum(obs.tactile[pad].forces[:, 2])) < force for pad in ("index", "thumb")]
+        light = light_pads(rig.observe(), force)
         if not any(light):
             break
         for joint, flex in zip(allegro.CLOSING_JOINTS, light):

@@ -26,8 +26,6 @@ from handsdk.skills.postures import Postures, postures_name
 # Bumped whenever designs change, so cached designs of an older version are not reused.
 DESIGN_VERSION = 3  # 3: the cylinder lies along x
 
-CLOSING_JOINTS = allegro.CLOSING_JOINTS
-
 # A natural index-thumb pinch to start the solver from (index flexed at the MCP, thumb opposed).
 NATURAL = allegro.HOME.copy()
 NATURAL[list(allegro.INDEX + allegro.THUMB)] = [0.0, 1.3, 0.5, 0.0, 1.3, 0.0, 0.4, -0.1]
@@ -93,7 +91,7 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
     goals = {tau: solver.solve(goal, start, regularise=0.01, path_from=(start, start_goal),
                                margin=design.joint_margin)[0]
              for tau, goal in tasks.items()}
-    closing = list(CLOSING_JOINTS)
+    closing = list(allegro.CLOSING_JOINTS)
     start[closing] += design.start_flex
     start = np.clip(start, allegro.LOWER, allegro.UPPER)
     pregrasp = start.copy()

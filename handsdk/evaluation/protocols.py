@@ -24,8 +24,8 @@ as JSON. :mod:`handsdk.evaluation.report` writes the tables and pictures.
 from __future__ import annotations
 
 import dataclasses
-import math
 import logging
+import math
 import re
 import sys
 from dataclasses import dataclass, field

@@ -32,6 +32,15 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import Observation
 
 
+FINGERTIPS = ("index", "thumb")  # the tactile arrays' (and F/T sensors') names: index, then thumb
+
+
+def light_pads(obs: Observation, floor: float, pads: Sequence[str] = FINGERTIPS) -> list[bool]:
+    """Per pad, whether its taxels read less than ``floor`` N of normal force in all (a missing
+    array counts as light: no reading is no grip)."""
+    return [pad not in obs.tactile or float(np.sum(obs.tactile[pad].forces[:, 2])) < floor for pad in pads]
+
+
 @dataclass
 class GripReflex:
     """Args:
@@ -44,7 +53,7 @@ class GripReflex:
     floor: float = 0.1
     rate: float = 0.0005
     most: float = 0.05
-    fingertips: Sequence[str] = ("index", "thumb")
+    fingertips: Sequence[str] = FINGERTIPS
     added: float = field(default=0.0, init=False)
 
     def __post_init__(self) -> None:
@@ -58,10 +67,8 @@ class GripReflex:
         self.added = 0.0
 
     def light(self, obs: Observation) -> bool:
-        """Whether either pad reads less than ``floor`` N of normal force (a missing array counts
-        as light: no reading is no grip)."""
-        return any(name not in obs.tactile or float(np.sum(obs.tactile[name].forces[:, 2])) < self.floor
-                   for name in self.fingertips)
+        """Whether either pad reads less than ``floor`` N of normal force (:func:`light_pads`)."""
+        return any(light_pads(obs, self.floor, self.fingertips))
 
     def __call__(self, obs: Observation, target: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """``target`` (16,) with the squeeze added so far, after squeezing on if ``obs`` is light."""

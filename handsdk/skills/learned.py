@@ -59,7 +59,7 @@ from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.models.card import shipped_controllers
 from handsdk.models.policy import ControllerPolicy
 from handsdk.skills.base import PUSH, TRANSLATE, TWIST, DoneReason, Skill, SkillInfo, task_parameter
-from handsdk.skills.grip_reflex import GripReflex
+from handsdk.skills.grip_reflex import FINGERTIPS, GripReflex  # FINGERTIPS: in the networks' input order
 from handsdk.skills.postures import Postures, load_postures, postures_name
 
 logger = logging.getLogger(__name__)
@@ -67,7 +67,6 @@ logger = logging.getLogger(__name__)
 DEFAULT_OBJECT = "sphere_40"  # the postures a skill runs on unless given others
 
 ACTIVE_JOINTS = allegro.INDEX + allegro.THUMB  # the 8 joints the seeds' networks read and predict
-FINGERTIPS = ("index", "thumb")  # sensor names, in the networks' input order
 SETTLE_TOLERANCE = 0.01  # rad; targets moving less than this over ``hold`` count as settled
 # s over which a correction controller's targets fade in from the designed motion. The
 # demonstrations' corrections start from zero (the motion starts at the grasp), but a network

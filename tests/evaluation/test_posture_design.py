@@ -13,8 +13,8 @@ import pytest
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.episode import run_episode, world_of
-from handsdk.evaluation.posture_design import CLOSING_JOINTS
 from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
+from handsdk.hands.allegro import CLOSING_JOINTS
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import HandState, Observation
 from handsdk.rig import Rig
