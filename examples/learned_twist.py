@@ -24,6 +24,7 @@ import torch
 
 from handsdk.cli import main as handsdk
 from handsdk.config import seed_rig_config
+from handsdk.evaluation.defaults import GRASP_FORCE
 from handsdk.evaluation.episode import grasp, world_of
 from handsdk.evaluation.outcome import judge
 from handsdk.interfaces.errors import ConfigurationError
@@ -75,9 +76,10 @@ def choose_skill(work: Path, task: str, postures: Postures) -> Skill:
 
 
 def run(skill: Skill, task: str, postures: Postures, offset: tuple[float, float, float]) -> str:
-    """One trial: the stage places the object, the fingers close, the skill runs closed loop."""
+    """One trial: the stage places the object, the fingers close (pressing each pad on to the
+    postures' grasp force), the skill runs closed loop from the grasp so reached."""
     with Rig.from_config(seed_rig_config(seed=1)) as rig:
-        grasp(rig, postures, offset)
+        skill.start_from(grasp(rig, postures, offset))
         obs = rig.observe()
         skill.reset(obs, task=task)
         while not skill.done:
@@ -100,7 +102,8 @@ if __name__ == "__main__":
     args = parser.parse_args()
     torch.set_num_threads(1)
     offset = (args.offset_mm[0] / 1000, args.offset_mm[1] / 1000 if len(args.offset_mm) > 1 else 0.0, 0.0)
-    postures = load_postures(postures_name("sphere_40", args.task))
+    # closed as handsdk eval closes: each pad pressed to GRASP_FORCE before the stage lets go
+    postures = load_postures(postures_name("sphere_40", args.task)).pressing_to(GRASP_FORCE)
     work = args.work or Path(tempfile.mkdtemp(prefix=f"handsdk_learned_{args.task}_"))
     learned = choose_skill(work, args.task, postures)
     results = [(skill.name, run(skill, args.task, postures, offset))

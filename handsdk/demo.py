@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from handsdk.config import seed_rig_config
+from handsdk.evaluation.defaults import GRASP_FORCE
 from handsdk.evaluation.episode import run_episode, world_of
 from handsdk.evaluation.outcome import Outcome
 from handsdk.interfaces import ConfigurationError, JointTarget, Observation
@@ -104,7 +105,8 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
     from handsdk.sim.render import Filmstrip, write_png
 
     out.mkdir(parents=True, exist_ok=True)
-    postures = load_postures(postures_name(object_name, task))
+    # closed as the evaluations close: each pad pressed to GRASP_FORCE before the stage lets go
+    postures = load_postures(postures_name(object_name, task)).pressing_to(GRASP_FORCE)
     controllers = demo_controllers(task, postures, learned)
     rows: list[list[Outcome]] = []
     strips: list[np.ndarray] = []

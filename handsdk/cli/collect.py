@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from handsdk.cli._offsets import add_offset_arguments, offset_square
+from handsdk.cli._postures import add_grasp_force_argument
 from handsdk.cli._threads import add_threads_argument, apply_threads
 
 if TYPE_CHECKING:
@@ -28,6 +29,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
     p.add_argument("--size", type=float, default=0.040, help="object size, m")
     p.add_argument("--postures", default=None, help="postures file (default: shipped for the object, or designed)")
+    add_grasp_force_argument(p, grasp_force=None)  # the start as solved, as the shipped network's data
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--demonstrator", default="adaptive", choices=["adaptive", "servo", "interpolation", "learned"],
                    help="adaptive: interpolation whose goal adapts to the true object position (retries);"
@@ -113,4 +115,4 @@ def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,
                   file=sys.stderr)
             postures = designed[name] = design(obj, translate=task == "translate")
     postures.check_task(task)  # a cube has a push goal and no twist goal
-    return postures
+    return postures.pressing_to(args.grasp_force)

@@ -25,7 +25,8 @@ from pathlib import Path
 from typing import Any
 
 from handsdk.cli._offsets import add_centre_argument, centre
-from handsdk.cli._postures import add_postures_argument
+from handsdk.cli._postures import add_postures_argument, newtons_or_off
+from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.cli._threads import add_threads_argument, apply_threads
 
 
@@ -46,9 +47,10 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
     p.add_argument("--soft-start", type=float, default=None, metavar="S",
                    help="learned skills fade their targets in from posture interpolation's over S s"
                         " (default: 0.3 for networks trained on correction targets, else 0)")
-    p.add_argument("--grip-reflex", type=float, default=None, metavar="N",
-                   help="learned skills squeeze on (index j1, thumb j2) while either pad's taxels read"
-                        " less than N newtons of normal force in all (not in the seeds; default: off)")
+    p.add_argument("--grip-reflex", type=newtons_or_off, default=GRIP_FLOOR, metavar="N",
+                   help="learned skills whose network reads the taxels squeeze on (index j1, thumb j2)"
+                        " while either pad's taxels read less than N newtons of normal force in all"
+                        f" (not in the seeds; default {GRIP_FLOOR:g}; 0: off)")
     p.add_argument("--no-baseline", action="store_true", help="do not add interpolation control")
     p.add_argument("--baseline-from", type=Path, default=None, metavar="RUN",
                    help="take interpolation control's episodes from an earlier handsdk eval --out RUN (same"

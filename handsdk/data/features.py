@@ -42,6 +42,9 @@ if TYPE_CHECKING:
 
 FINGERTIPS = ("index", "thumb")
 EXPERT_LABEL = "expert_goal_correction"  # outcome.extra key of an expert-labelled rollout's label
+# outcome.extra key: the (16,) start posture a contact-guarded close flexed on to, past the
+# postures' own (Postures.grasp_force); the designed motion an episode corrects starts there
+REACHED_START = "start"
 # A pad whose taxels' summed normal force is below this has lost the object: a held 40 mm
 # sphere reads 0.2-0.35 N per pad through a push, a dropped one 0.04-0.07 N (taxel noise).
 GRASP_LOST_N = 0.1
@@ -205,13 +208,16 @@ def designed_motion(
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | tuple[None, None]:
     """(K, len(joint_names)) rad: posture interpolation's target at each step of ``episode`` (action k
     is the (k+1)-th control step, as :class:`~handsdk.skills.interpolation.InterpolationSkill`
-    counts), and (K,) its progress then (0 to 1); (None, None) when the episode names no postures
-    that load."""
+    counts), from the start its grasp reached (:data:`REACHED_START`), and (K,) its progress
+    then (0 to 1); (None, None) when the episode names no postures that load."""
     if not episode.postures or any(j not in HAND_JOINTS for j in joint_names):
         return None, None
     postures = find_postures(episode)
     if postures is None:
         return None, None
+    reached = episode.outcome.get("extra", {}).get(REACHED_START)
+    if reached is not None:
+        postures = postures.starting_at(np.asarray(reached, dtype=float))
     period = float(episode.attrs.get("control_period", 0.01))
     tau = episode.task_parameter
     cols = [HAND_JOINTS.index(j) for j in joint_names]

@@ -25,6 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.control.interpolation import interpolate
+from handsdk.data.features import REACHED_START
 from handsdk.evaluation.outcome import Outcome, judge
 from handsdk.hands import allegro
 from handsdk.interfaces import JointTarget, Observation
@@ -101,10 +102,13 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
                 on_start: Callable[[Observation], None] | None = None) -> Outcome:
     """Run one trial; returns its outcome. The rig must be connected and active.
 
-    ``on_start`` sees the observation the skill is reset with; ``on_step`` each later one.
+    ``on_start`` sees the observation the skill is reset with; ``on_step`` each later one. With
+    ``postures.grasp_force``, the outcome's ``extra["start"]`` (``REACHED_START``) is the start
+    the close reached.
     """
     tau = task_parameter(task)
-    skill.start_from(grasp(rig, postures, offset))
+    start = grasp(rig, postures, offset)
+    skill.start_from(start)
     at_start = judge(world_of(rig), postures, tau, np.asarray(offset, dtype=float), 0, skill.name)
     if at_start.dropped:  # nothing to manipulate: the offset is not a grasp
         return dataclasses.replace(at_start, success=False, grasped=False, reason="no grasp")
@@ -121,4 +125,7 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
         rig.tick()
         steps += 1
         obs = rig.observe()
-    return judge(world_of(rig), postures, tau, np.asarray(offset, dtype=float), steps, skill.name)
+    outcome = judge(world_of(rig), postures, tau, np.asarray(offset, dtype=float), steps, skill.name)
+    if postures.grasp_force is not None:  # recorded, so that training corrects the motion the skill ran
+        outcome.extra[REACHED_START] = start.tolist()
+    return outcome

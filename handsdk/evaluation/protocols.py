@@ -38,6 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from tqdm import tqdm
 
 from handsdk.config import seed_rig_config
+from handsdk.evaluation.defaults import GRASP_FORCE, GRIP_FLOOR
 from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.interfaces.errors import ConfigurationError
@@ -117,12 +118,13 @@ class PostureCache:
     """
 
     def __init__(self, folder: Path | None = None, files: Sequence[str | Path] = (),
-                 grasp_force: float | None = None) -> None:
+                 grasp_force: float | None = GRASP_FORCE) -> None:
         """``files``: postures JSON files that serve the postures they name (their ``name``,
         e.g. ``sphere_40``) instead of the shipped or designed ones: a start grasp designed
-        otherwise (``handsdk postures --start-flex``), say. ``grasp_force``: N every postures
-        served presses each pad to before the stage lets go (``Postures.grasp_force``; None:
-        as each postures says).
+        otherwise (``handsdk postures --start-flex``), say. ``grasp_force``: N each postures
+        served presses each pad to before the stage lets go where it sets no force of its own
+        (``Postures.pressing_to``; default :data:`~handsdk.evaluation.defaults.GRASP_FORCE`;
+        None: those close to the start as solved).
 
         Raises:
             ConfigurationError: a file that does not load, or two files naming the same postures.
@@ -154,7 +156,7 @@ class PostureCache:
         return self._memory[name]
 
     def _pressing(self, postures: Postures) -> Postures:
-        return postures if self.grasp_force is None else dataclasses.replace(postures, grasp_force=self.grasp_force)
+        return postures.pressing_to(self.grasp_force)
 
     @property
     def unused(self) -> list[str]:
@@ -219,24 +221,29 @@ def interpolation_controller() -> EvalController:
 @dataclass(frozen=True)
 class SkillOptions:
     """:class:`~handsdk.skills.learned.LearnedSkill`'s options beyond the seeds, as evaluated;
-    a controller's label names those set (``+squeeze``, ``soft start 0 s``)."""
+    a controller's label names those that depart from the defaults (``+squeeze``, ``soft start 0 s``,
+    ``no grip reflex``, ``grip reflex 0.2 N``)."""
 
     keep_squeeze: bool = False
     soft_start: float | None = None  # s; None: the skill's default
-    grip_floor: float | None = None  # N: a grip reflex with this floor (skills.grip_reflex); None: none
+    # N: a grip reflex with this floor (skills.grip_reflex) under the networks that read the
+    # taxels (a tactile reflex would lend the others the sense they are compared without); None: none
+    grip_floor: float | None = GRIP_FLOOR
 
     def __post_init__(self) -> None:
         self.grip_reflex()  # a floor that is not a finite N > 0 stops here, before any episode
 
-    @property
-    def suffix(self) -> str:
+    def suffix(self, reads_taxels: bool = True) -> str:
+        """What a controller's label gets for these options (``reads_taxels``: its network's)."""
         return (" +squeeze" if self.keep_squeeze else "") + (
             "" if self.soft_start is None else f" soft start {self.soft_start:g} s") + (
-            "" if self.grip_floor is None else f" grip reflex {self.grip_floor:g} N")
+            "" if not reads_taxels or self.grip_floor == GRIP_FLOOR else
+            " no grip reflex" if self.grip_floor is None else f" grip reflex {self.grip_floor:g} N")
 
-    def grip_reflex(self) -> GripReflex | None:
-        """A fresh reflex for one skill (it keeps state over a motion), or None."""
-        return None if self.grip_floor is None else GripReflex(floor=self.grip_floor)
+    def grip_reflex(self, reads_taxels: bool = True) -> GripReflex | None:
+        """A fresh reflex for one skill (it keeps state over a motion), or None: none set, or a
+        network that does not read the taxels."""
+        return None if self.grip_floor is None or not reads_taxels else GripReflex(floor=self.grip_floor)
 
 
 def learned_controller(path: str | Path | None = None, label: str | None = None,
@@ -260,11 +267,13 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
     else:
         raise ConfigurationError("learned_controller needs a path or a shipped name")
     card = policy.card
-    name = label = label + options.suffix
+    reads_taxels = "tactile" in card.inputs.keys
+    name = label = label + options.suffix(reads_taxels)
     return EvalController(
         label=label,
         make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=options.keep_squeeze,
-                                                 soft_start=options.soft_start, grip_reflex=options.grip_reflex()),
+                                                 soft_start=options.soft_start,
+                                                 grip_reflex=options.grip_reflex(reads_taxels)),
         reads_task="task" in card.inputs.keys,
         trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
         trained_objects=tuple(object_label(o) for o in card.data.objects),

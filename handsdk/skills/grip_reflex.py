@@ -27,6 +27,7 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.hands import allegro
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import Observation
@@ -50,7 +51,7 @@ class GripReflex:
     fingertips: the tactile arrays it reads.
     """
 
-    floor: float = 0.1
+    floor: float = GRIP_FLOOR
     rate: float = 0.0005
     most: float = 0.05
     fingertips: Sequence[str] = FINGERTIPS

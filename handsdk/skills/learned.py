@@ -267,12 +267,22 @@ class LearnedSkill(Skill):
         cls, path: str | Path, postures: Postures | str | None = None, device: str | torch.device = "cpu",
         **kwargs: object,
     ) -> "LearnedSkill":
-        """A skill from a saved controller (``out/train/seed002-III`` or either of its files).
+        """A skill from a saved controller (``out/train/seed002-III`` or either of its files),
+        run as ``handsdk eval`` runs it: with a :class:`~handsdk.skills.grip_reflex.GripReflex`
+        under a network that reads the taxels (``grip_reflex=None``: without). ``kwargs`` go to
+        the skill (``name``, ``soft_start``, ...).
 
         Raises:
             ConfigurationError: no controller there, or one trained only for other tasks.
         """
-        return cls(ControllerPolicy.from_file(path, device), postures, **kwargs)  # type: ignore[arg-type]
+        return cls._as_evaluated(ControllerPolicy.from_file(path, device), postures, kwargs)
+
+    @classmethod
+    def _as_evaluated(cls, policy: ControllerPolicy, postures: Postures | str | None,
+                      kwargs: dict[str, object]) -> "LearnedSkill":
+        if "tactile" in policy.card.inputs.keys:
+            kwargs.setdefault("grip_reflex", GripReflex())
+        return cls(policy, postures, **kwargs)  # type: ignore[arg-type]
 
 
 class _FixedTaskSkill(LearnedSkill):
@@ -310,7 +320,8 @@ class _FixedTaskSkill(LearnedSkill):
     def pretrained(
         cls, postures: Postures | str | None = None, device: str | torch.device = "cpu", **kwargs: object
     ) -> "LearnedSkill":
-        """The controller shipped in the package (``handsdk/models/weights/<shipped_name>.*``).
+        """The controller shipped in the package (``handsdk/models/weights/<shipped_name>.*``),
+        with the grip reflex as :meth:`from_checkpoint`.
 
         Raises:
             ConfigurationError: no weights ship for this skill yet; the message says how to
@@ -324,7 +335,7 @@ class _FixedTaskSkill(LearnedSkill):
                 f" <episodes> --arch {cls.architecture_hint} --out out/train`, and load them with"
                 f" {cls.__name__}.from_checkpoint('out/train/{cls.architecture_hint}')"
             )
-        return cls(ControllerPolicy.pretrained(cls.shipped_name, device), postures, **kwargs)
+        return cls._as_evaluated(ControllerPolicy.pretrained(cls.shipped_name, device), postures, kwargs)
 
 
 class Twist(_FixedTaskSkill):

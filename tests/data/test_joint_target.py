@@ -120,3 +120,26 @@ def test_postures_designed_by_collect_are_found_beside_the_episodes(tmp_path):
     arrays = step_arrays(Episode.open(path))
     np.testing.assert_allclose(arrays.nominal[0], load_postures("sphere_40").interpolated(1.0, 0.01)[
         [0, 1, 2, 3, 12, 13, 14, 15]])
+
+
+def test_the_designed_motion_starts_where_a_guarded_close_left_the_grasp(tmp_path):
+    from handsdk.data.episode import update_metadata
+    from handsdk.data.features import REACHED_START, step_arrays
+    from handsdk.data.recorder import Recorder
+    from handsdk.skills.postures import load_postures
+    from tests.data.data_rigs import fake_rig, sine_policy
+
+    with fake_rig() as rig, Recorder(rig, tmp_path, progress=False) as rec:
+        path = rec.run_episode(sine_policy(), 30, task="push", task_parameter=1.0, postures="sphere_40",
+                               controller="sine")
+    postures = load_postures("sphere_40")
+    active = [0, 1, 2, 3, 12, 13, 14, 15]
+    before = step_arrays(Episode.open(path)).nominal
+    reached = postures.start.copy()
+    reached[[1, 13]] += 0.02  # index j1 and thumb j2 flexed on by the close
+    update_metadata(path, outcome={"extra": {REACHED_START: reached.tolist()}})
+    after = step_arrays(Episode.open(path)).nominal
+    np.testing.assert_allclose(after[4], postures.starting_at(reached).interpolated(1.0, 0.05)[active])
+    moved = after - before  # the start's difference, fading out over the motion
+    assert moved[0, 1] > 0.019 and moved[0, 0] == pytest.approx(0.0)
+    assert moved[-1, 1] < moved[0, 1]

@@ -232,7 +232,29 @@ def test_collect_keeps_the_postures_it_designed_for_correction_training(tmp_path
         assert np.abs(corrections).max() < 1e-6
 
 
-@pytest.mark.parametrize("args", [["--demonstrator", "learned"], ["--learner", "pretrained:twist_push"],
+def test_collect_with_a_guarded_close_corrects_the_motion_from_the_start_it_reached(tmp_path: Path) -> None:
+    from handsdk.cli import main
+    from handsdk.data.datasets import SequenceDataset
+    from handsdk.data.episode import open_episodes
+    from handsdk.data.features import REACHED_START
+    from handsdk.hands.allegro import CLOSING_JOINTS
+    from handsdk.skills.postures import load_postures
+
+    # at x = -7.5 mm the solved start presses neither pad: the close flexes on (item 19)
+    assert main(["collect", "--out", str(tmp_path), "--tasks", "push", "--trials", "1", "--offset-mm", "0.1",
+                 "--centre-mm", "-7.5", "0", "--demonstrator", "interpolation", "--keep-failures",
+                 "--grasp-force", "0.05", "--quiet"]) == 0
+    episode = next(iter(open_episodes(tmp_path / "push")))  # failures kept: every attempt's episode
+    reached = np.array(episode.outcome["extra"][REACHED_START])
+    assert np.all(reached[list(CLOSING_JOINTS)] > load_postures("sphere_40").start[list(CLOSING_JOINTS)])
+    dataset = SequenceDataset([episode.path], joint_target="correction")
+    n = int(dataset[0]["mask"].sum())
+    # interpolation from the start reached corrects itself by nothing
+    corrections = dataset.normalizer.denormalise("correction", dataset[0]["next_joints"][:n].numpy())
+    assert np.abs(corrections).max() < 1e-6
+
+
+@pytest.mark.parametrize("args", [["--grasp-force", "-1"], ["--demonstrator", "learned"], ["--learner", "pretrained:twist_push"],
                                   ["--demonstrator", "learned", "--learner", "pretrained:no_such_weights"]])
 def test_collect_command_exits_2_on_a_learner_it_cannot_use(tmp_path: Path, args: list[str],
                                                             capsys: pytest.CaptureFixture[str]) -> None:

@@ -12,6 +12,7 @@ import pytest
 
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
+from handsdk.data.features import REACHED_START
 from handsdk.evaluation.episode import run_episode, world_of
 from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
 from handsdk.hands.allegro import CLOSING_JOINTS
@@ -126,6 +127,10 @@ def test_a_guarded_close_presses_on_only_where_the_pads_are_light(tmp_path: Path
         added = skill.postures.start - guarded.start
         assert np.all(added[list(CLOSING_JOINTS)] > 0) == flexed and np.count_nonzero(added) == (2 if flexed else 0)
         np.testing.assert_array_equal(skill.postures.goals[1.0], guarded.goals[1.0])
+        # the outcome records the start reached, so that training corrects the motion run from it
+        np.testing.assert_array_equal(outcome.extra[REACHED_START], skill.postures.start)
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        assert REACHED_START not in run_episode(rig, InterpolationSkill(solved), solved, "push", max_steps=1).extra
 
 
 def test_the_shipped_sphere_postures_are_the_design() -> None:

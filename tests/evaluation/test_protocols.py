@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 from pathlib import Path
@@ -22,6 +23,7 @@ from handsdk.evaluation.protocols import (
     random_offsets,
     resolve_controllers,
 )
+from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.report import draw_grid, grid_summary, success_summary, write_report
 from handsdk.interfaces.errors import ConfigurationError
@@ -141,21 +143,37 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
     assert (tmp_path / f"sphere_30_translate.v{posture_design.DESIGN_VERSION}.json").exists()
 
 
-def test_a_posture_cache_with_a_grasp_force_serves_every_postures_pressing(tmp_path: Path) -> None:
+def test_a_posture_cache_presses_every_postures_that_sets_no_force_of_its_own(tmp_path: Path) -> None:
+    from handsdk.cli._postures import newtons_or_off
+    from handsdk.evaluation.defaults import GRASP_FORCE
     from handsdk.skills.postures import load_postures
 
+    sphere = ObjectSpec("sphere", 0.04)
     shipped = load_postures("sphere_40")
-    shipped.save(tmp_path / "file.json")
-    pressing = PostureCache(files=[tmp_path / "file.json"], grasp_force=0.05)
-    for obj, task in ((ObjectSpec("sphere", 0.04), TWIST), (ObjectSpec("sphere", 0.04), "translate")):
-        served = pressing.get(obj, task)
-        assert served.grasp_force == 0.05
-        assert dataclasses.replace(served, grasp_force=None).digest() == PostureCache().get(obj, task).digest()
-    assert PostureCache().get(ObjectSpec("sphere", 0.04)).grasp_force is None
+    for task in (TWIST, "translate"):  # by default each pad is pressed to GRASP_FORCE; nothing else changes
+        served = PostureCache().get(sphere, task)
+        assert served.grasp_force == GRASP_FORCE
+        assert dataclasses.replace(served, grasp_force=None).digest() == PostureCache(grasp_force=None).get(
+            sphere, task).digest()
+    assert PostureCache(grasp_force=None).get(sphere).digest() == shipped.digest()  # as solved
+    assert PostureCache(grasp_force=0.3).get(sphere).grasp_force == 0.3
+    # a file's own force is kept; postures it does not name get the cache's
+    dataclasses.replace(shipped, grasp_force=0.2).save(tmp_path / "file.json")
+    for force in (GRASP_FORCE, None, 0.3):
+        own = PostureCache(files=[tmp_path / "file.json"], grasp_force=force)
+        assert own.get(sphere).grasp_force == 0.2 and own.get(sphere, "translate").grasp_force == force
     for bad in (0.0, -1.0, float("nan")):
         with pytest.raises(ConfigurationError, match="grasp force"):
             PostureCache(grasp_force=bad)
-    assert main(["eval", "--grasp-force", "-1", "--trials", "1", "--quiet", "--out", str(tmp_path / "x")]) == 2
+    # the command line's N: 0 turns the close off, a negative or unreadable one is refused (exit 2)
+    assert newtons_or_off("0") is None and newtons_or_off("0.05") == 0.05
+    for text in ("-1", "nan", "inf", "firm"):
+        with pytest.raises(argparse.ArgumentTypeError, match="newtons"):
+            newtons_or_off(text)
+    for flag in ("--grasp-force", "--grip-reflex"):
+        with pytest.raises(SystemExit) as exit_:
+            main(["eval", flag, "-1", "--trials", "1", "--quiet", "--out", str(tmp_path / "x")])
+        assert exit_.value.code == 2
 
 
 def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -228,11 +246,19 @@ def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
     assert squeezing.make_skill(postures).keep_squeeze and not plain.make_skill(postures).keep_squeeze
     (abrupt,) = resolve_controllers([str(stem)], SkillOptions(soft_start=0.0))
     assert abrupt.label == "net soft start 0 s" and abrupt.make_skill(postures).soft_start == 0.0
-    (reflexed,) = resolve_controllers([str(stem)], SkillOptions(grip_floor=0.1))
-    first, second = reflexed.make_skill(postures), reflexed.make_skill(postures)
-    assert reflexed.label == "net grip reflex 0.1 N" and plain.make_skill(postures).grip_reflex is None
-    assert first.grip_reflex is not None and first.grip_reflex.floor == 0.1
+    # the grip reflex: on by default (the label names only what departs from the defaults)
+    first, second = plain.make_skill(postures), plain.make_skill(postures)
+    assert first.grip_reflex is not None and first.grip_reflex.floor == GRIP_FLOOR
     assert first.grip_reflex is not second.grip_reflex  # each skill its own (it keeps state over a motion)
+    (firmer,) = resolve_controllers([str(stem)], SkillOptions(grip_floor=0.2))
+    assert firmer.label == "net grip reflex 0.2 N" and firmer.make_skill(postures).grip_reflex.floor == 0.2
+    (unreflexed,) = resolve_controllers([str(stem)], SkillOptions(grip_floor=None))
+    assert unreflexed.label == "net no grip reflex" and unreflexed.make_skill(postures).grip_reflex is None
+    # a network that does not read the taxels is not lent a tactile reflex
+    blind_net = build("seed001-IV", hidden=(4, 4))  # an MLP on F/T and joints
+    save_controller(tmp_path / "blind", blind_net, ModelCard.for_model("seed001-IV", blind_net))
+    (blind,) = resolve_controllers([str(tmp_path / "blind")], SkillOptions(grip_floor=0.2))
+    assert blind.label == "blind" and blind.make_skill(postures).grip_reflex is None
     with pytest.raises(ConfigurationError, match="floor"):
         SkillOptions(grip_floor=-0.1)
     out = tmp_path / "eval"

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from handsdk.interfaces import HandState, Observation
+from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import TactileFrame, Wrench
 from handsdk.models import ControllerPolicy, ModelCard, build, save_controller
@@ -194,6 +195,9 @@ def test_checkpoint_and_pretrained(tmp_path: Path, monkeypatch: pytest.MonkeyPat
         loaded = cls.pretrained()
         loaded.reset(obs)
         assert loaded.step(obs).positions.shape == (16,)
+        # the grip reflex runs under it as handsdk eval runs it, unless asked not to
+        assert loaded.grip_reflex is not None and loaded.grip_reflex.floor == GRIP_FLOOR
+        assert cls.pretrained(grip_reflex=None).grip_reflex is None
 
 
 def test_keep_squeeze_adds_the_start_grasps_offset() -> None:

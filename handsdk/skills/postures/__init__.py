@@ -94,6 +94,14 @@ class Postures:
         on past the designed start); the goals stay."""
         return dataclasses.replace(self, start=np.array(start, dtype=float))
 
+    def pressing_to(self, force: float | None) -> "Postures":
+        """These postures with ``grasp_force = force`` if they set none (``force`` None, or
+        postures with a force of their own: unchanged). What the evaluations close with
+        (``handsdk.evaluation.defaults.GRASP_FORCE``)."""
+        if force is None or self.grasp_force is not None:
+            return self
+        return dataclasses.replace(self, grasp_force=force)
+
     def goal(self, task: float) -> np.ndarray:
         return blend(self.goals, task)
 
