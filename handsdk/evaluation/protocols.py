@@ -486,8 +486,8 @@ def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec) -
     # the task parameter: 0 for translate and for the sweep's midpoint alike)
     return dataclasses.replace(
         outcome, controller=trial.controller,
-        extra={"protocol": trial.protocol, "object": trial.object, "seed": trial.seed, "task": trial.task,
-               "postures": postures.digest()},
+        extra={**outcome.extra, "protocol": trial.protocol, "object": trial.object, "seed": trial.seed,
+               "task": trial.task, "postures": postures.digest()},
     )
 
 

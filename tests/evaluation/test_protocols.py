@@ -23,6 +23,7 @@ from handsdk.evaluation.protocols import (
     random_offsets,
     resolve_controllers,
 )
+from handsdk.data.features import REACHED_START
 from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.report import draw_grid, grid_summary, success_summary, write_report
@@ -195,6 +196,8 @@ def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypa
     assert any("cube_30: no postures" in s for s in results.skipped)
     centre = results.select("grid", controller="interpolation", task=TWIST)
     assert len(centre) == 9 and all(o.extra["object"] == "sphere_40" for o in centre)
+    # closed with the default grasp force: each outcome keeps the start the close reached
+    assert all(len(o.extra[REACHED_START]) == 16 for o in results.outcomes)
     assert any(o.success for o in centre)  # interpolation control succeeds near the centre
 
     files = write_report(results, tmp_path / "out")
