@@ -18,8 +18,6 @@ import json
 from pathlib import Path
 from typing import Mapping, Sequence
 
-import numpy as np
-
 from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.protocols import BASELINE, TaskSpec, Trial, task_label
 from handsdk.interfaces.errors import ConfigurationError
@@ -67,14 +65,14 @@ def reuse_baseline(trials: Sequence[Trial], baseline: Sequence[Outcome],
         ConfigurationError: a trial the baseline did not run, or ran on other postures; it
             names the first and what to change.
     """
-    ran = {(o.extra.get("protocol"), o.extra.get("object"), o.extra.get("task"), o.extra.get("seed")): o
+    ran = {_key(o.extra.get("protocol"), o.extra.get("object"), o.extra.get("task"), o.extra.get("seed"), o.offset): o
            for o in baseline}
     reused: dict[Trial, Outcome] = {}
     missing: list[Trial] = []
     elsewhere: list[Trial] = []
     for trial in trials:
-        earlier = ran.get((trial.protocol, trial.object, trial.task, trial.seed))
-        if earlier is None or not np.allclose(earlier.offset, trial.offset, rtol=0.0, atol=1e-9):
+        earlier = ran.get(_key(trial.protocol, trial.object, trial.task, trial.seed, trial.offset))
+        if earlier is None:
             missing.append(trial)
         elif earlier.extra.get("postures") != digests[trial.object, trial.task]:
             elsewhere.append(trial)
@@ -91,6 +89,12 @@ def reuse_baseline(trials: Sequence[Trial], baseline: Sequence[Outcome],
             f" (first: {_name(elsewhere[0])}), or before episodes recorded their postures;"
             " give both runs the same --postures, or evaluate without --baseline-from")
     return reused
+
+
+def _key(protocol: object, obj: object, task: object, seed: object, offset: Sequence[float]) -> tuple[object, ...]:
+    """What names one trial. The offset is part of it: the grid runs the same trial seeds at
+    every position. Rounded to the micrometre, so that an offset read back from JSON matches."""
+    return protocol, obj, task, seed, tuple(round(float(x) * 1e6) for x in offset)
 
 
 def _name(trial: Trial) -> str:

@@ -103,3 +103,16 @@ def test_outcome_records_read_back_as_they_were_written(offset: tuple[float, flo
                 steps=450, controller="interpolation", reason="x", extra={"seed": 3, "task": "push"},
                 grasped=grasped)
     assert Outcome.from_record(json.loads(json.dumps(outcome_record(o)))) == o
+
+
+def test_a_grid_baseline_is_reused_at_every_position(tmp_path: Path) -> None:
+    # the grid runs the same trial seeds at every position: each position's own episode is reused
+    grid = EvalConfig(tasks=(PUSH,), objects=("sphere_40",), trials=0, grid_half_width=0.0025, grid_repeats=1)
+    write_report(evaluate([protocols.interpolation_controller(), other()], grid, quiet=True), tmp_path)
+    baseline = load_baseline(tmp_path)
+    assert len({o.extra["seed"] for o in baseline}) == 1 and len(baseline) == 9
+    ran: list[Outcome] = []
+    again = evaluate([other()], grid, baseline=baseline, quiet=True, on_outcome=ran.append)
+    assert [o.controller for o in ran] == ["other"] * 9
+    reused = again.select("grid", controller="interpolation", task=PUSH)
+    assert sorted(o.offset for o in reused) == sorted(o.offset for o in baseline)
