@@ -26,8 +26,8 @@ from typing import Any
 
 from handsdk.cli._offsets import add_centre_argument, centre
 from handsdk.cli._postures import add_postures_argument, newtons_or_off
-from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.cli._threads import add_threads_argument, apply_threads
+from handsdk.evaluation.defaults import GRIP_FLOOR
 
 
 def _default_cache() -> Path:

@@ -267,13 +267,12 @@ def learned_controller(path: str | Path | None = None, label: str | None = None,
     else:
         raise ConfigurationError("learned_controller needs a path or a shipped name")
     card = policy.card
-    reads_taxels = "tactile" in card.inputs.keys
-    name = label = label + options.suffix(reads_taxels)
+    name = label = label + options.suffix(policy.reads_taxels)
     return EvalController(
         label=label,
         make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=options.keep_squeeze,
                                                  soft_start=options.soft_start,
-                                                 grip_reflex=options.grip_reflex(reads_taxels)),
+                                                 grip_reflex=options.grip_reflex(policy.reads_taxels)),
         reads_task="task" in card.inputs.keys,
         trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
         trained_objects=tuple(object_label(o) for o in card.data.objects),

@@ -102,6 +102,11 @@ class ControllerPolicy:
         return self.card.inputs.joint_output == "goal_correction"
 
     @property
+    def reads_taxels(self) -> bool:
+        """True when the network takes the tactile arrays as input (seed001-IV does not)."""
+        return "tactile" in self.card.inputs.keys
+
+    @property
     def is_recurrent(self) -> bool:
         return self.model.is_recurrent
 

@@ -280,7 +280,7 @@ class LearnedSkill(Skill):
     @classmethod
     def _as_evaluated(cls, policy: ControllerPolicy, postures: Postures | str | None,
                       kwargs: dict[str, object]) -> "LearnedSkill":
-        if "tactile" in policy.card.inputs.keys:
+        if policy.reads_taxels:
             kwargs.setdefault("grip_reflex", GripReflex())
         return cls(policy, postures, **kwargs)  # type: ignore[arg-type]
 
