@@ -437,6 +437,7 @@ class Results:
     controllers: list[EvalController]
     outcomes: list[Outcome] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
+    grasp_force: float | None = None  # N the close pressed to where the postures set none (PostureCache)
 
     def select(self, protocol: str, **match: object) -> list[Outcome]:
         return [o for o in self.outcomes if o.extra.get("protocol") == protocol
@@ -534,7 +535,7 @@ def evaluate(
         logger.warning("%d trials per cell; the seeds' Table II uses %d", config.trials, MIN_TRIALS)
     objects = {name: ObjectSpec.parse(name) for name in config.objects}
     cache = postures or PostureCache()
-    results = Results(config, list(controllers))
+    results = Results(config, list(controllers), grasp_force=cache.grasp_force)
     trials, results.skipped = plan(config, controllers)
     designed: dict[str, Postures | None] = {}  # by postures name
     # one task per postures file the plan needs: translate's, and the twist-push axis's

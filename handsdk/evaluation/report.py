@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.evaluation.intervals import interval_text, wilson_interval
 from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.protocols import BASELINE, Results, grid_axis, task_label
@@ -234,6 +235,14 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("_")
 
 
+def _grasp_line(grasp_force: float | None) -> str:
+    close = ("to the start as solved" if grasp_force is None
+             else f"pressing each pad on to {grasp_force:g} N before the stage lets go")
+    return (f"The fingers close {close}, unless the postures set a force of their own (`--grasp-force`);"
+            f" learned controllers that read the taxels run with a {GRIP_FLOOR:g} N grip reflex unless"
+            " their label says otherwise (`--grip-reflex`).")
+
+
 def render_markdown(results: Results, success: list[dict[str, Any]], grids: list[dict[str, Any]],
                     sweep: list[dict[str, Any]], hard: Sequence[dict[str, Any]] = ()) -> str:
     cfg = results.config
@@ -241,6 +250,7 @@ def render_markdown(results: Results, success: list[dict[str, Any]], grids: list
         "# handsdk eval",
         f"Seed {cfg.seed}; offsets uniform in {cfg.square} (stage x-y); objects"
         f" {', '.join(cfg.objects)}.",
+        _grasp_line(results.grasp_force),
     ]
     if success:
         columns = list(dict.fromkeys(f"{r['task_name']} {r['object']}" for r in success))
@@ -310,6 +320,7 @@ def write_report(results: Results, out: Path) -> list[Path]:
     written.append(report)
     data = {
         "config": results.config.model_dump(),
+        "grasp_force_n": results.grasp_force,
         "controllers": [{"label": c.label, "reads_task": c.reads_task, "trained_tasks": list(c.trained_tasks),
                          "trained_objects": list(c.trained_objects)} for c in results.controllers],
         "success": success, "grid": grids, "sweep": sweep, "where_interpolation_fails": hard,

@@ -209,6 +209,9 @@ def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypa
     assert len((tmp_path / "out" / "outcomes.jsonl").read_text().splitlines()) == len(results.outcomes)
     report = (tmp_path / "out" / "report.md").read_text()
     assert "## Success rate" in report and "## Task-parameter sweep" in report and "seed 002 CNN-LSTM" in report
+    # the grasp the trials closed with, in both files
+    assert "pressing each pad on to 0.05 N" in report and "0.1 N grip reflex" in report
+    assert data["grasp_force_n"] == 0.05
     image = cv2.imread(str(tmp_path / "out" / "grid_interpolation_twist.png"))
     assert image is not None and image.shape[2] == 3
     assert success_summary(results)[0]["trials"] == 1 and grid_summary(results)[0]["positions"] == 9
@@ -345,3 +348,10 @@ def test_hard_offsets_are_where_interpolation_succeeds_in_fewer_than_half(tmp_pa
     grid_row = next(line for line in (tmp_path / "aimed" / "report.md").read_text().splitlines()
                     if line.startswith("| net | twist | sphere_40 | grid"))
     assert grid_row.endswith("| 0 | 0/0 | - |")
+
+
+def test_the_report_says_how_the_fingers_closed() -> None:
+    from handsdk.evaluation.report import render_markdown
+
+    for force, text in ((None, "close to the start as solved"), (0.2, "pressing each pad on to 0.2 N")):
+        assert text in render_markdown(protocols.Results(EvalConfig(), [], grasp_force=force), [], [], [])
