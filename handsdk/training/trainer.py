@@ -13,7 +13,7 @@
   ``checkpoint_every`` epochs and at the end.
 - Deterministic for a seed on the CPU (data order, windows, dropout, initialisation when the
   caller seeds before building the network: :func:`seed_everything`).
-- A tqdm bar per run (epochs, rate, losses), off when stderr is not a terminal or ``quiet``.
+- A tqdm bar per run (epochs, rate, losses) on a terminal; elsewhere (a log file) a line per epoch; neither when ``quiet``.
 """
 
 from __future__ import annotations
@@ -301,7 +301,8 @@ def fit(
         history: list[dict[str, float]] = []
         start = time.perf_counter()
         logger.info("training %s on %s: %d parameters", architecture, device, sum(p.numel() for p in model.parameters()))
-        bar = tqdm(range(1, config.epochs + 1), unit="epoch", desc=architecture, disable=quiet or not sys.stderr.isatty())
+        on_terminal = sys.stderr.isatty()
+        bar = tqdm(range(1, config.epochs + 1), unit="epoch", desc=architecture, disable=quiet or not on_terminal)
         epoch = 0
         for epoch in bar:
             train_loss = run.train_epoch(train_loader)
@@ -309,6 +310,9 @@ def fit(
             history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss, "seconds": time.perf_counter() - start})
             bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
             logger.debug("epoch %d: train %.5g, val %.5g", epoch, train_loss, val_loss)
+            if not quiet and not on_terminal:  # a log file gets a line per epoch where a terminal gets the bar
+                print(f"{architecture}: epoch {epoch}/{config.epochs}, train {train_loss:.4g}, val {val_loss:.4g}, "
+                      f"{history[-1]['seconds']:.0f} s", file=sys.stderr, flush=True)
             if not math.isfinite(train_loss):
                 logger.warning("training loss is %s at epoch %d; stopping", train_loss, epoch)
                 break
