@@ -45,6 +45,11 @@ ARCHITECTURES: dict[str, Architecture] = {
         {"conditioning": "pb", "use_wrench": False, "output_parts": ("joints",)},
         "CNN-LSTM with parametric bias; taxels, joints, PB",
     ),
+    # Not in seed 002: architecture III with the taxel input removed and all else kept, the
+    # ablation that asks what touch adds (docs/measurements.md item 21).
+    "seed002-III-no-taxels": Architecture(
+        Seed002Net, {"encoder": "none"}, "ablation of III: LSTM on F/T, joints, task; no taxels"
+    ),
 }
 
 DEFAULT_ARCHITECTURE = "seed002-III"  # one network for twist and push (issue 6, item 4)

@@ -47,13 +47,16 @@ from handsdk.models.base import Batch, Controller, State, TactileEncoder, he_ini
 from handsdk.models.contract import FULL_OUTPUT, N_FINGERTIPS, N_JOINTS, N_TAXELS, N_WRENCH, flat_tactile
 
 Conditioning = Literal["none", "task", "pb"]
+Encoder = Literal["cnn", "flat", "none"]
 
 
 class Seed002Net(Controller):
     """A seed 002 controller; the defaults are architecture III (CNN-LSTM with the task parameter).
 
     Args:
-        encoder: ``"cnn"`` (per-fingertip CNN) or ``"flat"`` (the 144 taxel values, architecture I).
+        encoder: ``"cnn"`` (per-fingertip CNN), ``"flat"`` (the 144 taxel values, architecture I)
+            or ``"none"``: no taxel input at all (an ablation, not in seed 002; the outputs stay
+            as given, so only what the network reads differs).
         conditioning: ``"none"`` (II), ``"task"`` (I, III) or ``"pb"`` (IV).
         use_wrench: feed the two 6-axis F/T readings (all but IV).
         conv_channels: output channels of the convolutions.
@@ -75,7 +78,7 @@ class Seed002Net(Controller):
     def __init__(
         self,
         *,
-        encoder: Literal["cnn", "flat"] = "cnn",
+        encoder: Encoder = "cnn",
         conditioning: Conditioning = "task",
         use_wrench: bool = True,
         conv_channels: Sequence[int] = (14, 28),
@@ -89,7 +92,7 @@ class Seed002Net(Controller):
         pb_size: int = 1,
         residual_joints: bool = False,
     ) -> None:
-        if encoder not in ("cnn", "flat") or conditioning not in ("none", "task", "pb"):
+        if encoder not in ("cnn", "flat", "none") or conditioning not in ("none", "task", "pb"):
             raise ConfigurationError(f"bad encoder={encoder!r} or conditioning={conditioning!r}")
         if pb_mode not in ("trial", "task") or (pb_mode == "task" and n_pb != 2) or n_pb < 1:
             raise ConfigurationError(f"bad pb_mode={pb_mode!r} with n_pb={n_pb} (task mode has 2)")
@@ -102,7 +105,7 @@ class Seed002Net(Controller):
         )
         self.encoder_kind, self.conditioning, self.use_wrench = encoder, conditioning, use_wrench
         self.pb_mode = pb_mode
-        keys = ["joints", "tactile"] + (["wrench"] if use_wrench else [])
+        keys = ["joints"] + (["tactile"] if encoder != "none" else []) + (["wrench"] if use_wrench else [])
         self.input_keys = tuple(keys + (["task"] if conditioning != "none" else []))
         n_in = N_JOINTS + (N_WRENCH if use_wrench else 0)
         self.encoder: TactileEncoder | None = None
@@ -111,7 +114,7 @@ class Seed002Net(Controller):
                 3, conv_channels, tactile_fc, dropout, conv_dropout_at=(0, 1), fc_dropout_at=(0,)
             )
             n_in += self.encoder.n_features
-        else:
+        elif encoder == "flat":
             n_in += N_FINGERTIPS * N_TAXELS * 3
         n_in += {"none": 0, "task": 1, "pb": pb_size}[conditioning]
         self.body = relu_stack([n_in, *hidden], dropout, dropout_at=(0,))
@@ -174,7 +177,7 @@ class Seed002Net(Controller):
             pieces.append(batch["wrench"])
         if self.encoder is not None:
             pieces.append(self.encoder(batch["tactile"]))
-        else:
+        elif self.encoder_kind == "flat":
             pieces.append(flat_tactile(batch["tactile"], padded=False))
         pieces += self._conditioning(batch, joints)
         features = self.body(torch.cat(pieces, dim=-1))

@@ -68,6 +68,21 @@ def test_task_parameter_changes_the_output_and_ii_ignores_it() -> None:
         net({k: v[:, 0] for k, v in b.items()})  # a recurrent net wants (B, T, ...)
 
 
+def test_the_no_taxel_ablation_reads_everything_but_the_taxels() -> None:
+    torch.manual_seed(0)
+    net = build("seed002-III-no-taxels").eval()
+    assert net.input_keys == ("joints", "wrench", "task")
+    assert next(m for m in net.body if isinstance(m, nn.Linear)).in_features == 8 + 12 + 1
+    assert net.head.out_features == 164  # it still forecasts the taxels, as III does
+    b = seq()
+    with torch.no_grad():
+        out = net(b)[0]
+        assert torch.equal(net(dict(b, tactile=torch.zeros_like(b["tactile"])))[0], out)
+        assert not torch.allclose(net(dict(b, wrench=b["wrench"] * 0.5))[0], out)
+    with pytest.raises(ConfigurationError):
+        Seed002Net(encoder="nothing")  # type: ignore[arg-type]
+
+
 def test_task_pb_interpolates_between_the_two_tasks() -> None:
     net = Seed002Net(conditioning="pb", pb_mode="task")
     with torch.no_grad():
