@@ -27,7 +27,6 @@ import dataclasses
 import logging
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
@@ -35,13 +34,13 @@ from typing import Callable, Iterable, Sequence
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-from tqdm import tqdm
 
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.defaults import GRASP_FORCE, GRIP_FLOOR
 from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.outcome import Outcome
 from handsdk.interfaces.errors import ConfigurationError
+from handsdk.progress import progress
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
 from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
@@ -566,8 +565,7 @@ def evaluate(
         reused = reuse_baseline([t for t in runnable if t.controller == BASELINE], baseline, digests)
         results.outcomes += reused.values()
         runnable = [t for t in runnable if t not in reused]
-    bar = tqdm(total=len(runnable), desc="handsdk eval", unit="ep",
-               disable=quiet or not sys.stderr.isatty())
+    bar = progress(len(runnable), "handsdk eval", "episodes", quiet=quiet)
     try:
         skills: dict[tuple[str, str], Skill] = {}
         for trial in runnable:

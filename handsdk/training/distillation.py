@@ -15,16 +15,15 @@ runs in closed loop; a training window cut from the trial later learns those sam
 from __future__ import annotations
 
 import logging
-import sys
 from typing import AbstractSet, Mapping
 
 import torch
 from torch.utils.data import Dataset
-from tqdm import tqdm
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.contract import joint_part
+from handsdk.progress import progress
 from handsdk.training.batches import Collator, Item, is_sequence_item
 
 logger = logging.getLogger(__name__)
@@ -57,7 +56,7 @@ class TeacherJoints(Dataset[Item]):
         teacher_mode = teacher.training
         teacher.eval()
         collate = Collator()
-        bar = tqdm(total=len(chosen), unit="trial", desc="teacher targets", disable=quiet or not sys.stderr.isatty())
+        bar = progress(len(chosen), "teacher targets", "trials", quiet=quiet)
         with torch.no_grad():
             for start in range(0, len(chosen), batch_size):
                 indices = chosen[start:start + batch_size]

@@ -13,7 +13,8 @@
   ``checkpoint_every`` epochs and at the end.
 - Deterministic for a seed on the CPU (data order, windows, dropout, initialisation when the
   caller seeds before building the network: :func:`seed_everything`).
-- A tqdm bar per run (epochs, rate, losses) on a terminal; elsewhere (a log file) a line per epoch; neither when ``quiet``.
+- Progress per run (epochs, losses): a bar on a terminal, a line per epoch in a log file
+  (:mod:`handsdk.progress`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ from __future__ import annotations
 import copy
 import logging
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,13 +29,13 @@ from typing import Any, Mapping, Sequence
 
 import torch
 from torch.utils.data import DataLoader, Dataset
-from tqdm import tqdm
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.base import Controller
 from handsdk.models.card import DataSummary, Metrics, ModelCard, save_controller
 from handsdk.models.contract import build_target, part_slices
 from handsdk.models.normalisation import Normalisation
+from handsdk.progress import progress
 from handsdk.training.batches import Collator, Item, RepeatDataset, StepsView, flatten_steps, is_sequence_item, iterate
 from handsdk.training.config import TrainConfig
 
@@ -301,18 +301,14 @@ def fit(
         history: list[dict[str, float]] = []
         start = time.perf_counter()
         logger.info("training %s on %s: %d parameters", architecture, device, sum(p.numel() for p in model.parameters()))
-        on_terminal = sys.stderr.isatty()
-        bar = tqdm(range(1, config.epochs + 1), unit="epoch", desc=architecture, disable=quiet or not on_terminal)
+        bar = progress(config.epochs, architecture, "epochs", quiet=quiet, interval_s=0)  # a line per epoch
         epoch = 0
-        for epoch in bar:
+        for epoch in range(1, config.epochs + 1):
             train_loss = run.train_epoch(train_loader)
             val_loss = run.evaluate(val_loader) if val_loader is not None else train_loss
             history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": val_loss, "seconds": time.perf_counter() - start})
             bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
-            logger.debug("epoch %d: train %.5g, val %.5g", epoch, train_loss, val_loss)
-            if not quiet and not on_terminal:  # a log file gets a line per epoch where a terminal gets the bar
-                print(f"{architecture}: epoch {epoch}/{config.epochs}, train {train_loss:.4g}, val {val_loss:.4g}, "
-                      f"{history[-1]['seconds']:.0f} s", file=sys.stderr, flush=True)
+            bar.update()
             if not math.isfinite(train_loss):
                 logger.warning("training loss is %s at epoch %d; stopping", train_loss, epoch)
                 break

@@ -67,8 +67,8 @@ def test_progress_off_a_terminal_is_a_line_per_epoch(capsys: pytest.CaptureFixtu
     fit(build("seed002-III", **SMALL), SyntheticTrials(4, 20), SyntheticTrials(2, 20, seed=1), config,
         architecture="seed002-III")  # pytest's stderr is no terminal
     lines = capsys.readouterr().err.splitlines()
-    assert [line.split(",")[0] for line in lines] == ["seed002-III: epoch 1/2", "seed002-III: epoch 2/2"]
-    assert "val " in lines[0] and lines[0].endswith(" s")
+    assert [line.split(",")[0] for line in lines] == ["seed002-III: 1/2 epochs", "seed002-III: 2/2 epochs"]
+    assert ", val " in lines[0] and lines[0].endswith(" s")
 
 
 def test_feed_forward_nets_train_on_steps_or_on_trials() -> None:
