@@ -148,8 +148,9 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.training.trainer import fit, seed_everything
 
     if args.list:
+        width = max(map(len, ARCHITECTURES))
         for name, arch in ARCHITECTURES.items():
-            print(f"{name:12s} {arch.summary}")
+            print(f"{name:{width}s}  {arch.summary}")
         return 0
     if args.threads:
         torch.set_num_threads(args.threads)
