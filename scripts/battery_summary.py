@@ -2,13 +2,18 @@
 
     python scripts/battery_summary.py OUT [OUT ...]
     python scripts/battery_summary.py --pool seed3 seed5 seed9   # one evaluation, several seeds
+    python scripts/battery_summary.py --paired touch_s0 notouch_s0 OUT   # two controllers, same trials
 
 One block per evaluation: success totals per controller and task, grid 3/3 counts, the sweep,
 and the trials where interpolation fails (the issue's goal), totalled with a 95% interval
 when several objects have them. ``--cells`` also lists every object's cell. ``--pool`` adds
 those trials totalled over every evaluation read, per controller and task: one seed's few
 dozen trials move a rate by several points, so judge a candidate on several seeds' pool (a
-controller is matched by its label, which names the file it was loaded from).
+controller is matched by its label, which names the file it was loaded from). ``--paired A B``
+matches the two controllers' grasped trials on the same object, task, seed and offset (from each
+folder's ``outcomes.jsonl``, so A and B may come from different evaluations of the same offsets)
+and gives, per task, the trials only one of them succeeds in and the sign test on those: the
+paired comparison of an ablation (docs/measurements.md item 21).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from handsdk.evaluation.intervals import interval_text
+from handsdk.evaluation.intervals import interval_text, sign_test_p
 
 
 def summarise(results: dict[str, Any], cells: bool = False) -> list[str]:
@@ -68,12 +73,43 @@ def pooled(evaluations: list[dict[str, Any]]) -> list[str]:
             for (protocol, controller, task), (s, t, _) in totals.items()]
 
 
+def _trial_key(outcome: dict[str, Any]) -> tuple[Any, ...]:
+    extra = outcome["extra"]
+    return extra["object"], outcome["task"], extra["seed"], tuple(round(x, 7) for x in outcome["offset"])
+
+
+def paired(outcomes: list[dict[str, Any]], a: str, b: str) -> list[str]:
+    """Lines comparing controllers ``a`` and ``b`` (labels, or the stems they begin with) trial
+    by trial, per task, over the grasped trials both ran."""
+    def named(label: str, name: str) -> bool:
+        return label == name or label.startswith(name + " ")
+
+    runs: dict[tuple[Any, ...], dict[str, bool]] = {}
+    for o in outcomes:
+        if o.get("grasped", True):
+            for name in (a, b):
+                if named(o["controller"], name):
+                    runs.setdefault(_trial_key(o), {})[name] = bool(o["success"])
+    both = {key: r for key, r in runs.items() if len(r) == 2}
+    lines = []
+    for task in sorted({key[1] for key in both}):
+        pairs = [(r[a], r[b]) for key, r in both.items() if key[1] == task]
+        only_a = sum(x and not y for x, y in pairs)
+        only_b = sum(y and not x for x, y in pairs)
+        lines.append(f"  paired task {task:+g}: {a} {sum(x for x, _ in pairs)}, {b} {sum(y for _, y in pairs)} "
+                     f"of {len(pairs)}; only {a} {only_a}, only {b} {only_b}, "
+                     f"sign test p = {sign_test_p(only_a, only_b):.2g}")
+    return lines or [f"  paired: no grasped trial ran under both {a!r} and {b!r}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("folders", nargs="+", type=Path)
     p.add_argument("--cells", action="store_true", help="every object's cell too")
     p.add_argument("--pool", action="store_true",
                    help="also total the trials where interpolation fails over every evaluation read")
+    p.add_argument("--paired", nargs=2, metavar=("A", "B"),
+                   help="also compare two controllers on the trials both ran (labels or stems)")
     args = p.parse_args(argv)
     found = sorted(f for folder in args.folders for f in [*folder.glob("results.json"), *folder.glob("*/results.json")])
     if not found:
@@ -85,6 +121,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.pool:
         print(f"== pooled over {len(found)} evaluations")
         print("\n".join(pooled(evaluations)))
+    if args.paired:
+        outcomes = [json.loads(line) for f in found for line in (f.parent / "outcomes.jsonl").read_text().splitlines()
+                    if line.strip()]
+        print(f"== paired over {len(found)} evaluations")
+        print("\n".join(paired(outcomes, *args.paired)))
     return 0
 
 

@@ -106,3 +106,28 @@ def test_pool_totals_where_interpolation_fails_over_evaluations(tmp_path: Path,
     out = capsys.readouterr().out.splitlines()
     pooled = out[out.index("== pooled over 2 evaluations") + 1:]
     assert pooled == ["  where interpolation fails (success) net twist: 6/8 (40-93%)"]
+
+
+def _outcome(controller: str, x_mm: float, success: bool, task: float = -1.0, grasped: bool = True) -> dict[str, object]:
+    return {"controller": controller, "task": task, "offset": [x_mm / 1000, 0.0, 0.0], "success": success,
+            "grasped": grasped, "extra": {"object": "sphere_40", "seed": 7}}
+
+
+def test_paired_counts_the_trials_only_one_controller_wins(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    a = [_outcome("touch no grip reflex", x, s) for x, s in [(0, True), (1, True), (2, True), (3, False)]]
+    b = [_outcome("notouch", x, s) for x, s in [(0, True), (1, False), (2, False), (3, False)]]
+    b.append(_outcome("notouch", 4, True))  # a trial A did not run: left out
+    a.append(_outcome("touch_r1", 0, False))  # another stem that begins alike: not A
+    a.append(_outcome("touch no grip reflex", 5, True, grasped=False))
+    b.append(_outcome("notouch", 5, False, grasped=False))  # not grasped: left out
+    lines = _summary_module().paired(a + b, "touch", "notouch")
+    assert lines == ["  paired task -1: touch 3, notouch 1 of 4; only touch 2, only notouch 0, sign test p = 0.5"]
+    for name, rows in (("a", a), ("b", b)):  # from two evaluations' folders
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "results.json").write_text(json.dumps(RESULTS))
+        (tmp_path / name / "outcomes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert _summary_module().main([str(tmp_path), "--paired", "touch", "notouch"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == lines[0]
+    assert _summary_module().paired(a, "touch", "nobody") == [
+        "  paired: no grasped trial ran under both 'touch' and 'nobody'"]

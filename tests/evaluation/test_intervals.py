@@ -1,4 +1,4 @@
-"""The Wilson interval of a success count: known values, its properties, bad counts."""
+"""The Wilson interval of a success count and the paired sign test: known values, properties, bad counts."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from handsdk.evaluation.intervals import interval_text, wilson_interval
+from handsdk.evaluation.intervals import interval_text, sign_test_p, wilson_interval
 
 
 @pytest.mark.parametrize(("successes", "trials", "low", "high"), [
@@ -57,3 +57,20 @@ def test_no_trials_say_nothing_and_bad_counts_are_refused() -> None:
 def test_the_text_rounds_outwards() -> None:
     assert interval_text(43, 48) == "43/48 (77-96%)"
     assert interval_text(5, 5) == "5/5 (56-100%)" and interval_text(0, 0) == "0/0 (0-100%)"
+
+
+def test_known_sign_tests() -> None:
+    assert sign_test_p(0, 0) == 1.0 and sign_test_p(5, 5) == 1.0
+    assert sign_test_p(0, 29) == pytest.approx(2 / 2**29)  # item 21's fresh pushes
+    assert sign_test_p(4, 19) == pytest.approx(0.0026, abs=1e-4)
+    assert sign_test_p(700, 700) == 1.0 and sign_test_p(600, 900) < 1e-12  # past a float's 2**1023
+    with pytest.raises(ValueError, match="counts >= 0"):
+        sign_test_p(-1, 3)
+
+
+@given(st.integers(min_value=0, max_value=60), st.integers(min_value=0, max_value=60))
+def test_the_sign_test_is_symmetric_and_a_more_uneven_split_is_less_likely(a: int, b: int) -> None:
+    p = sign_test_p(a, b)
+    assert 0 < p <= 1 and p == sign_test_p(b, a)
+    if a < b:
+        assert sign_test_p(a, b + 1) < p
