@@ -74,8 +74,13 @@ def pooled(evaluations: list[dict[str, Any]]) -> list[str]:
 
 
 def _trial_key(outcome: dict[str, Any]) -> tuple[Any, ...]:
+    """The key ``handsdk eval --baseline-from`` matches trials by (evaluation.baseline): (protocol,
+    object, task, seed, offset to the micrometre); the grid repeats its seeds at every
+    position, and the sweep its offsets at every task value. Not imported: that module loads the
+    simulation."""
     extra = outcome["extra"]
-    return extra["object"], outcome["task"], extra["seed"], tuple(round(x, 7) for x in outcome["offset"])
+    return (extra.get("protocol"), extra["object"], outcome["task"], extra["seed"],
+            tuple(round(float(x) * 1e6) for x in outcome["offset"]))
 
 
 def paired(outcomes: list[dict[str, Any]], a: str, b: str) -> list[str]:
@@ -92,8 +97,8 @@ def paired(outcomes: list[dict[str, Any]], a: str, b: str) -> list[str]:
                     runs.setdefault(_trial_key(o), {})[name] = bool(o["success"])
     both = {key: r for key, r in runs.items() if len(r) == 2}
     lines = []
-    for task in sorted({key[1] for key in both}):
-        pairs = [(r[a], r[b]) for key, r in both.items() if key[1] == task]
+    for task in sorted({key[2] for key in both}):
+        pairs = [(r[a], r[b]) for key, r in both.items() if key[2] == task]
         only_a = sum(x and not y for x, y in pairs)
         only_b = sum(y and not x for x, y in pairs)
         lines.append(f"  paired task {task:+g}: {a} {sum(x for x, _ in pairs)}, {b} {sum(y for _, y in pairs)} "
