@@ -24,7 +24,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p = sub.add_parser("ceiling", help="success of the demonstrations' corrections at the true offset "
                                        "(the bound on cloning them)")
     p.add_argument("--data", nargs="+", type=Path, required=True, help="handsdk collect folders")
-    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"],
+                   help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
     p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
     add_postures_argument(p)
     p.add_argument("--trials", type=int, default=20, help="random offsets per task")

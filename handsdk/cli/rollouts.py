@@ -28,7 +28,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--expert", default="pretrained-map", metavar="MAP",
                    help="a correction map's stem (handsdk ceiling --save), or pretrained-map")
     p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
-    p.add_argument("--tasks", nargs="+", default=["twist", "push"], help="twist, push or numbers in [-1, 1]")
+    p.add_argument("--tasks", nargs="+", default=["twist", "push"],
+                   help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
     p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
     add_postures_argument(p, grasp_force=None)  # training data: the start as solved, as before
     p.add_argument("--trials", type=int, default=100, help="grasped rollouts per task")

@@ -42,7 +42,7 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.progress import progress
 from handsdk.rig import Rig
 from handsdk.sim.config import MAX_ENCODER_ERROR, ObjectConfig
-from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
+from handsdk.skills.base import PUSH, TASKS, TWIST, Skill, task_parameter
 from handsdk.skills.grip_reflex import GripReflex
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures, postures_name
@@ -291,7 +291,8 @@ def correction_map_controller(stem: str | Path, label: str | None = None) -> Eva
         label=label or stem_of(stem).name,
         make_skill=lambda postures: CorrectionMapSkill(postures, maps, estimator),
         reads_task=False,
-        trained_tasks=tuple(task_label(t) for t in sorted(maps)),
+        # by name where the map has one: translate's parameter 0 is not the twist-push midpoint
+        trained_tasks=tuple(m.task if m.task in TASKS else task_label(t) for t, m in sorted(maps.items())),
         trained_objects=tuple(sorted({o for m in maps.values() for o in m.objects})),
     )
 

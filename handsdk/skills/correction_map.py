@@ -62,13 +62,17 @@ class CorrectionMap:
         neighbours: how many of the nearest demonstrations are blended. Distance counts a size
             difference like an offset (1 mm for 1 mm), so where there are demonstrations of the
             object's size the nearest are of that size.
+        objects: the demonstrations' objects, ``<shape>_<mm>``.
+        task: the demonstrations' task as they name it (``"translate"`` tells seed 001's motion
+            from the twist-push axis's midpoint, which share the parameter 0); "" if unknown.
     """
 
     places: npt.NDArray[np.float64]
     corrections: npt.NDArray[np.float64]
     neighbours: int = 4
-    objects: tuple[str, ...] = ()  # the demonstrations' objects, ``<shape>_<mm>``
+    objects: tuple[str, ...] = ()
     reach: float = REACH
+    task: str = ""
 
     def __post_init__(self) -> None:
         if len(self.places) == 0 or self.places.shape != (len(self.corrections), 3):
@@ -96,7 +100,7 @@ class CorrectionMap:
         if not places:
             raise ConfigurationError(f"no successful adaptive demonstrations of {task!r} in "
                                      f"{describe(sources)} (record them with handsdk collect)")
-        return cls(np.array(places), np.array(corrections), neighbours, tuple(sorted(objects)))
+        return cls(np.array(places), np.array(corrections), neighbours, tuple(sorted(objects)), task=task)
 
     def made_on(self, obj: Any) -> bool:
         """Whether the demonstrations include ``obj`` (an episode's object metadata); a map that
@@ -304,7 +308,7 @@ def save_correction_maps(stem: str | Path, maps: Mapping[float, CorrectionMap], 
     card.write_text(json.dumps({
         "format": MAP_FORMAT,
         "tasks": {f"{tau:+g}": {"demonstrations": len(m.places), "neighbours": m.neighbours,
-                                "objects": list(m.objects)} for tau, m in maps.items()},
+                                "objects": list(m.objects), "task": m.task} for tau, m in maps.items()},
         "estimator": {"inputs": FEATURES_DOC, "features": int(estimator.mean.size)},
         "source": source,
     }, indent=1))
@@ -326,7 +330,8 @@ def load_correction_maps(stem: str | Path) -> tuple[dict[float, CorrectionMap], 
         estimator = OffsetEstimator(arrays["estimator.mean"], arrays["estimator.scale"],
                                     arrays["estimator.weights"], arrays["estimator.intercept"])
         maps = {float(t): CorrectionMap(arrays[f"map{t}.places"], arrays[f"map{t}.corrections"],
-                                        int(info["neighbours"]), tuple(info.get("objects", ())))
+                                        int(info["neighbours"]), tuple(info.get("objects", ())),
+                                        task=str(info.get("task", "")))
                 for t, info in card["tasks"].items()}
     except (OSError, KeyError, ValueError) as err:
         raise ConfigurationError(f"cannot load the correction maps {stem}: {err}") from err

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -177,6 +178,7 @@ def test_a_saved_clone_loads_without_code_and_evaluates_on_its_tasks(push_demo: 
     assert code == 0
     maps, estimator, card = load_correction_maps(stem)
     assert card["format"] == "handsdk-correction-map/1" and card["tasks"]["+1"]["demonstrations"] == 3
+    assert card["tasks"]["+1"]["task"] == "push"
     assert maps[PUSH].objects == ("sphere_40",)
     fitted = CorrectionMap.from_episodes([push_demo], "push")
     np.testing.assert_array_equal(maps[PUSH].places, fitted.places)
@@ -193,6 +195,23 @@ def test_a_saved_clone_loads_without_code_and_evaluates_on_its_tasks(push_demo: 
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
         with pytest.raises(ConfigurationError, match="no demonstrations of task parameter -1"):
             skill.reset(rig.observe(), "twist")
+
+
+def test_a_translate_map_runs_the_translate_only(tmp_path: Path) -> None:
+    """Translate's parameter is 0, as is the twist-push midpoint's: the card keeps the name."""
+    from handsdk.skills.correction_map import save_correction_maps
+
+    cmap = dataclasses.replace(_affine_map(), objects=("sphere_40",), task="translate")
+    rng = np.random.default_rng(0)
+    estimator = OffsetEstimator.from_arrays(rng.normal(size=(30, 4)), rng.normal(size=(30, 3)))
+    stem = tmp_path / "translate_map"
+    save_correction_maps(stem, {0.0: cmap}, estimator)
+    maps, _, card = load_correction_maps(stem)
+    assert card["tasks"]["+0"]["task"] == "translate" and maps[0.0].task == "translate"
+    np.testing.assert_array_equal(maps[0.0].corrections, cmap.corrections)
+    [controller] = resolve_controllers([str(stem)])
+    assert controller.trained_tasks == ("translate",)
+    assert controller.runs("translate") and not controller.runs(0.0) and not controller.runs("twist")
 
 
 def test_a_card_of_another_kind_is_not_a_correction_map(tmp_path: Path) -> None:
