@@ -1,5 +1,6 @@
 """The kept DAgger rounds (experiments/twist_push) load as controllers of the shipped architecture,
-and the shipped controller is their average."""
+and the shipped controller is their average; translate's kept learners and experts
+(experiments/translate) load as what they are."""
 
 from pathlib import Path
 
@@ -42,3 +43,23 @@ def test_the_shipped_twist_push_comes_back_from_the_kept_rounds() -> None:
     for key, value in rebuilt.state_dict().items():  # shipped in float16, as `handsdk average` saves
         assert torch.equal(value.to(torch.float16), shipped[key].to(torch.float16)), key
 
+
+
+TRANSLATE = REPO / "experiments" / "translate"
+
+
+@pytest.mark.parametrize("stem", ["learner1", "learner2", "learner2v", "learner3v"])
+def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> None:
+    from handsdk.evaluation.protocols import resolve_controllers
+
+    [controller] = resolve_controllers([str(TRANSLATE / stem)])
+    assert controller.trained_tasks == ("translate",)
+    assert controller.runs("translate") and not controller.runs("twist")
+
+
+@pytest.mark.parametrize("stem, objects", [("map_sphere", ("sphere_40", "sphere_50")), ("map_cyl", ("cylinder_40",))])
+def test_kept_translate_experts_are_translate_maps(stem: str, objects: tuple[str, ...]) -> None:
+    from handsdk.skills.correction_map import load_correction_maps
+
+    maps, _, _ = load_correction_maps(TRANSLATE / stem)
+    assert list(maps) == [0.0] and maps[0.0].task == "translate" and maps[0.0].objects == objects

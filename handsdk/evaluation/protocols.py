@@ -27,6 +27,7 @@ import dataclasses
 import logging
 import math
 import re
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
@@ -350,9 +351,18 @@ def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptio
             out.extend(saved_controller(s, options) for s in stems)
         else:
             out.append(saved_controller(spec, options))
-    labels = [c.label for c in out]
-    if len(set(labels)) != len(labels):
-        out = [dataclasses.replace(c, label=f"{c.label} #{i + 1}") for i, c in enumerate(out)]
+    return _numbered(out)
+
+
+def _numbered(controllers: list[EvalController]) -> list[EvalController]:
+    """Labels that repeat (two ``seed001-V`` stems from different folders) get ``#1``, ``#2``
+    in order; the others, the interpolation baseline's among them, stay as they are."""
+    counts = Counter(c.label for c in controllers)
+    seen: Counter[str] = Counter()
+    out = []
+    for c in controllers:
+        seen[c.label] += 1
+        out.append(c if counts[c.label] == 1 else dataclasses.replace(c, label=f"{c.label} #{seen[c.label]}"))
     return out
 
 

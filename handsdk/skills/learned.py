@@ -362,8 +362,9 @@ class Translate(_FixedTaskSkill):
     """Seed 001's translating motion (Fig. 5 b-2): the object moved sideways across both pads,
     which keep facing each other as they were (the index from above), the contacts rolling
     around the pads; its own postures (``sphere_40_translate``) and a separate seed 001 network
-    (shipped as ``translate``: seed001-IV, which did best in closed loop). Seed 001 networks read
-    no task parameter; the translate postures' goal sits at 0.
+    (shipped as ``translate``: seed001-V, the MLP on the 3-axis taxels, F/T and joints, after
+    three DAgger rounds; without the taxels it loses the cylinder). Seed 001 networks read no
+    task parameter; the translate postures' goal sits at 0.
     """
 
     task_name = "translate"

@@ -103,6 +103,11 @@ def test_controllers_from_names_files_and_folders(tmp_path: Path, monkeypatch: p
     save_tiny(tmp_path / "nets" / "seed002-I")
     labels = [c.label for c in resolve_controllers(["interpolation", str(tmp_path / "nets")])]
     assert labels == ["interpolation", "seed002-I", "seed002-III"]
+    # one stem in two folders: numbered apart, and the baseline keeps its name (--baseline-from)
+    save_tiny(tmp_path / "other" / "seed002-III")
+    labels = [c.label for c in resolve_controllers(["interpolation", str(tmp_path / "nets" / "seed002-III"),
+                                                    str(tmp_path / "other" / "seed002-III")])]
+    assert labels == ["interpolation", "seed002-III #1", "seed002-III #2"]
     with pytest.raises(ConfigurationError, match="no \\*.safetensors"):
         resolve_controllers([str(tmp_path)])
     monkeypatch.setattr(card_module, "_weights_folder", lambda: tmp_path / "none")
