@@ -7,9 +7,11 @@ from pathlib import Path
 import pytest
 import torch
 
+from handsdk.evaluation.protocols import resolve_controllers
 from handsdk.models.averaging import average_controllers
 from handsdk.models.card import load_controller, read_card, shipped_path
 from handsdk.models.policy import ControllerPolicy
+from handsdk.skills.correction_map import load_correction_maps
 
 REPO = Path(__file__).resolve().parents[1]
 ROUNDS = REPO / "experiments" / "twist_push"
@@ -44,14 +46,11 @@ def test_the_shipped_twist_push_comes_back_from_the_kept_rounds() -> None:
         assert torch.equal(value.to(torch.float16), shipped[key].to(torch.float16)), key
 
 
-
 TRANSLATE = REPO / "experiments" / "translate"
 
 
 @pytest.mark.parametrize("stem", ["learner1", "learner2", "learner2v", "learner3v"])
 def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> None:
-    from handsdk.evaluation.protocols import resolve_controllers
-
     [controller] = resolve_controllers([str(TRANSLATE / stem)])
     assert controller.trained_tasks == ("translate",)
     assert controller.runs("translate") and not controller.runs("twist")
@@ -59,7 +58,5 @@ def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> Non
 
 @pytest.mark.parametrize("stem, objects", [("map_sphere", ("sphere_40", "sphere_50")), ("map_cyl", ("cylinder_40",))])
 def test_kept_translate_experts_are_translate_maps(stem: str, objects: tuple[str, ...]) -> None:
-    from handsdk.skills.correction_map import load_correction_maps
-
     maps, _, _ = load_correction_maps(TRANSLATE / stem)
     assert list(maps) == [0.0] and maps[0.0].task == "translate" and maps[0.0].objects == objects

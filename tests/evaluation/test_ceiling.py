@@ -20,6 +20,7 @@ from handsdk.skills.correction_map import (
     OffsetEstimator,
     episode_start_features,
     load_correction_maps,
+    save_correction_maps,
 )
 from handsdk.evaluation.collect import collect
 from handsdk.evaluation.episode import run_episode
@@ -199,8 +200,6 @@ def test_a_saved_clone_loads_without_code_and_evaluates_on_its_tasks(push_demo: 
 
 def test_a_translate_map_runs_the_translate_only(tmp_path: Path) -> None:
     """Translate's parameter is 0, as is the twist-push midpoint's: the card keeps the name."""
-    from handsdk.skills.correction_map import save_correction_maps
-
     cmap = dataclasses.replace(_affine_map(), objects=("sphere_40",), task="translate")
     rng = np.random.default_rng(0)
     estimator = OffsetEstimator.from_arrays(rng.normal(size=(30, 4)), rng.normal(size=(30, 3)))
