@@ -50,7 +50,8 @@ TRANSLATE = REPO / "experiments" / "translate"
 
 
 @pytest.mark.parametrize("stem", ["learner1", "learner2", "learner2v", "learner3v", "learner4v", "learner5v",
-                                  "learner6v0", "learner6v1", "learner7v0", "learner7v1", "learner8v"])
+                                  "learner6v0", "learner6v1", "learner7v0", "learner7v1", "learner8v",
+                                  "learner9v"])
 def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> None:
     [controller] = resolve_controllers([str(TRANSLATE / stem)])
     assert controller.trained_tasks == ("translate",)
