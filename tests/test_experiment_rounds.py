@@ -51,7 +51,7 @@ TRANSLATE = REPO / "experiments" / "translate"
 
 @pytest.mark.parametrize("stem", ["learner1", "learner2", "learner2v", "learner3v", "learner4v", "learner5v",
                                   "learner6v0", "learner6v1", "learner7v0", "learner7v1", "learner8v",
-                                  "learner9v"])
+                                  "learner9v", "learner10v", "learner11v", "learner12v"])
 def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> None:
     [controller] = resolve_controllers([str(TRANSLATE / stem)])
     assert controller.trained_tasks == ("translate",)
@@ -59,7 +59,9 @@ def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> Non
 
 
 @pytest.mark.parametrize("stem, objects", [("map_sphere", ("sphere_40", "sphere_50")), ("map_cyl", ("cylinder_40",)),
-                                           ("map_egg", ("egg_40",)), ("map_s60", ("sphere_60",))])
+                                           ("map_egg", ("egg_40",)), ("map_s60", ("sphere_60",)),
+                                           ("map_cyl50", ("cylinder_50",)), ("map_cyl35", ("cylinder_35",)),
+                                           ("map_cube40", ("cube_40",))])
 def test_kept_translate_experts_are_translate_maps(stem: str, objects: tuple[str, ...]) -> None:
     maps, _, _ = load_correction_maps(TRANSLATE / stem)
     assert list(maps) == [0.0] and maps[0.0].task == "translate" and maps[0.0].objects == objects
