@@ -49,9 +49,16 @@ def test_the_shipped_twist_push_comes_back_from_the_kept_rounds() -> None:
 TRANSLATE = REPO / "experiments" / "translate"
 
 
-@pytest.mark.parametrize("stem", ["learner1", "learner2", "learner2v", "learner3v", "learner4v", "learner5v",
-                                  "learner6v0", "learner6v1", "learner7v0", "learner7v1", "learner8v",
-                                  "learner9v", "learner10v", "learner11v", "learner12v"])
+TRANSLATE_LEARNERS = sorted(f.stem for f in TRANSLATE.glob("learner*.safetensors"))
+
+
+def test_the_translate_learners_the_readme_names_are_kept() -> None:
+    assert {"learner1", "learner2", "learner2v", "learner3v", "learner4v", "learner5v", "learner6v0",
+            "learner6v1", "learner7v0", "learner7v1", "learner8v", "learner9v", "learner10v", "learner11v",
+            "learner12v"} <= set(TRANSLATE_LEARNERS)
+
+
+@pytest.mark.parametrize("stem", TRANSLATE_LEARNERS)
 def test_kept_translate_learners_load_as_translate_controllers(stem: str) -> None:
     [controller] = resolve_controllers([str(TRANSLATE / stem)])
     assert controller.trained_tasks == ("translate",)

@@ -365,8 +365,7 @@ class Translate(_FixedTaskSkill):
     (shipped as ``translate``: seed001-V, the MLP on the 3-axis taxels, F/T and joints, after
     twelve DAgger rounds on spheres, cylinders, an egg and a cube; without the taxels, round
     8's recipe lost the 60 mm sphere and the untrained egg). Seed 001 networks read no task
-    parameter; the
-    translate postures' goal sits at 0.
+    parameter; the translate postures' goal sits at 0.
     """
 
     task_name = "translate"
