@@ -55,7 +55,7 @@ TRANSLATE_LEARNERS = sorted(f.stem for f in TRANSLATE.glob("learner*.safetensors
 def test_the_translate_learners_the_readme_names_are_kept() -> None:
     assert {"learner1", "learner2", "learner2v", "learner3v", "learner4v", "learner5v", "learner6v0",
             "learner6v1", "learner7v0", "learner7v1", "learner8v", "learner9v", "learner10v", "learner11v",
-            "learner12v"} <= set(TRANSLATE_LEARNERS)
+            "learner12v", "learner14v"} <= set(TRANSLATE_LEARNERS)
 
 
 @pytest.mark.parametrize("stem", TRANSLATE_LEARNERS)

@@ -363,8 +363,8 @@ class Translate(_FixedTaskSkill):
     which keep facing each other as they were (the index from above), the contacts rolling
     around the pads; its own postures (``sphere_40_translate``) and a separate seed 001 network
     (shipped as ``translate``: seed001-V, the MLP on the 3-axis taxels, F/T and joints, after
-    twelve DAgger rounds on spheres, cylinders, an egg and a cube; without the taxels, round
-    8's recipe lost the 60 mm sphere and the untrained egg). Seed 001 networks read no task
+    thirteen DAgger rounds on spheres, cylinders, an egg and a cube; without the taxels, the
+    same recipe loses the untrained 60 mm cylinder and eggs). Seed 001 networks read no task
     parameter; the translate postures' goal sits at 0.
     """
 
