@@ -187,7 +187,10 @@ class _Run:
             for part, sl in part_slices(model.output_parts).items():
                 w[sl] = config.part_weights.get(part, 1.0)
             self.weights = w.to(device)
-        self.trial_task = torch.full((int(pb[0].shape[0]) if pb else 0,), math.nan)
+        # the task of each per-trial PB, from which the twist and push PBs for control are chosen;
+        # a PB per task (pb_mode "task") needs no such record
+        per_trial = bool(pb) and getattr(model, "pb_mode", None) == "trial"
+        self.trial_task = torch.full((int(pb[0].shape[0]) if per_trial else 0,), math.nan)
 
     def loaders(self, train: Dataset[Item], val: Dataset[Item] | None) -> tuple[DataLoader[Item], DataLoader[Item] | None]:
         cfg, sequences = self.config, is_sequence_item(train[0])

@@ -90,6 +90,13 @@ def test_parametric_bias_per_trial_learns_apart() -> None:
     assert result.model.task_pb.abs().sum() > 0  # per-task values chosen for control
 
 
+def test_parametric_bias_per_task_trains_on_many_trials() -> None:
+    # pb_mode "task" (the default) keeps two PBs, whatever the number of trials indexed
+    result = train_small("seed002-IV", FAST, pb_mode="task")
+    twist, push = result.model.pb.detach()
+    assert not torch.equal(twist, push)  # each task's PB learned on its own trials
+
+
 def test_data_that_does_not_fit_is_refused() -> None:
     with pytest.raises(ConfigurationError):
         fit(build("seed002-III", **SMALL), SyntheticSteps(2, 5), None, FAST, architecture="seed002-III", quiet=True)
