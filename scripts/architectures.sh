@@ -3,8 +3,9 @@
 # item 24): 30 successful adaptive demonstrations per task and object, one training run each with
 # the same recipe (no DAgger, the quick preset), then success from random offsets beside
 # interpolation control. Seed 002 Table II: architectures I-IV, twist and push, 40 mm sphere (II is
-# one network per task). Seed 001 Table II: architectures I-V, twist and translate, 40 mm sphere and
-# cylinder (one network per motion, trained on both objects). About an hour on 2 cores.
+# one network per task), with III's ablations without taxels and without touch. Seed 001 Table II:
+# architectures I-V, twist and translate, 40 mm sphere and cylinder (one network per motion, trained
+# on both objects). About an hour on 2 cores.
 #
 #   scripts/architectures.sh OUT [TRIALS]        # TRIALS per architecture, task and object (default 20)
 #
@@ -54,7 +55,8 @@ train() {  # STEM ARCH DATA...: handsdk train into nets/<family>/<STEM>, unless 
 }
 mkdir -p nets/seed002 nets/seed001
 jobs=()
-for a in I III IV; do jobs+=("train seed002-$a seed002-$a --data s40 $recurrent"); done
+# III's two ablations (not in the papers) beside them: without the taxels, and without any touch
+for a in I III IV III-no-taxels III-no-touch; do jobs+=("train seed002-$a seed002-$a --data s40 $recurrent"); done
 for t in twist push; do jobs+=("train seed002-II-$t seed002-II --data s40 --task $t $recurrent"); done
 for a in I II III IV V; do
   jobs+=("train seed001-$a-twist seed001-$a --data s40 cyl40 --task twist $feedforward")

@@ -48,9 +48,11 @@ def test_every_architecture_is_trained_once_and_each_family_evaluated(tmp_path: 
     assert len(collects) == 3 and all("--trials 30" in c for c in collects)
     stems = sorted(p.stem for p in (out / "nets").glob("*/*.safetensors"))
     seed001 = [f"seed001-{a}-{m}" for a in ("I", "II", "III", "IV", "V") for m in ("twist", "translate")]
-    assert stems == sorted(["seed002-I", "seed002-II-push", "seed002-II-twist", "seed002-III", "seed002-IV", *seed001])
+    seed002 = ["seed002-I", "seed002-II-push", "seed002-II-twist", "seed002-III", "seed002-IV",
+               "seed002-III-no-taxels", "seed002-III-no-touch"]
+    assert stems == sorted(seed002 + seed001)
     trains = [c for c in calls if c.startswith("train")]
-    assert len(trains) == 15
+    assert len(trains) == 17
     assert all(("--joint-target correction" in c) == ("seed002" in c) for c in trains)  # goal correction for seed 001
     assert {c.split("--task ")[1].split()[0] for c in trains if "seed002-II " in c} == {"twist", "push"}
     evals = [c for c in calls if c.startswith("eval")]
@@ -70,8 +72,8 @@ def test_a_stopped_run_goes_on_without_redoing_what_is_there(tmp_path: Path) -> 
     assert _run(tmp_path, str(out)).returncode == 0
     again = [c for c in _calls(tmp_path)[first:] if not c.startswith("eval")]
     assert not any(c.startswith("collect") for c in again)
-    assert len(again) == 15 - len(trained)  # only what the first run left out
-    assert len({p.stem for p in (out / "nets").glob("*/*.safetensors")}) == 15
+    assert len(again) == 17 - len(trained)  # only what the first run left out
+    assert len({p.stem for p in (out / "nets").glob("*/*.safetensors")}) == 17
     assert not list((out / "nets").glob("*.tmp.*"))  # no half-written training folder left behind
     assert not list((out / "nets").glob("*/*.failed.log"))
 
