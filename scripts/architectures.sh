@@ -22,9 +22,11 @@ cd "$out"
 # Jobs run two at a time (one torch thread each); a failed job fails the script.
 wait_all() { local p; for p in "$@"; do wait "$p"; done; }
 
-collect() {  # OUT ARGS...: the demonstrations, unless already there
+collect() {  # OUT ARGS...: the demonstrations, unless already there (a stopped one starts again)
   local dir=$1; shift
-  [ -d "$dir" ] || $handsdk collect --quiet --out "$dir" --trials 30 "$@"
+  [ -d "$dir" ] && return
+  rm -rf "$dir.partial"
+  $handsdk collect --quiet --out "$dir.partial" --trials 30 "$@" && mv "$dir.partial" "$dir"
 }
 collect s40 --tasks twist push --seed 38010 & a=$!
 { collect s40t --tasks translate --seed 38011
@@ -72,10 +74,10 @@ wait_all $a $b
 
 # Seed 002's table on the solved start without the grip reflex, as the papers ran; seed 001's
 # likewise. A single-task network runs only the task it was trained on.
-seeds="--grasp-force 0 --grip-reflex 0 --seed 0 --trials $trials --quiet"
+protocol="--grasp-force 0 --grip-reflex 0 --seed 0 --trials $trials --quiet"
 evaluate() {  # NAME EVAL-ARGS...: handsdk eval into NAME, unless already there
   local name=$1; shift
-  [ -f "$name/results.json" ] || $handsdk eval "$@" $seeds --out "$name" > "$name.log" 2>&1 \
+  [ -f "$name/results.json" ] || $handsdk eval "$@" $protocol --out "$name" > "$name.log" 2>&1 \
     || { cat "$name.log" >&2; return 1; }
 }
 evaluate seed002 --controller nets/seed002 --tasks twist push --objects sphere_40 & a=$!
