@@ -51,7 +51,7 @@ def main() -> None:
     torch.set_num_threads(1)
     with tempfile.TemporaryDirectory() as out:
         with Rig.from_config(seed_rig_config()) as rig, Recorder(rig, out, progress=False) as rec:
-            for i in range(args.episodes):
+            for _i in range(args.episodes):
                 rec.run_episode(load_controller("sine", rig), args.steps, task="twist", task_parameter=-1.0)
         paths = episode_paths(out)
         t0 = time.perf_counter()

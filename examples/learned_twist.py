@@ -34,7 +34,6 @@ from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.learned import LearnedSkill, Push, Translate, Twist
 from handsdk.skills.postures import Postures, load_postures, postures_name
 
-
 SKILLS: dict[str, type[Twist | Push | Translate]] = {"twist": Twist, "push": Push, "translate": Translate}
 # small networks that train in seconds
 TINY = {"seed002-III": ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]", "lstm_size=32"],

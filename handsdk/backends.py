@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import importlib
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib.metadata import entry_points
-from typing import Any, Callable, Protocol, TypeVar
+from typing import Any, Protocol, TypeVar
 
 from handsdk.interfaces.device import Clock, Device, MonotonicClock
 from handsdk.interfaces.errors import ConfigurationError

@@ -13,8 +13,9 @@ Unknown keys are refused and every error names its field, e.g.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
@@ -49,7 +50,7 @@ class RigConfig(BaseModel):
     _parsed: dict[tuple[str, str], DeviceConfig] = PrivateAttr(default_factory=dict)
 
     @model_validator(mode="after")
-    def _validate_devices(self) -> "RigConfig":
+    def _validate_devices(self) -> RigConfig:
         from handsdk.backends import backend_class
 
         problems: list[str] = []

@@ -13,9 +13,10 @@ from __future__ import annotations
 import json
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -57,7 +58,7 @@ def table_row(row: list[Outcome]) -> str:
 class _Snapshots:
     """Captures the filmstrip at the ``SNAPSHOTS`` instants of a motion (or nothing)."""
 
-    def __init__(self, film: "Filmstrip | None") -> None:
+    def __init__(self, film: Filmstrip | None) -> None:
         self.film = film
         self.t0 = 0.0
         self.pending = list(SNAPSHOTS)
@@ -119,7 +120,7 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
         world = world_of(rig)
         try:
             film = Filmstrip(world)
-        except Exception as err:  # noqa: BLE001 -- no GL context: still run and print the table
+        except Exception as err:
             logger.warning("offscreen rendering unavailable (%s); no filmstrip. Set MUJOCO_GL=egl "
                            "(GPU/EGL) or MUJOCO_GL=osmesa (CPU, needs libosmesa6).", err)
             film = None
@@ -152,7 +153,7 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
     return rows
 
 
-def _film(rig: Rig, film: "Filmstrip", skill: Skill, postures: Postures, task: str,
+def _film(rig: Rig, film: Filmstrip, skill: Skill, postures: Postures, task: str,
           offset: tuple[float, float], label: str, outcome: Outcome) -> np.ndarray:
     """Run one trial again (the simulation is deterministic) while capturing its filmstrip."""
     snapshots = _Snapshots(film)

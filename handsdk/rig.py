@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Iterator, Mapping, Self
+from typing import Any, Self
 
 from handsdk.backends import RigResources, Timebase, backend_class
 from handsdk.config import RigConfig, parse_rig_config
@@ -81,7 +82,7 @@ class Rig:
             for role in ("tactile", "force_torque", "camera")}
 
     @classmethod
-    def from_config(cls, config: RigConfig | Mapping[str, Any] | str | Path) -> "Rig":
+    def from_config(cls, config: RigConfig | Mapping[str, Any] | str | Path) -> Rig:
         cfg = config if isinstance(config, RigConfig) else parse_rig_config(config)
         resources = RigResources(config=cfg)
         devices: dict[tuple[str, str], Device] = {}
@@ -158,7 +159,7 @@ class Rig:
         for dev in reversed(list(self.devices())):
             try:
                 dev.close()
-            except Exception as err:  # noqa: BLE001 -- close the others, then re-raise
+            except Exception as err:
                 logger.exception("closing %s failed", dev.label)
                 errors.append(err)
         if errors:

@@ -6,11 +6,12 @@ import doctest
 import importlib
 import importlib.util
 import pkgutil
+from pathlib import Path
 
 import pytest
 
 import handsdk
-import handsdk.interfaces  # noqa: F401  (first: control.safety alone would import it half-way)
+import handsdk.interfaces
 
 
 def _modules_with_examples() -> list[str]:
@@ -18,7 +19,7 @@ def _modules_with_examples() -> list[str]:
     for info in pkgutil.walk_packages(handsdk.__path__, prefix="handsdk."):
         spec = importlib.util.find_spec(info.name)
         origin = spec.origin if spec is not None else None
-        if origin and origin.endswith(".py") and ">>> " in open(origin, encoding="utf-8").read():
+        if origin and origin.endswith(".py") and ">>> " in Path(origin).read_text(encoding="utf-8"):
             names.append(info.name)
     return names
 

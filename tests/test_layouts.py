@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis.extra.numpy import arrays
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from handsdk.interfaces import ConfigurationError
 from handsdk.layouts import available_layouts, load_layout

@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from handsdk.config import seed_rig_config

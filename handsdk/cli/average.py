@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("average", help="average the weights (a model soup) or the predictions (--outputs) of fine-tunes of one controller")
     p.add_argument("controllers", nargs="+", metavar="CONTROLLER",
                    help="two or more saved stems or pretrained:NAME, fine-tuned from one network")

@@ -20,7 +20,7 @@ from handsdk.cli._postures import add_postures_argument
 from handsdk.cli._world import add_encoder_error_argument
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("ceiling", help="success of the demonstrations' corrections at the true offset "
                                        "(the bound on cloning them)")
     p.add_argument("--data", nargs="+", type=Path, required=True, help="handsdk collect folders")

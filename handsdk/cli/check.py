@@ -17,7 +17,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 
 def register(subparsers: Any) -> None:

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from handsdk.skills.postures import Postures
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("collect", help="record demonstrations in simulation (successful trials)")
     p.add_argument("--out", type=Path, required=True, help="folder for the episodes (one sub-folder per task)")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"],
@@ -50,7 +50,6 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.data.features import keep_postures
     from handsdk.evaluation.collect import collect, write_reports
     from handsdk.sim.config import ObjectConfig
-    from handsdk.skills.postures import Postures
 
     apply_threads(args)
     obj = ObjectConfig(shape=args.shape, size=args.size)
@@ -78,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _learner(args: argparse.Namespace) -> "ControllerPolicy | None":
+def _learner(args: argparse.Namespace) -> ControllerPolicy | None:
     """The ``--learner`` policy for ``--demonstrator learned`` (exit 2 on a mismatch or a bad name)."""
     from handsdk.evaluation.collect import check_learner
     from handsdk.interfaces import ConfigurationError
@@ -92,8 +91,8 @@ def _learner(args: argparse.Namespace) -> "ControllerPolicy | None":
         raise SystemExit(2) from err
 
 
-def _postures(args: argparse.Namespace, obj: "ObjectConfig", task: str,
-              designed: "dict[str, Postures]") -> "Postures":
+def _postures(args: argparse.Namespace, obj: ObjectConfig, task: str,
+              designed: dict[str, Postures]) -> Postures:
     """``--postures``, else the shipped postures ``task`` runs on for the object, else designed
     (into ``designed``, which the caller saves with the episodes: training on correction targets
     needs the designed motion).

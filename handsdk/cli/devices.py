@@ -17,7 +17,8 @@ import argparse
 import glob
 import os
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from handsdk.interfaces.errors import HandsdkError
 

@@ -36,7 +36,7 @@ def _default_cache() -> Path:
     return Path(root) / "handsdk" / "postures"
 
 
-def register(sub: "argparse._SubParsersAction[Any]") -> None:
+def register(sub: argparse._SubParsersAction[Any]) -> None:
     p = sub.add_parser("eval", help="evaluate controllers with the seeds' protocols in simulation")
     p.add_argument("--controller", action="append", default=None, metavar="SPEC",
                    help="interpolation | pretrained | pretrained:NAME | pretrained-map | controller"
@@ -81,10 +81,15 @@ def register(sub: "argparse._SubParsersAction[Any]") -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.protocols import (
-        SWEEP, EvalConfig, PostureCache, SkillOptions, evaluate, resolve_controllers,
-    )
     from handsdk.evaluation.baseline import load_baseline
+    from handsdk.evaluation.protocols import (
+        SWEEP,
+        EvalConfig,
+        PostureCache,
+        SkillOptions,
+        evaluate,
+        resolve_controllers,
+    )
     from handsdk.evaluation.report import write_report
     from handsdk.interfaces.errors import ConfigurationError
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("postures", help="solve start/twist/push (or translate) postures for an object (JSON)")
     p.add_argument("--shape", default="sphere", choices=["sphere", "cylinder", "egg", "cube"])
     p.add_argument("--size", type=float, default=0.040, help="m (default 0.040)")

@@ -18,8 +18,9 @@ import importlib
 import json
 import logging
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -127,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     show = not args.quiet and sys.stderr.isatty()
     paths = []
     with build_rig(args.rig) as rig:
-        n_steps = args.steps if args.steps is not None else int(round(args.seconds / rig.period))
+        n_steps = args.steps if args.steps is not None else round(args.seconds / rig.period)
         with Recorder(rig, args.out, flush_every_s=args.flush_every, progress=show) as recorder:
             for _ in tqdm(range(args.episodes), desc="episodes", unit="ep", disable=not show):
                 policy = load_controller(args.controller, rig, args.task_parameter)

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("relabel", help="label recorded rollouts with another expert (DAgger)")
     p.add_argument("folders", nargs="+", type=Path, help="handsdk rollouts folders or episode files")
     p.add_argument("--expert", required=True, metavar="MAP",

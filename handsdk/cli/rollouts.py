@@ -21,7 +21,7 @@ from handsdk.cli._threads import add_threads_argument, apply_threads
 from handsdk.cli._world import add_encoder_error_argument
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("rollouts", help="record a learned controller's trials labelled by an expert (DAgger)")
     p.add_argument("--learner", required=True, metavar="CONTROLLER",
                    help="a saved controller's stem, or pretrained:NAME for shipped weights")

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 
-def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("train", help="train a learned controller (seed 001/002 networks)")
     p.add_argument("--data", nargs="+", type=Path, default=[], help="episode folders or files")
     p.add_argument("--synthetic", action="store_true", help="train on tiny synthetic data (smoke test)")
@@ -231,7 +231,13 @@ def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None,
     ``teacher``'s joint predictions as targets (in both splits)."""
     from handsdk.training.distillation import TeacherJoints
     from handsdk.training.episodes import (
-        episode_datasets, episode_objects, episode_tasks, find_episodes, is_under, repeat_episodes, split_episodes,
+        episode_datasets,
+        episode_objects,
+        episode_tasks,
+        find_episodes,
+        is_under,
+        repeat_episodes,
+        split_episodes,
     )
     from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
     from handsdk.training.trainer import summarise

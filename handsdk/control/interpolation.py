@@ -4,7 +4,7 @@ goal posture, the seeds' baseline and their way of collecting demonstrations).
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 import numpy.typing as npt

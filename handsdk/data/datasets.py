@@ -16,8 +16,9 @@ indexing (see ``benchmarks/bench_dataset.py``).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -149,13 +150,14 @@ class TransitionDataset(_EpisodeDataset):
         self,
         episodes: Sequence[str | Path | Episode],
         normalizer: Normalizer | None = None,
-        preprocessing: Preprocessing = Preprocessing(),
+        preprocessing: Preprocessing | None = None,
         pair_with: Literal["next_step", "next_kept"] = "next_step",
         joint_target: JointTarget = "measured",
         max_steps: int | None = None,
         cut_lost_grasps: bool = False,
     ) -> None:
         super().__init__(episodes, normalizer, joint_target, max_steps, cut_lost_grasps)
+        preprocessing = preprocessing or Preprocessing()
         rng = np.random.default_rng(preprocessing.seed)
         current: list[npt.NDArray[np.int64]] = []
         following: list[npt.NDArray[np.int64]] = []

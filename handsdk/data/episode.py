@@ -10,9 +10,10 @@ needs ``h5py.File(path, "r", swmr=True)``, because the writer's "open" flag is s
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import h5py
 import numpy as np
@@ -112,7 +113,7 @@ class Episode:
     _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
-    def open(cls, path: str | Path) -> "Episode":
+    def open(cls, path: str | Path) -> Episode:
         """Load an episode file (finished or partial).
 
         Raises:

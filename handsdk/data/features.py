@@ -25,9 +25,10 @@ A learner's rollout labelled by an expert (:mod:`handsdk.evaluation.dagger`) car
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -81,7 +82,7 @@ class StepArrays:
     def as_dict(self) -> dict[str, npt.NDArray[np.float64]]:
         return {"joints": self.joints, "wrench": self.wrench, "tactile": self.tactile, "task": self.task}
 
-    def head(self, n: int | None) -> "StepArrays":
+    def head(self, n: int | None) -> StepArrays:
         """The first ``n`` steps (all of them for None)."""
         if n is None or len(self) <= n:
             return self
@@ -91,7 +92,7 @@ class StepArrays:
             nominal=None if self.nominal is None else self.nominal[:n],
             progress=None if self.progress is None else self.progress[:n])
 
-    def until_grasp_lost(self, threshold: float = GRASP_LOST_N, margin: int = GRASP_LOST_MARGIN) -> "StepArrays":
+    def until_grasp_lost(self, threshold: float = GRASP_LOST_N, margin: int = GRASP_LOST_MARGIN) -> StepArrays:
         """A dropped expert-labelled rollout up to ``margin`` steps after its grasp was lost (the
         last step at which both pads' taxels still read ``threshold`` N of normal force); other
         episodes whole. After the loss no correction brings the object back, so the expert's
@@ -178,7 +179,7 @@ def step_arrays(
 POSTURES_FOLDER = "postures"  # where `handsdk collect` and `rollouts` keep designed postures, beside the tasks
 
 
-def keep_postures(root: Path, postures: "Postures") -> None:
+def keep_postures(root: Path, postures: Postures) -> None:
     """Save ``postures`` as ``root/postures/<name>.json`` unless they ship in the package: where
     :func:`find_postures` looks for the motion that episodes under ``root/<task>/`` correct."""
     from handsdk.skills.postures import is_shipped
@@ -187,7 +188,7 @@ def keep_postures(root: Path, postures: "Postures") -> None:
         postures.save(root / POSTURES_FOLDER / f"{postures.name}.json")
 
 
-def find_postures(episode: Episode) -> "Postures | None":
+def find_postures(episode: Episode) -> Postures | None:
     """The postures an episode names: shipped ones, else ``postures/<name>.json`` in the episode's
     folder or one of the two above it (where ``handsdk collect`` writes those it designed)."""
     from handsdk.skills.postures import load_postures  # postures are data; no skill code runs

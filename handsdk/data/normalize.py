@@ -18,8 +18,9 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -35,7 +36,7 @@ class Normalizer:
     ranges: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = field(default_factory=dict)
 
     @classmethod
-    def fit(cls, data: Mapping[str, npt.ArrayLike]) -> "Normalizer":
+    def fit(cls, data: Mapping[str, npt.ArrayLike]) -> Normalizer:
         """Bounds from raw data, ``data[key]`` shaped ``(N, *raw_shape)``, per element."""
         ranges = {}
         for key, values in data.items():

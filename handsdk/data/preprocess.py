@@ -12,9 +12,10 @@ They apply in that order, per episode. Each returns step indices, so they compos
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence, TypeVar
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -69,7 +70,7 @@ def random_subset(steps: Indices, fraction: float, rng: np.random.Generator) -> 
     """A random ``fraction`` of ``steps`` (at least one if any), in their original order."""
     if fraction >= 1.0 or steps.size == 0:
         return steps
-    n = max(1, int(round(fraction * steps.size)))
+    n = max(1, round(fraction * steps.size))
     return np.sort(rng.choice(steps, size=n, replace=False))
 
 
@@ -107,7 +108,7 @@ def split_by_trial(
     for label in sorted(set(labels)):
         members = [i for i, g in enumerate(labels) if g == label]
         order = rng.permutation(members)
-        n_val = int(round(validation_fraction * len(members)))
+        n_val = round(validation_fraction * len(members))
         if n_val == len(members) and len(members) > 1:
             n_val -= 1
         val += [int(i) for i in order[:n_val]]

@@ -20,9 +20,10 @@ from __future__ import annotations
 import logging
 import sys
 import time
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Self, Sequence
+from typing import TYPE_CHECKING, Any, Self
 
 import numpy as np
 from tqdm import tqdm
@@ -74,7 +75,7 @@ class Recorder:
 
     def __init__(
         self,
-        rig: "Rig",
+        rig: Rig,
         root: str | Path,
         *,
         flush_every_s: float = 1.0,
@@ -110,12 +111,12 @@ class Recorder:
         *,
         task: str = "",
         task_parameter: float = 0.0,
-        object: Any = None,  # noqa: A002 -- the metadata's own name
+        object: Any = None,
         stage_offset: Sequence[float] | None = None,
         controller: str = "",
         expected_steps: int | None = None,
         **extra: Any,
-    ) -> "EpisodeRecording":
+    ) -> EpisodeRecording:
         """Start one trial. Metadata values may be dataclasses or mappings (stored as JSON).
 
         Args:
@@ -313,7 +314,7 @@ def _camera_meta(camera: TactileCamera) -> dict[str, Any]:
     }
 
 
-def _rig_attrs(rig: "Rig", hand: Hand, devices: Mapping[str, Any]) -> dict[str, Any]:
+def _rig_attrs(rig: Rig, hand: Hand, devices: Mapping[str, Any]) -> dict[str, Any]:
     spec = hand.spec
     hand_meta = {
         "model": spec.name,

@@ -20,9 +20,10 @@ import logging
 import os
 import resource
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import h5py
 import numpy as np
@@ -320,7 +321,7 @@ class EpisodeWriter:
         self._file = None
         try:
             f.close()
-        except Exception as err:  # noqa: BLE001 -- the first error is what matters; log this one
+        except Exception as err:
             logger.warning("closing %s after an error failed too: %s", self.path, err)
 
     def _check_space(self, buffers: list[_Buffer]) -> None:

@@ -99,10 +99,7 @@ def drain(bus: can.BusABC, max_frames: int = 10_000, timeout: float = 0.0) -> in
 def receive_until(bus: can.BusABC, deadline: float) -> Received | None:
     """The next frame that arrives before ``deadline`` (``time.monotonic()`` s), or None."""
     remaining = deadline - time.monotonic()
-    if remaining <= 0:
-        message = bus.recv(timeout=0.0)
-    else:
-        message = bus.recv(timeout=remaining)
+    message = bus.recv(timeout=0.0) if remaining <= 0 else bus.recv(timeout=remaining)
     if message is None or message.is_error_frame:
         return None
     return from_message(message)

@@ -15,8 +15,8 @@ runs, as a baseline from other offsets or postures would count the wrong trials.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 from handsdk.evaluation.outcome import ENCODER_ERROR, Outcome
 from handsdk.evaluation.protocols import BASELINE, TaskSpec, Trial, task_label

@@ -129,7 +129,7 @@ def check_learner(demonstrator: str, learner: object | None) -> None:
 
 
 def _one_try(demonstrator: str, rig: Rig, postures: Postures, task: float,
-             learner: "ControllerPolicy | None") -> Skill:
+             learner: ControllerPolicy | None) -> Skill:
     """The skill a one-try demonstrator runs at each offset."""
     if demonstrator == "servo":
         return ContactServo.for_rig(rig, postures, task)
@@ -143,7 +143,7 @@ def _one_try(demonstrator: str, rig: Rig, postures: Postures, task: float,
 def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials: int = 30,
             half_width: float = 0.005, seed: int = 0, max_attempts: int | None = None,
             keep_failures: bool = False, progress: bool | None = None,
-            demonstrator: str = "adaptive", learner: "ControllerPolicy | None" = None,
+            demonstrator: str = "adaptive", learner: ControllerPolicy | None = None,
             centre: tuple[float, float] = (0.0, 0.0), encoder_error: float = 0.0) -> CollectionReport:
     """Record demonstrations of ``task`` from random offsets (the square of ``half_width`` about
     ``centre``, m) until ``trials`` succeed.

@@ -145,7 +145,7 @@ class AdaptiveDemonstrator:
                 on_step(obs, sent)
 
         outcome = run_episode(rig, skill, self.postures, task, offset, on_step=step)
-        motion = int(round(self.postures.duration / rig.period))
+        motion = round(self.postures.duration / rig.period)
         late = grip[motion // 2:motion]
         return dataclasses.replace(outcome, controller="adaptive interpolation",
                                    extra={**outcome.extra, "goal_correction": correction.tolist(),
@@ -279,7 +279,7 @@ class ServoReference:
     sensitivity: np.ndarray
 
     @classmethod
-    def measure(cls, rig: Rig, postures: Postures, task: float) -> "ServoReference":
+    def measure(cls, rig: Rig, postures: Postures, task: float) -> ServoReference:
         world = world_of(rig)
         contacts: list[np.ndarray] = []
         grip: list[float] = []
@@ -317,7 +317,7 @@ class ContactServo(InterpolationSkill):
 
     @classmethod
     def for_rig(cls, rig: Rig, postures: Postures, task: float, gains: ServoGains = ServoGains(),
-                reference: ServoReference | None = None) -> "ContactServo":
+                reference: ServoReference | None = None) -> ContactServo:
         reference = reference or ServoReference.measure(rig, postures, task)
         return cls(world_of(rig), postures, reference, gains, period=rig.period)
 

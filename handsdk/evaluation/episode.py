@@ -19,7 +19,8 @@ filmstrip can follow the motion.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -92,16 +93,16 @@ def grasp(rig: Rig, postures: Postures, offset: npt.ArrayLike, close_time: float
     world.reset(postures.pregrasp, object_position=world.stage_to_world(offset), holding=True)
     rig.hand.deactivate()
     rig.hand.activate()  # the first target steps from the measured (pre-grasp) posture
-    steps = max(1, int(round(close_time / rig.period)))
+    steps = max(1, round(close_time / rig.period))
     for k in range(steps):
         rig.hand.command(JointTarget(interpolate(postures.pregrasp, postures.start, (k + 1) / steps)))
         rig.tick()
-    for _ in range(int(round(settle_time / rig.period))):
+    for _ in range(round(settle_time / rig.period)):
         rig.hand.command(JointTarget(postures.start))
         rig.tick()
     start = postures.start if postures.grasp_force is None else press_on(rig, postures.start, postures.grasp_force)
     stage.release()
-    for _ in range(int(round(settle_time / rig.period))):
+    for _ in range(round(settle_time / rig.period)):
         rig.hand.command(JointTarget(start))
         rig.tick()
     return np.array(start, dtype=float)
@@ -127,7 +128,7 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
     if on_start is not None:
         on_start(obs)
     skill.reset(obs, tau)
-    limit = max_steps or int(round((postures.duration + 1.0) / rig.period))
+    limit = max_steps or round((postures.duration + 1.0) / rig.period)
     steps = 0
     while not skill.done and steps < limit:
         sent = rig.hand.command(skill.step(obs))

@@ -62,7 +62,7 @@ class Outcome:
         return json.dumps(asdict(self))
 
     @classmethod
-    def from_record(cls, record: dict[str, Any]) -> "Outcome":
+    def from_record(cls, record: dict[str, Any]) -> Outcome:
         """The outcome of one ``outcomes.jsonl`` line (``handsdk eval --out``), where an
         infinite contact error (no contact) was written as null."""
         fields = dict(record)

@@ -10,8 +10,8 @@ against. ``handsdk postures`` writes the result as the JSON data the skills load
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
-from typing import Iterable
 
 import numpy as np
 

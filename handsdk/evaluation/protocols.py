@@ -28,9 +28,9 @@ import logging
 import math
 import re
 from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -90,7 +90,7 @@ class ObjectSpec:
         return ObjectConfig.model_validate({"shape": self.shape, "size": self.size})
 
     @classmethod
-    def parse(cls, text: str) -> "ObjectSpec":
+    def parse(cls, text: str) -> ObjectSpec:
         """``"sphere_40"`` or ``"sphere:40"`` (mm) -> the object; checked against ObjectConfig."""
         match = re.fullmatch(r"([a-z]+)[_:](\d+(?:\.\d+)?)", text.strip().lower())
         if match is None:

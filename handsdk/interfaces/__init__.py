@@ -1,5 +1,7 @@
 """Typed device roles, samples, specs and errors. Imports nothing from drivers/, sim/, replay/."""
 
+from handsdk.interfaces.camera import TactileCamera
+from handsdk.interfaces.device import Clock, Device, MonotonicClock, State
 from handsdk.interfaces.errors import (
     ConfigurationError,
     DeviceFaultError,
@@ -11,6 +13,9 @@ from handsdk.interfaces.errors import (
     ProtocolError,
     SafetyLimitError,
 )
+from handsdk.interfaces.force_torque import ForceTorque
+from handsdk.interfaces.hand import Hand
+from handsdk.interfaces.layout import TactileLayout
 from handsdk.interfaces.samples import (
     CameraImage,
     HandState,
@@ -21,13 +26,8 @@ from handsdk.interfaces.samples import (
     Wrench,
 )
 from handsdk.interfaces.specs import CameraSpec, HandSpec, StageSpec, StreamMode
-from handsdk.interfaces.layout import TactileLayout
-from handsdk.interfaces.device import Clock, Device, MonotonicClock, State
-from handsdk.interfaces.hand import Hand
-from handsdk.interfaces.tactile import RawTactile, TactileArray, TactileCalibration
-from handsdk.interfaces.force_torque import ForceTorque
 from handsdk.interfaces.stage import Stage
-from handsdk.interfaces.camera import TactileCamera
+from handsdk.interfaces.tactile import RawTactile, TactileArray, TactileCalibration
 
 __all__ = [
     "CameraImage", "CameraSpec", "Clock", "ConfigurationError", "Device", "DeviceFaultError",

@@ -130,7 +130,7 @@ class Device(ABC):
             warnings.warn(f"{self.label} was not closed; closing it now", ResourceWarning, stacklevel=1)
             try:
                 self.close()
-            except Exception:  # noqa: BLE001 -- never raise from __del__; log instead
+            except Exception:
                 logger.exception("closing %s from __del__ failed", self.label)
 
     # -- guards -----------------------------------------------------------------------------

@@ -34,7 +34,7 @@ class ForceTorque(Device):
         self._require_connected()
         self._bias = None
         self._bias = np.mean([self._read().vector for _ in range(max(1, n_samples))], axis=0)
-        return self._bias.copy()
+        return np.array(self._bias)
 
     @abstractmethod
     def _read(self) -> Wrench:

@@ -79,7 +79,7 @@ class Hand(Device):
         self._last_sent = sent
         return sent
 
-    def activate(self) -> "Hand":
+    def activate(self) -> Hand:
         # The first target after activation is stepped from the measured posture.
         self._last_sent = None
         super().activate()

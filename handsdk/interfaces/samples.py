@@ -11,8 +11,9 @@ on it.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping, TypeVar
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -27,7 +28,7 @@ def _frozen(array: npt.ArrayLike, dtype: type = np.float64) -> FloatArray:
     return out
 
 
-def stamped(sample: "SampleT", now: float) -> "SampleT":
+def stamped(sample: SampleT, now: float) -> SampleT:
     """Set ``age`` on a sample the caller has just received from its backend and still owns.
 
     Samples are frozen for everyone downstream; the interface stamps the age once, in place,

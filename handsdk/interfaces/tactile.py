@@ -43,7 +43,7 @@ class TactileCalibration:
     dead: np.ndarray
 
     @classmethod
-    def nominal(cls, layout: TactileLayout) -> "TactileCalibration":
+    def nominal(cls, layout: TactileLayout) -> TactileCalibration:
         n = layout.n_taxels
         return cls(
             baseline=np.tile(layout.rest_counts, (n, 1)).astype(np.float64),

@@ -9,7 +9,7 @@
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -45,7 +45,7 @@ def layout_from_dict(data: dict[str, Any]) -> TactileLayout:
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def load_layout(name_or_path: str) -> TactileLayout:
     """A shipped layout by name, or a JSON file by path."""
     path = Path(name_or_path)

@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import math
 import re
-from datetime import datetime, timezone
+from collections.abc import Sequence
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import torch
 
@@ -107,7 +108,7 @@ def _combined_card(sources: Sequence[str | Path], loaded: Sequence[tuple[Control
             objects=sorted({_without_count(o) for _, c in loaded for o in c.data.objects}),
             notes=" ".join(f"[{s}: {c.data.notes}]" for s, (_, c) in zip(sources, loaded) if c.data.notes)),
         "metrics": Metrics(),
-        "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
         **fields,
     })
 

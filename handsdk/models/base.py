@@ -18,7 +18,8 @@ This module imports torch and :mod:`handsdk.models.contract` only.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import torch
 from torch import nn

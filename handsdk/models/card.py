@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import logging
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import metadata, resources
 from pathlib import Path
 from typing import Any, Literal
@@ -121,11 +121,11 @@ class ModelCard(BaseModel):
     # holding at -1 (twist); empty for one mix at every task.
     ensemble_push: list[float] = Field(default_factory=list)
     weights_dtype: Literal["float32", "float16"] = "float32"
-    created_utc: str = Field(default_factory=lambda: datetime.now(timezone.utc).isoformat(timespec="seconds"))
+    created_utc: str = Field(default_factory=lambda: datetime.now(UTC).isoformat(timespec="seconds"))
     versions: dict[str, str] = Field(default_factory=lambda: _versions())
 
     @classmethod
-    def for_model(cls, name: str, model: Controller, joint_output: str = "measured", **fields: Any) -> "ModelCard":
+    def for_model(cls, name: str, model: Controller, joint_output: str = "measured", **fields: Any) -> ModelCard:
         """A card describing ``model`` (built as architecture ``name``, its joint outputs meaning
         ``joint_output``), plus any other fields."""
         keys = list(model.input_keys)

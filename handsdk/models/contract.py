@@ -29,7 +29,7 @@ This module imports only torch, numpy and the layout loader.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt

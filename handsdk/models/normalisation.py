@@ -15,7 +15,7 @@ a model's card, so the controller normalises exactly as its training data was no
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 import numpy.typing as npt
@@ -45,7 +45,7 @@ class Normalisation(BaseModel):
     ranges: dict[str, Range] = Field(default_factory=dict)
 
     @classmethod
-    def from_arrays(cls, **ranges: tuple[npt.ArrayLike, npt.ArrayLike]) -> "Normalisation":
+    def from_arrays(cls, **ranges: tuple[npt.ArrayLike, npt.ArrayLike]) -> Normalisation:
         """Build from ``key=(low, high)`` arrays, checking they broadcast to the raw shape."""
         out: dict[str, Range] = {}
         for key, (low, high) in ranges.items():
@@ -63,7 +63,7 @@ class Normalisation(BaseModel):
         return cls(ranges=out)
 
     @classmethod
-    def fit(cls, data: Mapping[str, npt.ArrayLike]) -> "Normalisation":
+    def fit(cls, data: Mapping[str, npt.ArrayLike]) -> Normalisation:
         """Ranges from raw data, ``data[key]`` shaped ``(N, *raw_shape)``; per element."""
         return cls.from_arrays(
             **{k: (np.min(v, axis=0), np.max(v, axis=0)) for k, v in data.items() if k in RAW_SHAPES}
@@ -87,7 +87,7 @@ class Normalisation(BaseModel):
         if key not in self.ranges:
             return arr
         low, span = self._low_span(key)
-        return 2.0 * (arr - low) / span - 1.0
+        return np.asarray(2.0 * (arr - low) / span - 1.0, dtype=np.float64)
 
     def denormalise(self, key: str, value: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """[-1, 1] -> raw units; the inverse of :meth:`normalise`."""
@@ -95,4 +95,4 @@ class Normalisation(BaseModel):
         if key not in self.ranges:
             return arr
         low, span = self._low_span(key)
-        return low + (arr + 1.0) * 0.5 * span
+        return np.asarray(low + (arr + 1.0) * 0.5 * span, dtype=np.float64)

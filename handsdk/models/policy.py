@@ -64,13 +64,13 @@ class ControllerPolicy:
         self._state: State = None
 
     @classmethod
-    def from_file(cls, path: str | Path, device: str | torch.device = "cpu") -> "ControllerPolicy":
+    def from_file(cls, path: str | Path, device: str | torch.device = "cpu") -> ControllerPolicy:
         """Load ``<stem>.safetensors`` + ``<stem>.json`` (see :mod:`handsdk.models.card`)."""
         model, card = load_controller(path, device=device)
         return cls(model, card, device)
 
     @classmethod
-    def pretrained(cls, name: str, device: str | torch.device = "cpu") -> "ControllerPolicy":
+    def pretrained(cls, name: str, device: str | torch.device = "cpu") -> ControllerPolicy:
         """A controller shipped in the package (``handsdk/models/weights/<name>.*``).
 
         Raises:
@@ -79,7 +79,7 @@ class ControllerPolicy:
         return cls.from_file(shipped_path(name), device)
 
     @classmethod
-    def load(cls, spec: str, device: str | torch.device = "cpu") -> "ControllerPolicy":
+    def load(cls, spec: str, device: str | torch.device = "cpu") -> ControllerPolicy:
         """``pretrained:NAME`` (shipped weights, :meth:`pretrained`) or a saved controller's stem
         or file (:meth:`from_file`), as the command line names them.
 

@@ -31,7 +31,8 @@ torch.Size([4, 164])
 
 from __future__ import annotations
 
-from typing import Literal, Sequence
+from collections.abc import Sequence
+from typing import Literal
 
 import torch
 

@@ -37,7 +37,8 @@ clearly apart. A task parameter between -1 and +1 then interpolates linearly bet
 
 from __future__ import annotations
 
-from typing import Literal, Sequence
+from collections.abc import Sequence
+from typing import Literal
 
 import torch
 from torch import nn

@@ -30,6 +30,7 @@ from pydantic import Field
 
 from handsdk.backends import RigResources
 from handsdk.config import DeviceConfig
+from handsdk.data.episode import Episode
 from handsdk.interfaces import (
     ForceTorque,
     Hand,
@@ -45,11 +46,9 @@ from handsdk.interfaces import (
     TactileCamera,
     Wrench,
 )
-from handsdk.interfaces.samples import CameraImage
-from handsdk.interfaces.specs import CameraSpec
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.interfaces.specs import frozen_array
-from handsdk.data.episode import Episode
+from handsdk.interfaces.samples import CameraImage
+from handsdk.interfaces.specs import CameraSpec, frozen_array
 from handsdk.replay.source import ReplaySource
 from handsdk.replay.timebase import ReplayTimebase
 

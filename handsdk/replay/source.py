@@ -25,7 +25,7 @@ class ReplaySource:
         self.timebase = ReplayTimebase(episode.steps.time)
 
     @classmethod
-    def shared(cls, path: str | Path, resources: RigResources) -> "ReplaySource":
+    def shared(cls, path: str | Path, resources: RigResources) -> ReplaySource:
         """The rig's source for ``path`` (opened once), installing its timebase as the rig's."""
         key = f"replay:{Path(path).resolve()}"
         source: ReplaySource = resources.get_or_create(key, lambda: cls(Episode.open(path)))

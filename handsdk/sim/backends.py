@@ -66,7 +66,7 @@ class MujocoHand(Hand):
         self.world = world
 
     @classmethod
-    def from_config(cls, name: str, config: MujocoHandConfig, resources: RigResources) -> "MujocoHand":
+    def from_config(cls, name: str, config: MujocoHandConfig, resources: RigResources) -> MujocoHand:
         return cls(name, shared_world(resources), max_step=config.max_step)
 
     def _read(self) -> HandState:
@@ -100,7 +100,7 @@ class MujocoTactileArray(TactileArray):
         self.fingertip = fingertip
 
     @classmethod
-    def from_config(cls, name: str, config: _FingertipConfig, resources: RigResources) -> "MujocoTactileArray":
+    def from_config(cls, name: str, config: _FingertipConfig, resources: RigResources) -> MujocoTactileArray:
         return cls(name, shared_world(resources), config.fingertip)
 
     def _read(self) -> RawTactile:
@@ -122,7 +122,7 @@ class MujocoForceTorque(ForceTorque):
         self.fingertip = fingertip
 
     @classmethod
-    def from_config(cls, name: str, config: _FingertipConfig, resources: RigResources) -> "MujocoForceTorque":
+    def from_config(cls, name: str, config: _FingertipConfig, resources: RigResources) -> MujocoForceTorque:
         return cls(name, shared_world(resources), config.fingertip)
 
     def _read(self) -> Wrench:
@@ -156,7 +156,7 @@ class MujocoStage(Stage):
         self._homed = False
 
     @classmethod
-    def from_config(cls, name: str, config: MujocoStageConfig, resources: RigResources) -> "MujocoStage":
+    def from_config(cls, name: str, config: MujocoStageConfig, resources: RigResources) -> MujocoStage:
         return cls(name, shared_world(resources), config.travel, config.resolution, config.max_speed)
 
     def _state_now(self) -> StageState:

@@ -69,7 +69,7 @@ class SimConfig(_Strict):
     tactile_layout: str = Field("seed_fingertip_24", description="layout of both fingertips")
 
     @model_validator(mode="after")
-    def _period_is_whole_steps(self) -> "SimConfig":
+    def _period_is_whole_steps(self) -> SimConfig:
         ratio = self.control_period / self.timestep
         if abs(ratio - round(ratio)) > 1e-6:
             raise ValueError(
@@ -80,10 +80,10 @@ class SimConfig(_Strict):
 
     @property
     def substeps(self) -> int:
-        return int(round(self.control_period / self.timestep))
+        return round(self.control_period / self.timestep)
 
     @classmethod
-    def ideal(cls, **kwargs: Any) -> "SimConfig":
+    def ideal(cls, **kwargs: Any) -> SimConfig:
         """No noise, drift, quantisation or saturation: exact readings for tests."""
         off = {"noise": False, "drift": False, "quantise": False, "saturate": False}
         return cls.model_validate({"tactile": off, "sensors": {"ft_noise": False, "encoder_quantise": False},

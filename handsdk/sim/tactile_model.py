@@ -72,7 +72,7 @@ class TaxelModel:
                 grid's columns (around the finger), shear along its rows (towards the base).
         """
         flat = binned.reshape(self.n_arrays, -1) @ self._linear
-        return flat.reshape(self.n_arrays, self.layout.n_taxels, 3)
+        return np.asarray(flat.reshape(self.n_arrays, self.layout.n_taxels, 3))
 
     def counts(self, taxel_forces: np.ndarray, dt: float) -> np.ndarray:
         """Raw counts, same shape as ``taxel_forces``, with the configured effects."""
@@ -94,4 +94,4 @@ class TaxelModel:
             low, high = self.layout.saturation_counts
             np.maximum(counts, low, out=counts)
             np.minimum(counts, high, out=counts)
-        return counts
+        return np.asarray(counts)

@@ -13,9 +13,9 @@ Determinism: every random effect draws from one ``np.random.Generator`` seeded b
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Iterator
 
 import mujoco
 import numpy as np
@@ -178,7 +178,7 @@ class World:
         """Timebase protocol: advance ``period`` s (a whole number of physics steps)."""
         n = self._steps_per_period.get(period)
         if n is None:
-            n = int(round(period / self.timestep))
+            n = round(period / self.timestep)
             if abs(n * self.timestep - period) > 1e-9 or n < 1:
                 raise ValueError(f"period {period} s is not a whole number of {self.timestep} s steps")
             self._steps_per_period[period] = n
@@ -235,7 +235,7 @@ class World:
         """This placement's draw of ``SensorEffects.encoder_error``: link minus reading, rad (16,)."""
         return self._encoder_offsets.copy()
 
-    def snapshot(self) -> "WorldSnapshot":
+    def snapshot(self) -> WorldSnapshot:
         """Everything needed to come back to this instant (physics, stage, sensor drift)."""
         spec = mujoco.mjtState.mjSTATE_INTEGRATION
         state = np.empty(mujoco.mj_stateSize(self.model, spec))
@@ -243,7 +243,7 @@ class World:
         return WorldSnapshot(state, self._stage_target, self.taxels._drift.copy(), self._steps,
                              self._encoder_offsets.copy())
 
-    def restore(self, snap: "WorldSnapshot") -> None:
+    def restore(self, snap: WorldSnapshot) -> None:
         """Return to a :meth:`snapshot` (the random generator is not rewound).
 
         Devices keep their own state: a Hand's safety layer steps each target from the last one

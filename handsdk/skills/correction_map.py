@@ -20,10 +20,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Mapping
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -81,7 +82,7 @@ class CorrectionMap:
             raise ValueError("neighbours must be at least 1")
 
     @classmethod
-    def from_episodes(cls, sources: Sources, task: str, neighbours: int = 4) -> "CorrectionMap":
+    def from_episodes(cls, sources: Sources, task: str, neighbours: int = 4) -> CorrectionMap:
         """The successful adaptive demonstrations of ``task`` among ``sources`` (``handsdk
         collect`` folders, or episodes already open).
 
@@ -194,7 +195,7 @@ class OffsetEstimator:
     intercept: npt.NDArray[np.float64]  # (3,) m, the mean place (not shrunk by the ridge)
 
     @classmethod
-    def fit(cls, sources: Sources, ridge: float = 0.3) -> "OffsetEstimator":
+    def fit(cls, sources: Sources, ridge: float = 0.3) -> OffsetEstimator:
         """On the first steps of the episodes among ``sources`` (folders or open episodes; any
         task).
 
@@ -211,7 +212,7 @@ class OffsetEstimator:
         return cls.from_arrays(np.array(features), np.array(places), ridge)
 
     @classmethod
-    def from_arrays(cls, x: npt.ArrayLike, y: npt.ArrayLike, ridge: float = 0.3) -> "OffsetEstimator":
+    def from_arrays(cls, x: npt.ArrayLike, y: npt.ArrayLike, ridge: float = 0.3) -> OffsetEstimator:
         """Ridge regression of ``y`` (N, k) on standardised ``x`` (N, n_features)."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
         mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-9
@@ -250,13 +251,13 @@ class CorrectionMapSkill(InterpolationSkill):
         self.located: npt.NDArray[np.float64] | None = None
 
     @classmethod
-    def from_file(cls, stem: str | Path, postures: Postures, period: float = 0.01) -> "CorrectionMapSkill":
+    def from_file(cls, stem: str | Path, postures: Postures, period: float = 0.01) -> CorrectionMapSkill:
         """A clone saved by :func:`save_correction_maps` (``handsdk ceiling --save``)."""
         maps, estimator, _ = load_correction_maps(stem)
         return cls(postures, maps, estimator, period)
 
     @classmethod
-    def pretrained(cls, postures: Postures | None = None, period: float = 0.01) -> "CorrectionMapSkill":
+    def pretrained(cls, postures: Postures | None = None, period: float = 0.01) -> CorrectionMapSkill:
         """The map shipped in the package (:data:`SHIPPED`: twist and push, 40 and 50 mm
         spheres), on ``postures`` (default: the shipped ``sphere_40``)."""
         from handsdk.skills.postures import load_postures

@@ -21,8 +21,8 @@ demonstrator squeezes there while it corrects, the networks do not learn to. Wit
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -31,7 +31,6 @@ from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.hands import allegro
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import Observation
-
 
 FINGERTIPS = ("index", "thumb")  # the tactile arrays' (and F/T sensors') names: index, then thumb
 

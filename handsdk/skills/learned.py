@@ -46,8 +46,9 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections import deque
+from collections.abc import Sequence
 from pathlib import Path
-from typing import ClassVar, Sequence
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -155,7 +156,7 @@ class LearnedSkill(Skill):
         self.grip_reflex = grip_reflex
         self._squeeze = np.zeros(len(ACTIVE_JOINTS))
         self._steps = 0
-        self._recent: deque[npt.NDArray[np.float64]] = deque(maxlen=int(round(hold / period)) + 1)
+        self._recent: deque[npt.NDArray[np.float64]] = deque(maxlen=round(hold / period) + 1)
         self._last = self.park.copy()
         self._info = SkillInfo(task=self.task)
 
@@ -266,7 +267,7 @@ class LearnedSkill(Skill):
     def from_checkpoint(
         cls, path: str | Path, postures: Postures | str | None = None, device: str | torch.device = "cpu",
         **kwargs: object,
-    ) -> "LearnedSkill":
+    ) -> LearnedSkill:
         """A skill from a saved controller (``out/train/seed002-III`` or either of its files),
         run as ``handsdk eval`` runs it: with a :class:`~handsdk.skills.grip_reflex.GripReflex`
         under a network that reads the taxels (``grip_reflex=None``: without). ``kwargs`` go to
@@ -279,7 +280,7 @@ class LearnedSkill(Skill):
 
     @classmethod
     def _as_evaluated(cls, policy: ControllerPolicy, postures: Postures | str | None,
-                      kwargs: dict[str, object]) -> "LearnedSkill":
+                      kwargs: dict[str, object]) -> LearnedSkill:
         if policy.reads_taxels:
             kwargs.setdefault("grip_reflex", GripReflex())
         return cls(policy, postures, **kwargs)  # type: ignore[arg-type]
@@ -319,7 +320,7 @@ class _FixedTaskSkill(LearnedSkill):
     @classmethod
     def pretrained(
         cls, postures: Postures | str | None = None, device: str | torch.device = "cpu", **kwargs: object
-    ) -> "LearnedSkill":
+    ) -> LearnedSkill:
         """The controller shipped in the package (``handsdk/models/weights/<shipped_name>.*``),
         with the grip reflex as :meth:`from_checkpoint`.
 

@@ -40,7 +40,7 @@ class DriftTracker:
         self.contact_threshold = contact_threshold
 
     @classmethod
-    def from_calibration(cls, calibration: TactileCalibration, **kwargs: float) -> "DriftTracker":
+    def from_calibration(cls, calibration: TactileCalibration, **kwargs: float) -> DriftTracker:
         return cls(calibration.baseline, **kwargs)
 
     def update(self, counts: npt.ArrayLike, dt: float) -> npt.NDArray[np.bool_]:

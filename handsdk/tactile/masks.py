@@ -14,7 +14,7 @@ offered. The mask goes in :attr:`TactileCalibration.dead`, which zeroes those fo
 
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt

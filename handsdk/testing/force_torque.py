@@ -15,7 +15,8 @@ hold the lifecycle promises every role shares, for the other roles' kits to reus
 
 from __future__ import annotations
 
-from typing import Callable, TypeVar
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 
@@ -53,7 +54,7 @@ def require_read_before_connect_raises(check: str, make: Callable[[], D], read: 
         read(device)
     except NotConnectedError:
         return
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise device_failure(check, device, f"raised {type(err).__name__} instead of NotConnectedError") from err
     raise device_failure(check, device, "returned a reading before connect()")
 
@@ -68,14 +69,14 @@ def require_close_twice_and_context_manager(check: str, make: Callable[[], Devic
         raise device_failure(check, device, "is still open after `with`")
     try:
         device.close()
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise device_failure(check, device, f"second close() raised {err!r}") from err
 
 
 def _read(check: str, ft: ForceTorque) -> Wrench:
     try:
         return ft.read()
-    except Exception as err:  # noqa: BLE001 -- report any failure as the check's
+    except Exception as err:
         raise _fail(check, ft, f"read() raised {type(err).__name__}: {err}") from err
 
 

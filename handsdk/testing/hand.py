@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -279,7 +279,7 @@ def check_hand(hand: Hand, advance: Advance | None = None, *, joints: Sequence[i
             hand.deactivate()
         hand.connect()
         results.append(CheckResult("connect", True))
-    except Exception as err:  # noqa: BLE001 -- the report says why
+    except Exception as err:
         return HandReport(hand.label, (CheckResult("connect", False, f"connect() raised {err!r}"),))
     try:
         for check, needs in CHECKS:
@@ -288,7 +288,7 @@ def check_hand(hand: Hand, advance: Advance | None = None, *, joints: Sequence[i
             if needs == "active" and hand.state is State.CONNECTED:
                 try:
                     hand.activate()
-                except Exception as err:  # noqa: BLE001
+                except Exception as err:
                     results.append(CheckResult("activate", False, f"activate() raised {err!r}"))
                     break
             results.append(_run(check, ctx))
@@ -303,7 +303,7 @@ def _run(check: Callable[[_Context], None], ctx: _Context) -> CheckResult:
         check(ctx)
     except AssertionError as err:
         return CheckResult(name, False, str(err))
-    except Exception as err:  # noqa: BLE001 -- a check that raises is a failed promise
+    except Exception as err:
         return CheckResult(name, False, f"raised {err!r}")
     return CheckResult(name, True)
 

@@ -18,7 +18,7 @@ clear the stage's travel before running them on hardware.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -52,7 +52,7 @@ def _settle(check: str, stage: Stage, advance: Advance | None, max_ticks: int = 
             if stage.is_idle():
                 return
             advance()
-    except Exception as err:  # noqa: BLE001 -- report any failure as the check's
+    except Exception as err:
         raise _fail(check, stage, f"failed while waiting for idle: {type(err).__name__}: {err}") from err
     raise _fail(check, stage, f"still moving after {max_ticks} ticks")
 
@@ -62,7 +62,7 @@ def _homed(check: str, stage: Stage, advance: Advance | None) -> FloatArray:
     try:
         stage.activate()
         stage.home(wait=advance is None)
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise _fail(check, stage, f"could not activate and home: {type(err).__name__}: {err}") from err
     _settle(check, stage, advance)
     return stage.position()
@@ -81,7 +81,7 @@ def _target_near(stage: Stage, origin: FloatArray) -> FloatArray:
 def _move(check: str, stage: Stage, target: FloatArray, advance: Advance | None) -> FloatArray:
     try:
         sent = stage.move_to(target, wait=advance is None)
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise _fail(check, stage, f"move_to({target.tolist()}) raised {type(err).__name__}: {err}") from err
     _settle(check, stage, advance)
     return np.asarray(sent)
@@ -106,7 +106,7 @@ def check_move_before_activate_raises(make: Factory, advance: Advance | None = N
             stage.move_to(stage.position())
         except NotActiveError:
             return
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             raise _fail("check_move_before_activate_raises", stage,
                         f"raised {type(err).__name__} instead of NotActiveError") from err
         raise _fail("check_move_before_activate_raises", stage, "moved before activate()")
@@ -148,7 +148,7 @@ def check_move_by_is_relative(make: Factory, advance: Advance | None = None) -> 
         delta = _target_near(stage, origin) - origin
         try:
             stage.move_by(delta, wait=advance is None)
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             raise _fail("check_move_by_is_relative", stage, f"move_by raised {type(err).__name__}: {err}") from err
         _settle("check_move_by_is_relative", stage, advance)
         reached = stage.position()
@@ -169,7 +169,7 @@ def check_limits_refuse_and_nothing_moves(make: Factory, advance: Advance | None
                 stage.move_to(bad, wait=False)
             except SafetyLimitError:
                 pass
-            except Exception as err:  # noqa: BLE001
+            except Exception as err:
                 raise _fail("check_limits_refuse_and_nothing_moves", stage,
                             f"raised {type(err).__name__} for {bad.tolist()}, not SafetyLimitError") from err
             else:

@@ -19,7 +19,7 @@ The checks only read and tare: nothing moves. Keep the array unloaded while they
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -43,7 +43,7 @@ _fail = device_failure
 def _read(check: str, array: TactileArray) -> TactileFrame:
     try:
         return array.read()
-    except Exception as err:  # noqa: BLE001 -- report any failure as the check's
+    except Exception as err:
         raise _fail(check, array, f"read() raised {type(err).__name__}: {err}") from err
 
 
@@ -140,7 +140,7 @@ def check_tare_zeroes_an_unloaded_array(make: Factory, advance: Advance | None =
     with make() as array:
         try:
             baseline = np.asarray(array.tare(n_samples=3))
-        except Exception as err:  # noqa: BLE001
+        except Exception as err:
             raise _fail("check_tare_zeroes_an_unloaded_array", array,
                         f"tare() raised {type(err).__name__}: {err}") from err
         if baseline.shape != (array.layout.n_taxels, 3) or not np.all(np.isfinite(baseline)):

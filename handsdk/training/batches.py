@@ -9,7 +9,7 @@ batch into a batch of steps for feed-forward networks.
 
 from __future__ import annotations
 
-from typing import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import torch
 from torch.utils.data import Dataset, default_collate

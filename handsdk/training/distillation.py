@@ -15,7 +15,7 @@ runs in closed loop; a training window cut from the trial later learns those sam
 from __future__ import annotations
 
 import logging
-from typing import AbstractSet, Mapping
+from collections.abc import Mapping, Set
 
 import torch
 from torch.utils.data import Dataset
@@ -45,7 +45,7 @@ class TeacherJoints(Dataset[Item]):
         ConfigurationError: items that are single steps, or carry no ``trial``.
     """
 
-    def __init__(self, inner: Dataset[Item], teacher: Controller, trials: AbstractSet[int], *,
+    def __init__(self, inner: Dataset[Item], teacher: Controller, trials: Set[int], *,
                  batch_size: int = 32, quiet: bool = False) -> None:
         self.inner = inner
         self._n = len(inner)  # type: ignore[arg-type]

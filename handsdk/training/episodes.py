@@ -11,8 +11,9 @@ from __future__ import annotations
 import json
 import logging
 from collections import Counter
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import h5py
 from torch.utils.data import Dataset
@@ -97,7 +98,7 @@ def episode_tasks(paths: Sequence[Path]) -> list[str]:
     return _counted(Counter(task_labels(paths)))
 
 
-def _counted(counts: "Counter[str]") -> list[str]:
+def _counted(counts: Counter[str]) -> list[str]:
     return [f"{k} x{v}" for k, v in sorted(counts.items())]
 
 
@@ -110,7 +111,7 @@ def episode_datasets(
     min_joint_distance: float | None = None,
     joint_target: str = "measured",
     max_steps: int | None = None,
-    normalizer: "Normalizer | None" = None,
+    normalizer: Normalizer | None = None,
     cut_lost_grasps: bool = False,
 ) -> tuple[Dataset[Item], Dataset[Item] | None]:
     """Datasets for a network; the validation set reuses the training set's normaliser.

@@ -10,7 +10,16 @@ from handsdk.backends import RigResources
 from handsdk.config import RigConfig
 from handsdk.data import Recorder
 from handsdk.hands.allegro import HOME
-from handsdk.interfaces import CameraImage, CameraSpec, JointTarget, Observation, RawTactile, StreamMode, TactileCamera, Wrench
+from handsdk.interfaces import (
+    CameraImage,
+    CameraSpec,
+    JointTarget,
+    Observation,
+    RawTactile,
+    StreamMode,
+    TactileCamera,
+    Wrench,
+)
 from handsdk.interfaces.camera import DIGIT_STREAMS
 from handsdk.rig import Rig
 from handsdk.testing.fakes import FakeForceTorque, FakeHand, FakeStage, FakeTactileArray

@@ -67,9 +67,9 @@ def test_episode_folders_are_searched_with_their_sub_folders(recorded, tmp_path)
 
 def test_corrections_are_the_commands_minus_posture_interpolation(tmp_path):
     from handsdk.data.features import step_arrays
+    from handsdk.data.recorder import Recorder
     from handsdk.skills.postures import load_postures
     from tests.data.data_rigs import fake_rig, sine_policy
-    from handsdk.data.recorder import Recorder
 
     with fake_rig() as rig, Recorder(rig, tmp_path, progress=False) as rec:
         path = rec.run_episode(sine_policy(), 30, task="twist", task_parameter=-1.0, postures="sphere_40",

@@ -9,8 +9,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-
 from data_rigs import fake_rig, sine_policy
+
 from handsdk.data import Episode, Recorder, episode_paths
 from handsdk.interfaces import JointTarget
 

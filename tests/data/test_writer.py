@@ -14,8 +14,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-
 from data_rigs import fake_rig
+
 from handsdk.data import Episode, Recorder, StorageError
 from handsdk.data import writer as writer_module
 

@@ -13,8 +13,8 @@ import textwrap
 import can
 import numpy as np
 import pytest
-
 from allegro_can_helpers import FlakyBus, fresh_channel, make_pair, wait_until
+
 from handsdk.backends import backend_class
 from handsdk.config import parse_rig_config
 from handsdk.drivers import _can
@@ -63,7 +63,7 @@ def test_connect_reads_identity_configures_and_streams(pair) -> None:
 
 
 def test_activate_servo_on_and_torques_flow(pair) -> None:
-    emulator, hand = active(pair)
+    emulator, _hand = active(pair)
     assert wait_until(lambda: emulator.is_servo_on)
     start = emulator.torque_frames
     assert wait_until(lambda: emulator.torque_frames >= start + 40)
@@ -173,7 +173,7 @@ def test_torques_clamped_to_published_per_joint_limits() -> None:
 
 @pytest.mark.parametrize("bad", [np.full(16, np.nan), np.full(16, np.inf), np.zeros(15), np.zeros((4, 4))])
 def test_bad_commands_rejected_nothing_sent(pair, bad) -> None:
-    emulator, hand = active(pair)
+    _emulator, hand = active(pair)
     before = hand.last_sent
     target_before = hand._target.copy()
     with pytest.raises(SafetyLimitError):

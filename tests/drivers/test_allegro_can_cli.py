@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-
 from allegro_can_helpers import fresh_channel
+
 from handsdk.cli import main
 from handsdk.sim.emulators.allegro_can import AllegroCanEmulator, world_plant
 

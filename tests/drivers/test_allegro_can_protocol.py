@@ -51,7 +51,7 @@ def test_golden_position_decode() -> None:
     assert msg == p.FingerPositions(1, (4096, -4096, 1, -1))
     rad = p.counts_to_radians(msg.counts)
     assert rad[0] == pytest.approx(math.radians(4096 * 333.3 / 65536))
-    assert p.RAD_PER_COUNT == pytest.approx(8.876e-5, rel=1e-3)
+    assert pytest.approx(8.876e-5, rel=1e-3) == p.RAD_PER_COUNT
 
 
 def test_golden_hand_info_and_serial() -> None:

@@ -7,8 +7,8 @@ The seeds' interpolation twist gives the same outcome as on the direct MuJoCo ha
 from __future__ import annotations
 
 import pytest
-
 from allegro_can_helpers import fresh_channel
+
 from handsdk.config import seed_rig_config
 from handsdk.drivers.allegro_can import AllegroCanHand
 from handsdk.evaluation.episode import run_episode

@@ -118,7 +118,7 @@ def _cycle(host, emulator) -> list[_can.Received]:
 
 @pytest.fixture
 def streaming(rig):
-    host, emulator, plant = rig
+    host, emulator, _plant = rig
     send(host, emulator, p.set_period(3, 0, 0))
     return host, emulator
 

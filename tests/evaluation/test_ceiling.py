@@ -10,9 +10,15 @@ import numpy as np
 import pytest
 
 from handsdk.cli import main
+from handsdk.config import seed_rig_config
 from handsdk.data.episode import open_episodes
 from handsdk.evaluation.ceiling import ceiling_outcomes
+from handsdk.evaluation.collect import collect
+from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.protocols import EvalConfig, evaluate, resolve_controllers
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.rig import Rig
+from handsdk.sim.config import ObjectConfig
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.correction_map import (
     CorrectionMap,
@@ -22,12 +28,6 @@ from handsdk.skills.correction_map import (
     load_correction_maps,
     save_correction_maps,
 )
-from handsdk.evaluation.collect import collect
-from handsdk.evaluation.episode import run_episode
-from handsdk.interfaces.errors import ConfigurationError
-from handsdk.rig import Rig
-from handsdk.config import seed_rig_config
-from handsdk.sim.config import ObjectConfig
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
 

@@ -12,10 +12,10 @@ import pytest
 from handsdk.config import seed_rig_config
 from handsdk.evaluation.collect import collect, write_reports
 from handsdk.evaluation.demonstrator import (
+    GRIP_KEY,
     AdaptiveDemonstrator,
     ContactServo,
     ServoGains,
-    GRIP_KEY,
     ServoReference,
     contact_error,
 )
@@ -214,7 +214,6 @@ def test_collect_keeps_the_postures_it_designed_for_correction_training(tmp_path
     from handsdk.cli import main
     from handsdk.data.datasets import SequenceDataset
     from handsdk.data.episode import episode_paths
-
     from handsdk.training.episodes import episode_tasks
 
     out = tmp_path / "collect"

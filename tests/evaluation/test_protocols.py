@@ -11,7 +11,10 @@ import pytest
 import torch
 
 from handsdk.cli import main
+from handsdk.data.features import REACHED_START
 from handsdk.evaluation import protocols
+from handsdk.evaluation.defaults import GRIP_FLOOR
+from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.protocols import (
     EvalConfig,
     ObjectSpec,
@@ -23,9 +26,6 @@ from handsdk.evaluation.protocols import (
     random_offsets,
     resolve_controllers,
 )
-from handsdk.data.features import REACHED_START
-from handsdk.evaluation.defaults import GRIP_FLOOR
-from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.report import draw_grid, grid_summary, success_summary, write_report
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models import ModelCard, build, save_controller

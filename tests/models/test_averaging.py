@@ -93,7 +93,7 @@ def test_the_command_writes_a_loadable_controller(tmp_path: Path, capsys: pytest
     a, b = saved(tmp_path, "a", 0), saved(tmp_path, "b", 1)
     assert main(["average", str(a), str(b), "--weights", "1", "1", "--out", str(tmp_path / "soup")]) == 0
     assert "0.5 x" in capsys.readouterr().out
-    model, card = load_controller(tmp_path / "soup")
+    _model, card = load_controller(tmp_path / "soup")
     assert card.weights_dtype == "float16" and read_card(tmp_path / "soup").training == card.training
     assert main(["average", str(a), "--out", str(tmp_path / "x")]) == 2
     assert "at least two" in capsys.readouterr().err

@@ -12,8 +12,16 @@ from hypothesis.extra.numpy import arrays
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.layouts import load_layout
 from handsdk.models.contract import (
-    FULL_OUTPUT, TAXEL_MASK, build_target, check_parts, flat_tactile, grid_to_taxels, joint_part, output_size,
-    part_slices, taxels_to_grid,
+    FULL_OUTPUT,
+    TAXEL_MASK,
+    build_target,
+    check_parts,
+    flat_tactile,
+    grid_to_taxels,
+    joint_part,
+    output_size,
+    part_slices,
+    taxels_to_grid,
 )
 
 torch.set_num_threads(1)

@@ -15,7 +15,7 @@ from handsdk.models.policy import ControllerPolicy
 from handsdk.models.registry import build
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "data"))  # the data tests' fake recorded rig
-from data_rigs import record_fake_episodes  # noqa: E402
+from data_rigs import record_fake_episodes
 
 torch.set_num_threads(1)
 
@@ -62,8 +62,8 @@ def test_bad_observations_are_refused(bad: tuple[np.ndarray, ...]) -> None:
 def test_policy_normalises_like_the_training_dataset(tmp_path: Path) -> None:
     """A raw recorded step through the policy = the dataset's normalised sample through the net."""
     from handsdk.data.datasets import SequenceDataset
-    from handsdk.data.features import step_arrays
     from handsdk.data.episode import Episode, episode_paths
+    from handsdk.data.features import step_arrays
     from handsdk.training.trainer import _normalisation
 
     record_fake_episodes(tmp_path / "runs", n_episodes=2, n_steps=12)

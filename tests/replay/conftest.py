@@ -7,9 +7,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "data"))
 
-from data_rigs import record_fake_episodes  # noqa: E402
-
-import pytest  # noqa: E402
+import pytest
+from data_rigs import record_fake_episodes
 
 
 @pytest.fixture

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 import numpy as np
 import pytest
-
 from data_rigs import sine_policy
+
 from handsdk.backends import RigResources, backend_class
 from handsdk.data import Episode
 from handsdk.interfaces import ConfigurationError, JointTarget

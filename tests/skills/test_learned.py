@@ -8,8 +8,8 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handsdk.interfaces import HandState, Observation
 from handsdk.evaluation.defaults import GRIP_FLOOR
+from handsdk.interfaces import HandState, Observation
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import TactileFrame, Wrench
 from handsdk.models import ControllerPolicy, ModelCard, build, save_controller

@@ -13,11 +13,15 @@ from handsdk.cli import main
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.policy import ControllerPolicy
 from handsdk.training.episodes import (
-    episode_datasets, episode_objects, find_episodes, repeat_episodes, split_episodes,
+    episode_datasets,
+    episode_objects,
+    find_episodes,
+    repeat_episodes,
+    split_episodes,
 )
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "data"))  # the data tests' fake recorded rig
-from data_rigs import record_fake_episodes  # noqa: E402
+from data_rigs import record_fake_episodes
 
 torch.set_num_threads(1)
 

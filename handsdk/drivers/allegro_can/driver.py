@@ -48,7 +48,7 @@ from handsdk.interfaces.specs import HandSpec
 
 logger = logging.getLogger(__name__)
 
-_OPEN_HANDS: "weakref.WeakSet[AllegroCanHand]" = weakref.WeakSet()
+_OPEN_HANDS: weakref.WeakSet[AllegroCanHand] = weakref.WeakSet()
 
 
 def _close_open_hands() -> None:
@@ -56,7 +56,7 @@ def _close_open_hands() -> None:
     for hand in list(_OPEN_HANDS):
         try:
             hand.close()
-        except Exception:  # noqa: BLE001 -- at exit, close the others and log
+        except Exception:
             logger.exception("closing %s at interpreter exit failed", hand.label)
 
 
@@ -157,7 +157,7 @@ class AllegroCanHand(Hand):
         return f"hand {self.name!r} (allegro_can, {self._where})"
 
     @classmethod
-    def from_config(cls, name: str, config: AllegroCanConfig, resources: Any) -> "AllegroCanHand":
+    def from_config(cls, name: str, config: AllegroCanConfig, resources: Any) -> AllegroCanHand:
         return cls(name, config, clock=resources.clock)
 
     # -- lifecycle hooks ----------------------------------------------------------------------
@@ -353,7 +353,7 @@ class AllegroCanHand(Hand):
                     self.diagnostics.bus_errors += 1
                 self._fault_now(f"CAN bus error: {err}")
                 self._stop.wait(self.config.period)
-            except Exception as err:  # noqa: BLE001 -- the thread must survive; the fault is readable
+            except Exception as err:
                 logger.exception("%s control thread error", self.label)
                 self._fault_now(f"control thread error: {err!r}")
                 self._stop.wait(self.config.period)

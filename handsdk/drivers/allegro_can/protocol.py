@@ -31,8 +31,9 @@ from __future__ import annotations
 import enum
 import math
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal, NamedTuple, Sequence, Union
+from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -217,7 +218,7 @@ class HandStatus:
     has_internal_fault: bool
 
     @classmethod
-    def from_byte(cls, value: int) -> "HandStatus":
+    def from_byte(cls, value: int) -> HandStatus:
         return cls(bool(value & 0x1), bool(value & 0x2), bool(value & 0x4))
 
     def to_byte(self) -> int:
@@ -268,8 +269,8 @@ class Request:
     index: int
 
 
-Message = Union[ServoCommand, TorqueCommand, PoseCommand, PeriodCommand, ConfigCommand,
-                FingerPositions, HandInfo, SerialNumber, Temperature, ImuReading, Request]
+Message = (ServoCommand | TorqueCommand | PoseCommand | PeriodCommand | ConfigCommand
+           | FingerPositions | HandInfo | SerialNumber | Temperature | ImuReading | Request)
 
 
 # -- ids -----------------------------------------------------------------------------------------
@@ -400,7 +401,7 @@ def frame_type(arbitration_id: int) -> FrameType | None:
     return BY_COMMAND.get((arbitration_id & 0x7FF) >> 2)
 
 
-def decode(frame: "FrameLike", temperature_layout: TemperatureLayout = "int32") -> Message:
+def decode(frame: FrameLike, temperature_layout: TemperatureLayout = "int32") -> Message:
     """Decode any frame of the table into its typed message.
 
     Raises:

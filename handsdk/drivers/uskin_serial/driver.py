@@ -132,7 +132,7 @@ class UskinSerialTactileArray(TactileArray):
         self._warned_shape = False
 
     @classmethod
-    def from_config(cls, name: str, config: UskinSerialConfig, resources: Any) -> "UskinSerialTactileArray":
+    def from_config(cls, name: str, config: UskinSerialConfig, resources: Any) -> UskinSerialTactileArray:
         link = resources.get_or_create(f"uskin_serial:{config.port}",
                                        lambda: UskinBoardLink(config, resources.clock))
         return cls(name, config, resources.clock, link)
@@ -167,11 +167,10 @@ class UskinSerialTactileArray(TactileArray):
             raise DeviceTimeoutError(f"{self.label}: no frame received yet on {self.config.port}")
         received, frame = item
         counts = frame.counts
-        if counts.shape[0] != self.layout.n_taxels:
-            if not self._warned_shape:
-                logger.warning("%s: frames carry %d taxels, layout %s has %d", self.label,
-                               counts.shape[0], self.layout.name, self.layout.n_taxels)
-                self._warned_shape = True
+        if counts.shape[0] != self.layout.n_taxels and not self._warned_shape:
+            logger.warning("%s: frames carry %d taxels, layout %s has %d", self.label,
+                           counts.shape[0], self.layout.name, self.layout.n_taxels)
+            self._warned_shape = True
         self._last_read = received
         return RawTactile(received, counts.astype(np.float64))
 

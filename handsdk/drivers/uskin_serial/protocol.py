@@ -126,7 +126,7 @@ class UskinParser:
     def reset(self) -> None:
         """Forget buffered bytes (call when the port was lost); a partial frame counts as truncated.
         Sequence tracking restarts too, so the gap across a replug is not counted as lost frames."""
-        if self._buffer.startswith(SYNC) or len(self._buffer) == 1 and self._buffer[0] == SYNC[0]:
+        if self._buffer.startswith(SYNC) or (len(self._buffer) == 1 and self._buffer[0] == SYNC[0]):
             self.stats.truncated += 1
         else:
             self.stats.garbage_bytes += len(self._buffer)

@@ -29,7 +29,7 @@ class XelaWsConfig(DeviceConfig):
     backoff_max: float = Field(5.0, gt=0, description="s, longest wait between reconnect tries")
 
     @model_validator(mode="after")
-    def _model_has_a_layout(self) -> "XelaWsConfig":
+    def _model_has_a_layout(self) -> XelaWsConfig:
         from handsdk.drivers.xela_ws.protocol import MODEL_LAYOUTS
 
         if self.layout is None and self.model not in MODEL_LAYOUTS:

@@ -53,7 +53,7 @@ class XelaWsTactileArray(TactileArray):
         self._thread: threading.Thread | None = None
 
     @classmethod
-    def from_config(cls, name: str, config: XelaWsConfig, resources: Any) -> "XelaWsTactileArray":
+    def from_config(cls, name: str, config: XelaWsConfig, resources: Any) -> XelaWsTactileArray:
         return cls(name, config, resources.clock)
 
     def _connect(self) -> None:

@@ -40,7 +40,7 @@ class XyzSerialStageConfig(DeviceConfig):
                               "Alarm; only if the position is known some other way")
 
     @model_validator(mode="after")
-    def _limits_ordered(self) -> "XyzSerialStageConfig":
+    def _limits_ordered(self) -> XyzSerialStageConfig:
         if any(lo >= hi for lo, hi in zip(self.lower, self.upper)):
             raise ValueError(f"lower {self.lower} must be below upper {self.upper} on every axis")
         return self

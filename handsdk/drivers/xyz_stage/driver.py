@@ -220,7 +220,7 @@ class XyzSerialStage(Stage):
         self._client: ZaberClient | GrblClient = client_class(self._lines, config, self.label)
 
     @classmethod
-    def from_config(cls, name: str, config: XyzSerialStageConfig, resources: Any) -> "XyzSerialStage":
+    def from_config(cls, name: str, config: XyzSerialStageConfig, resources: Any) -> XyzSerialStage:
         return cls(name, config, resources.clock)
 
     @property

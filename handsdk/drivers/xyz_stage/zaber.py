@@ -100,7 +100,7 @@ class ZaberCommand:
         return f"/{body}\n".encode("ascii")
 
     @classmethod
-    def parse(cls, line: str) -> "ZaberCommand":
+    def parse(cls, line: str) -> ZaberCommand:
         """Parse a command line (the emulator's side). Device and axis default to 0."""
         text = _split_checksum(line.strip())
         if not text.startswith("/"):

@@ -28,7 +28,7 @@ import logging
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Protocol
+from typing import Any, Protocol
 
 import can
 import numpy as np
@@ -182,7 +182,7 @@ class AllegroCanEmulator:
         self._lock = threading.Lock()
 
     # -- lifecycle ----------------------------------------------------------------------------
-    def start(self) -> "AllegroCanEmulator":
+    def start(self) -> AllegroCanEmulator:
         """Run in real time on a daemon thread until :meth:`stop`."""
         if self._thread is None:
             self._stop.clear()
@@ -201,7 +201,7 @@ class AllegroCanEmulator:
         if self._owns_bus:
             self.bus.shutdown()
 
-    def __enter__(self) -> "AllegroCanEmulator":
+    def __enter__(self) -> AllegroCanEmulator:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -226,7 +226,7 @@ class AllegroCanEmulator:
             period_ms = self.position_period_ms or 3
             duty = protocol.pwm_to_duty(self.pwm) if self.is_servo_on else np.zeros(16)
             self.plant.set_hand_torques(duty * allegro.DUTY_TO_NEWTON_METRE)
-            n = max(1, int(round(period_ms / 1000.0 / self.plant.timestep)))
+            n = max(1, round(period_ms / 1000.0 / self.plant.timestep))
             self.plant.step(n)
             self.thermal.update(duty, period_ms / 1000.0)
             self._elapsed_ms += period_ms
@@ -242,7 +242,7 @@ class AllegroCanEmulator:
                                    self.faults.internal_fault)
 
     def _handle(self, rx: _can.Received) -> None:
-        command_id, hand_id = protocol.split_id(rx.arbitration_id)
+        _command_id, hand_id = protocol.split_id(rx.arbitration_id)
         if hand_id != self.hand_id:
             return
         try:
@@ -268,7 +268,7 @@ class AllegroCanEmulator:
     def _answer(self, request: protocol.Request) -> None:
         if request.frame == "HAND_INFO":
             info = protocol.HandInfo(self.hardware_version, self.firmware_version, self.side == "left",
-                                     int(round(float(np.max(self.thermal.joints_c)))), self.status())
+                                     round(float(np.max(self.thermal.joints_c))), self.status())
             self._emit(protocol.hand_info(info, self.hand_id))
         elif request.frame == "SERIAL":
             self._emit(protocol.serial_number(self.serial, self.hand_id))
@@ -358,7 +358,7 @@ class _CycleCounter(Protocol):
     def wait_cycle(self, timeout: float = 1.0, after: int | None = None) -> bool: ...
 
     @property
-    def diagnostics(self) -> "_HasCycles": ...
+    def diagnostics(self) -> _HasCycles: ...
 
 
 class _HasCycles(Protocol):
@@ -410,7 +410,7 @@ class SoftwareInTheLoop:
         finally:
             self.emulator.close()
 
-    def __enter__(self) -> "SoftwareInTheLoop":
+    def __enter__(self) -> SoftwareInTheLoop:
         return self
 
     def __exit__(self, *exc: object) -> None:

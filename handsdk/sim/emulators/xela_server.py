@@ -20,7 +20,8 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -147,7 +148,7 @@ class XelaServerEmulator:
     def close(self) -> None:
         self.stop_server()
 
-    def __enter__(self) -> "XelaServerEmulator":
+    def __enter__(self) -> XelaServerEmulator:
         return self
 
     def __exit__(self, *exc: Any) -> None:

@@ -216,7 +216,7 @@ class ZaberEmulator(_LineEmulator):
     def _act(self, index: int, words: list[str], now: float) -> tuple[bool, str]:
         """Do one command on one axis; (accepted, data)."""
         if words[:2] == ["get", "pos"]:
-            return True, str(int(round(self.axes.position(now)[index] / self.microstep)))
+            return True, str(round(self.axes.position(now)[index] / self.microstep))
         if words[:1] == ["home"]:
             self.axes.move_axis(index, 0.0, now)
             self.homed[index] = True

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
-import numpy as np
 
 from handsdk.hands import allegro
 

@@ -23,8 +23,6 @@ the finger, +x is palmar.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 

@@ -15,16 +15,15 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass
-from typing import Any
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from handsdk.control.interpolation import blend, interpolate
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.skills.base import task_parameter
-
 
 TRANSLATE_SUFFIX = "_translate"
 
@@ -89,12 +88,12 @@ class Postures:
                 f"postures {self.name!r} have goals at task parameters {keys} only, not {task!r} (a task"
                 f" whose centred reference trial dropped the object was left without one)")
 
-    def starting_at(self, start: np.ndarray) -> "Postures":
+    def starting_at(self, start: np.ndarray) -> Postures:
         """These postures with the grasp's start where it ended (a contact-guarded close flexes
         on past the designed start); the goals stay."""
         return dataclasses.replace(self, start=np.array(start, dtype=float))
 
-    def pressing_to(self, force: float | None) -> "Postures":
+    def pressing_to(self, force: float | None) -> Postures:
         """These postures with ``grasp_force = force`` if they set none (``force`` None, or
         postures with a force of their own: unchanged). What the evaluations close with
         (``handsdk.evaluation.defaults.GRASP_FORCE``)."""
@@ -141,7 +140,7 @@ class Postures:
         return path
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "Postures":
+    def from_dict(cls, data: dict[str, Any]) -> Postures:
         return cls(
             name=data["name"], source=data.get("source", ""), duration=float(data["duration_s"]),
             pregrasp=np.array(data["pregrasp"]), start=np.array(data["start"]),
