@@ -11,6 +11,7 @@ on it.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TypeVar
@@ -29,13 +30,15 @@ def _frozen(array: npt.ArrayLike, dtype: type = np.float64) -> FloatArray:
 
 
 def stamped(sample: SampleT, now: float) -> SampleT:
-    """Set ``age`` on a sample the caller has just received from its backend and still owns.
+    """A copy of ``sample`` with its ``age`` set: what ``read()`` hands to its caller.
 
-    Samples are frozen for everyone downstream; the interface stamps the age once, in place,
-    instead of copying the sample (and its arrays) again on the hot path of every read.
+    Returned samples never change: a backend may cache the sample it serves and read it again,
+    so the age goes on a shallow copy of its own. The copy shares the (read-only) arrays, so it
+    costs no array copy on the hot path.
     """
-    object.__setattr__(sample, "age", max(0.0, now - sample.timestamp))  # type: ignore[attr-defined]
-    return sample
+    fresh = copy.copy(sample)
+    object.__setattr__(fresh, "age", max(0.0, now - fresh.timestamp))  # type: ignore[attr-defined]
+    return fresh
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +68,11 @@ class HandState:
         positions: (n_joints,) rad.
         velocities: (n_joints,) rad/s.
         torques: (n_joints,) N*m applied, or None where the hand cannot report them.
+        spring_displacements: (n_springs,) rad, where the hand has series springs
+            (``HandSpec.transmission``): driven angle minus joint angle; else None.
+        joint_angles: (transmission.n_joints,) rad, where motors and joints differ: the motor
+            angles through the coupling, minus the spring displacements; else None (the
+            positions are the joints). ``HandSpec.joint_angles(state)`` serves both.
     """
 
     timestamp: float
@@ -73,12 +81,15 @@ class HandState:
     velocities: FloatArray
     torques: FloatArray | None = None
     age: float = 0.0
+    spring_displacements: FloatArray | None = None
+    joint_angles: FloatArray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "positions", _frozen(self.positions))
         object.__setattr__(self, "velocities", _frozen(self.velocities))
-        if self.torques is not None:
-            object.__setattr__(self, "torques", _frozen(self.torques))
+        for optional in ("torques", "spring_displacements", "joint_angles"):
+            if getattr(self, optional) is not None:
+                object.__setattr__(self, optional, _frozen(getattr(self, optional)))
 
 
 @dataclass(frozen=True, slots=True)

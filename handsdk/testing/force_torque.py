@@ -15,6 +15,7 @@ hold the lifecycle promises every role shares, for the other roles' kits to reus
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -22,6 +23,7 @@ import numpy as np
 
 from handsdk.interfaces import Device, ForceTorque, NotConnectedError, State, Wrench
 from handsdk.interfaces.errors import HandsdkError
+from handsdk.testing.immutability import sample_mutation
 
 Factory = Callable[[], ForceTorque]
 Advance = Callable[[], None]
@@ -133,6 +135,15 @@ def check_tare_removes_the_bias(make: Factory, advance: Advance | None = None) -
                         f"read {after.vector.tolist()} after tare, expected {(before.vector - bias).tolist()}")
 
 
+def check_returned_wrenches_never_change(make: Factory, advance: Advance | None = None) -> None:
+    """A returned wrench is read-only and stays as it was while later readings arrive."""
+    with make() as ft:
+        broken = sample_mutation(lambda: _read("check_returned_wrenches_never_change", ft),
+                                 advance if advance is not None else (lambda: time.sleep(0.005)))
+        if broken:
+            raise _fail("check_returned_wrenches_never_change", ft, broken)
+
+
 def check_close_twice_and_context_manager(make: Factory, advance: Advance | None = None) -> None:
     """The context manager connects and closes; ``close()`` may be called again."""
     require_close_twice_and_context_manager("check_close_twice_and_context_manager", make)
@@ -144,6 +155,7 @@ CHECKS = (
     check_timestamps_do_not_go_back,
     check_source_is_the_device,
     check_tare_removes_the_bias,
+    check_returned_wrenches_never_change,
     check_close_twice_and_context_manager,
 )
 

@@ -9,7 +9,7 @@ few hundredths of a radian on the chosen joints, always towards the middle of th
 >>> from handsdk.testing.fakes import FakeHand
 >>> report = check_hand(FakeHand(), advance=lambda: None)
 >>> report.passed, len(report.results)
-(True, 11)
+(True, 12)
 
 Imports only ``handsdk.interfaces``.
 """
@@ -30,6 +30,7 @@ from handsdk.interfaces import (
     SafetyLimitError,
     State,
 )
+from handsdk.testing.immutability import sample_mutation
 
 logger = logging.getLogger(__name__)
 
@@ -223,6 +224,13 @@ def check_fresh_samples(ctx: _Context) -> None:
         _fail(f"the sample timestamp did not advance ({first} -> {later.timestamp}); is read() stale?")
 
 
+def check_returned_states_never_change(ctx: _Context) -> None:
+    """A returned state is read-only and stays as it was while later states arrive."""
+    broken = sample_mutation(ctx.hand.read, ctx.advance)
+    if broken:
+        _fail(broken)
+
+
 def check_deactivate(ctx: _Context) -> None:
     """After deactivate(), command() raises NotActiveError again."""
     ctx.hand.deactivate()
@@ -250,6 +258,7 @@ CHECKS: tuple[tuple[Callable[[_Context], None], str], ...] = (
     (check_clamps, "active"),
     (check_small_move, "active"),
     (check_fresh_samples, "active"),
+    (check_returned_states_never_change, "connected"),
     (check_deactivate, "active"),
 )
 

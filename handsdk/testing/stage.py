@@ -10,7 +10,7 @@ a move runs (``rig.tick``); without it moves wait with the stage's own ``wait_id
 
 >>> from handsdk.testing.fakes import FakeStage
 >>> len(check_stage(FakeStage))
-9
+10
 
 The checks home the stage and make moves of ``step`` (2 mm by default) inside its soft limits:
 clear the stage's travel before running them on hardware.
@@ -18,6 +18,7 @@ clear the stage's travel before running them on hardware.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -30,6 +31,7 @@ from handsdk.testing.force_torque import (
     require_close_twice_and_context_manager,
     require_read_before_connect_raises,
 )
+from handsdk.testing.immutability import sample_mutation
 
 Factory = Callable[[], Stage]
 Advance = Callable[[], None]
@@ -198,6 +200,14 @@ def check_state_is_stamped(make: Factory, advance: Advance | None = None, n: int
                 advance()
 
 
+def check_returned_states_never_change(make: Factory, advance: Advance | None = None) -> None:
+    """A returned state is read-only and stays as it was while later states arrive."""
+    with make() as stage:
+        broken = sample_mutation(stage.read, advance if advance is not None else (lambda: time.sleep(0.01)))
+        if broken:
+            raise _fail("check_returned_states_never_change", stage, broken)
+
+
 def check_read_before_connect_raises(make: Factory, advance: Advance | None = None) -> None:
     """``read()`` on an unconnected stage raises ``NotConnectedError``."""
     require_read_before_connect_raises("check_read_before_connect_raises", make, lambda s: s.read())
@@ -217,6 +227,7 @@ CHECKS = (
     check_move_by_is_relative,
     check_limits_refuse_and_nothing_moves,
     check_state_is_stamped,
+    check_returned_states_never_change,
     check_close_twice_and_context_manager,
 )
 

@@ -11,7 +11,7 @@ waits)::
 
 >>> from handsdk.testing.fakes import FakeTactileArray
 >>> len(check_tactile_array(FakeTactileArray))
-8
+9
 
 The checks only read and tare: nothing moves. Keep the array unloaded while they run.
 """
@@ -30,6 +30,7 @@ from handsdk.testing.force_torque import (
     require_close_twice_and_context_manager,
     require_read_before_connect_raises,
 )
+from handsdk.testing.immutability import sample_mutation
 
 Factory = Callable[[], TactileArray]
 Advance = Callable[[], None]
@@ -153,6 +154,15 @@ def check_tare_zeroes_an_unloaded_array(make: Factory, advance: Advance | None =
                         f"reads median |force| {median:.3f} N after tare (unloaded?), over {tolerance} N")
 
 
+def check_returned_frames_never_change(make: Factory, advance: Advance | None = None) -> None:
+    """A returned frame is read-only and stays as it was while later frames arrive."""
+    with make() as array:
+        broken = sample_mutation(lambda: _read("check_returned_frames_never_change", array),
+                                 lambda: _let_time_pass(advance))
+        if broken:
+            raise _fail("check_returned_frames_never_change", array, broken)
+
+
 def check_close_twice_and_context_manager(make: Factory, advance: Advance | None = None) -> None:
     """The context manager connects and closes; ``close()`` may be called again."""
     require_close_twice_and_context_manager("check_close_twice_and_context_manager", make)
@@ -166,6 +176,7 @@ CHECKS = (
     check_timestamps_do_not_go_back,
     check_new_frames_arrive,
     check_tare_zeroes_an_unloaded_array,
+    check_returned_frames_never_change,
     check_close_twice_and_context_manager,
 )
 

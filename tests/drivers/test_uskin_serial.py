@@ -121,7 +121,7 @@ def test_unknown_layout_is_a_configuration_error(board):
 
 def test_conformance_kit(board):
     board.start()
-    assert len(check_tactile_array(lambda: UskinSerialTactileArray("index", _config(board)))) == 8
+    assert len(check_tactile_array(lambda: UskinSerialTactileArray("index", _config(board)))) == 9
 
 
 def test_emulator_backed_by_the_mujoco_world_passes_the_kit():

@@ -92,7 +92,7 @@ def test_registered():
 
 
 def test_conformance_kit(server):
-    assert len(check_tactile_array(lambda: XelaWsTactileArray("tip", _config(server)))) == 8
+    assert len(check_tactile_array(lambda: XelaWsTactileArray("tip", _config(server)))) == 9
 
 
 def test_reconnecting_the_same_array_waits_for_fresh_readings(server):

@@ -69,7 +69,7 @@ class CloseFailsTwice(FakeForceTorque):
 
 
 def test_a_good_sensor_passes() -> None:
-    assert len(check_force_torque(lambda: FakeForceTorque("index", clock=_Clock()))) == 6
+    assert len(check_force_torque(lambda: FakeForceTorque("index", clock=_Clock()))) == 7
 
 
 @pytest.mark.parametrize(

@@ -63,9 +63,9 @@ def test_each_check_catches_its_fake(cls, check):
 
 
 def test_good_fake_passes_with_and_without_advance():
-    assert len(check_stage(FakeStage)) == 9
+    assert len(check_stage(FakeStage)) == 10
     ticks = []
-    assert len(check_stage(FakeStage, advance=lambda: ticks.append(1))) == 9
+    assert len(check_stage(FakeStage, advance=lambda: ticks.append(1))) == 10
 
 
 def test_sim_stage_passes():

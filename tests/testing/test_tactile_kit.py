@@ -94,7 +94,7 @@ def test_message_names_the_device_and_what_broke():
 
 def test_good_fakes_pass_on_every_layout():
     for layout in ("seed_fingertip_24", "xela_uscuah_30", "xela_uspa44_16", "xela_uspa46_24"):
-        assert len(check_tactile_array(lambda layout=layout: FakeTactileArray(layout=layout))) == 8
+        assert len(check_tactile_array(lambda layout=layout: FakeTactileArray(layout=layout))) == 9
 
 
 def test_sim_backend_passes():
