@@ -6,6 +6,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from handsdk.interfaces.errors import ConfigurationError
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -49,9 +51,20 @@ class SensorEffects(_Strict):
         "The PD servos the reading, so the link misses its target by as much, unseen")
 
 
-class SimConfig(_Strict):
-    """The MuJoCo world: hand, fingertips, object, stage, physics and sensor effects."""
+SEED_FINGERTIPS = {"index": "uskin", "thumb": "uskin"}  # seed 001 Sec. III-A: two uSkin fingertips
 
+
+class SimConfig(_Strict):
+    """The MuJoCo world: hand, fingertips, object, stage, physics and sensor effects.
+
+    ``hand`` and the values of ``fingertips`` are names in :mod:`handsdk.sim.entities.registry`
+    (checked when the world is built, so this module needs no MuJoCo).
+    """
+
+    hand: str = Field("allegro", description="the hand entity")
+    fingertips: dict[str, str] = Field(
+        default_factory=lambda: dict(SEED_FINGERTIPS),
+        description="finger -> fingertip module; the fingers left out get the hand's bare tip")
     seed: int = Field(0, description="seeds every random effect; same seed, same run")
     timestep: float = Field(0.001, gt=0, le=0.005, description="s, physics step")
     control_period: float = Field(0.01, gt=0, description="s, one rig tick (seeds: 100 Hz)")
@@ -66,13 +79,13 @@ class SimConfig(_Strict):
     object: ObjectConfig = Field(default_factory=ObjectConfig)
     tactile: TactileEffects = Field(default_factory=TactileEffects)
     sensors: SensorEffects = Field(default_factory=SensorEffects)
-    tactile_layout: str = Field("seed_fingertip_24", description="layout of both fingertips")
+    tactile_layout: str = Field("seed_fingertip_24", description="taxel layout of the uSkin fingertips")
 
     @model_validator(mode="after")
     def _period_is_whole_steps(self) -> SimConfig:
         ratio = self.control_period / self.timestep
         if abs(ratio - round(ratio)) > 1e-6:
-            raise ValueError(
+            raise ConfigurationError(
                 f"control_period {self.control_period} s is not a whole number of physics "
                 f"timesteps ({self.timestep} s)"
             )

@@ -1,0 +1,137 @@
+"""What a part of the MuJoCo world declares: the hand, a fingertip module, the scenery.
+
+Every part builds its own ``mujoco.MjSpec``; :mod:`handsdk.sim.world` attaches it to the scene
+with ``MjSpec.attach`` (the hand at a frame, each fingertip module at its finger's tip-mount site,
+named with the prefix ``"<finger>_"``) and then reads the world through the names the part
+declares here, never through names of its own. Attachment carries a part's sensors, actuators,
+plugins (``touch_grid``), excluded pairs and equalities with it, so no part needs to be built
+into a body of another.
+
+Adding a hand
+    Write one file in ``handsdk/sim/entities/`` with a :class:`HandEntity` subclass, decorated
+    ``@HANDS.register("myhand")``, whose ``__init__`` takes the :class:`~handsdk.sim.config.SimConfig`;
+    fill in the attributes below and :meth:`HandEntity.build`. Select it with
+    ``SimConfig(hand="myhand", fingertips={...})`` (or ``sim: {hand: myhand}`` in a rig file).
+    The registry imports every module of this package on first use, so nothing else is edited.
+
+Adding a fingertip module
+    Likewise: a :class:`FingertipModule` subclass decorated ``@FINGERTIPS.register("mytip")``,
+    whose spec holds one body named :attr:`FingertipModule.body` (its frame is the tip mount's:
+    z along the finger, +x palmar) with the geoms, sites and sensors it declares. Select it per
+    finger: ``SimConfig(fingertips={"index": "mytip", "thumb": "uskin"})``; a finger the config
+    leaves out gets the hand's :attr:`HandEntity.bare_fingertip`. A module defined outside the
+    package (a plug-in, a test) registers the same way, once imported.
+
+Names a part declares are its own (unprefixed for a fingertip: ``"pad"``, not
+``"index_pad"``); :func:`prefixed` gives the name in the composed model.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+
+import mujoco
+import numpy as np
+
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.layout import TactileLayout
+from handsdk.interfaces.samples import FloatArray
+from handsdk.interfaces.specs import HandSpec
+
+
+def new_spec() -> mujoco.MjSpec:
+    """An empty part: radians (the published limits are radians), MuJoCo's plugins enabled."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.activate_plugin("mujoco.sensor.touch_grid")
+    return spec
+
+
+def prefixed(finger: str, name: str) -> str:
+    """The composed model's name of a fingertip module's element on ``finger``."""
+    return f"{finger}_{name}"
+
+
+class Part(ABC):
+    """A piece of the scene that builds itself as its own spec."""
+
+    @abstractmethod
+    def build(self) -> mujoco.MjSpec:
+        """A fresh spec of this part (not compiled); called once per world."""
+
+
+class HandEntity(Part):
+    """A hand: its kinematic tree, actuators and what the world needs to know to read it.
+
+    Attributes:
+        model_name: the hand's name in :class:`~handsdk.interfaces.specs.HandSpec`.
+        root: the name of the hand's root body in its spec (attached at :attr:`pose`).
+        pose: where the root goes in the world: position (m) and quaternion (w, x, y, z).
+        joints: joint names, in the order of every positions array the hand reports.
+        actuators: actuator names, in the order of every command array.
+        actuated_joints: for each actuator, the index in :attr:`joints` of the joint whose
+            position its target is (the encoder error of that joint offsets it).
+        fingers: every finger, in the hand's order.
+        tip_mounts: finger -> the site its fingertip module is attached at.
+        pinch: the two fingers whose pads frame the stage: (upper, opposing); z of the stage
+            frame runs from the second's pad to the first's.
+        home: rad (n_joints,), the posture a reset goes to by default.
+        bare_fingertip: the fingertip module of a finger the configuration leaves out.
+        encoder_resolution: rad per count of the joint encoders (None: not quantised).
+
+    :meth:`build` honours ``SimConfig.hand_drive``: ``"pd"``, actuators whose control is a
+    position target (rad, the hand's own servo law in the model); ``"torque"``, actuators that
+    pass a torque through (N*m).
+    """
+
+    model_name: str
+    root: str
+    pose: tuple[tuple[float, float, float], tuple[float, float, float, float]]
+    joints: tuple[str, ...]
+    actuators: tuple[str, ...]
+    fingers: tuple[str, ...]
+    tip_mounts: Mapping[str, str]
+    pinch: tuple[str, str]
+    home: FloatArray
+    bare_fingertip: str = "round"
+    encoder_resolution: float | None = None
+
+    @property
+    def actuated_joints(self) -> tuple[int, ...]:
+        """Default: one actuator per joint, in joint order."""
+        if len(self.actuators) != len(self.joints):
+            raise ConfigurationError(f"{type(self).__name__} has {len(self.actuators)} actuators on "
+                                     f"{len(self.joints)} joints: it must say which joint each drives")
+        return tuple(range(len(self.joints)))
+
+    @abstractmethod
+    def device_spec(self, max_step: float) -> HandSpec:
+        """The Hand interface's spec of this hand (names, limits), as its driver reports it."""
+
+
+class FingertipModule(Part):
+    """A fingertip, built onto a finger's tip mount: its contact geoms and its sensors.
+
+    Attributes:
+        body: the name of the module's one root body in its spec.
+        contact_geoms: geoms an object can touch; a :class:`~handsdk.sim.world.Contact` names
+            which. The first is the pad (:meth:`pad_coordinates` describes it).
+        taxels: the name of a ``touch_grid`` sensor whose grid is :attr:`layout` (None: none).
+        layout: the taxel layout (with :attr:`taxels`).
+        force_torque: names of a force and a torque sensor on the mount (None: none).
+        pad_centre: a site at the pad's palmar centre (None: none).
+    """
+
+    body: str = "fingertip"
+    contact_geoms: tuple[str, ...] = ()
+    taxels: str | None = None
+    layout: TactileLayout | None = None
+    force_torque: tuple[str, str] | None = None
+    pad_centre: str | None = None
+
+    def pad_coordinates(self, point: np.ndarray) -> tuple[float, float]:
+        """Where a point (m, fingertip frame) lies on the pad: (height m from the pad centre,
+        positive towards the tip; angle rad around it, 0 = palmar)."""
+        raise ConfigurationError(f"fingertip module {type(self).__name__} has no pad coordinates")
+
