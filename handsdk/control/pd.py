@@ -20,6 +20,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.interfaces.errors import ConfigurationError
+
 FloatArray = npt.NDArray[np.float64]
 
 
@@ -37,10 +39,10 @@ class PDLaw:
         self.kd = np.array(kd, dtype=np.float64)
         self.limit = np.array(limit, dtype=np.float64)
         if not self.kp.shape == self.kd.shape == self.limit.shape:
-            raise ValueError(f"gain shapes differ: kp {self.kp.shape}, kd {self.kd.shape}, "
+            raise ConfigurationError(f"gain shapes differ: kp {self.kp.shape}, kd {self.kd.shape}, "
                              f"limit {self.limit.shape}")
         if np.any(self.limit < 0):
-            raise ValueError("torque limits must be >= 0")
+            raise ConfigurationError("torque limits must be >= 0")
 
     def torque(self, target: FloatArray, position: FloatArray, velocity: FloatArray,
                feedforward: FloatArray | None = None) -> FloatArray:

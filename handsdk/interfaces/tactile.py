@@ -14,7 +14,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from handsdk.interfaces.device import Clock, Device
-from handsdk.interfaces.errors import ProtocolError
+from handsdk.interfaces.errors import ConfigurationError, ProtocolError
 from handsdk.interfaces.layout import TactileLayout
 from handsdk.interfaces.samples import FloatArray, TactileFrame
 
@@ -100,7 +100,7 @@ class TactileArray(Device):
         """
         self._require_connected()
         if n_samples < 1:
-            raise ValueError("tare needs at least one sample")
+            raise ConfigurationError("tare needs at least one sample")
         total = np.zeros((self._layout.n_taxels, 3))
         for _ in range(n_samples):
             total += self._read().counts

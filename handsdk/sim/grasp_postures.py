@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.hands import allegro
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.entities.fingertip import pad_point
 
 SOLVED_JOINTS = allegro.INDEX + allegro.THUMB
@@ -118,7 +119,7 @@ class PinchSolver:
         idx = np.array(SOLVED_JOINTS)
         lower, upper = allegro.LOWER[idx] + margin, allegro.UPPER[idx] - margin
         if np.any(lower >= upper):
-            raise ValueError(f"a margin of {margin} rad leaves no range for some joints")
+            raise ConfigurationError(f"a margin of {margin} rad leaves no range for some joints")
         centre, half = (lower + upper) / 2, (upper - lower) / 2
         u = np.arcsin(np.clip((q[idx] - centre) / half, -0.999, 0.999))
         q_ref = q[idx].copy()

@@ -47,7 +47,7 @@ def fit_counts_per_newton(counts: npt.ArrayLike, forces: npt.ArrayLike, baseline
     c = np.asarray(counts, dtype=np.float64) - np.asarray(baseline, dtype=np.float64)
     f = np.asarray(forces, dtype=np.float64)
     if c.shape != f.shape or c.ndim != 3:
-        raise ValueError(f"counts {c.shape} and forces {f.shape} must both be (n_samples, n_taxels, 3)")
+        raise ConfigurationError(f"counts {c.shape} and forces {f.shape} must both be (n_samples, n_taxels, 3)")
     power = np.sum(f * f, axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
         gain = np.sum(c * f, axis=0) / power
@@ -76,9 +76,9 @@ def load_calibration(path: str | Path, layout: TactileLayout) -> TactileCalibrat
     try:
         data = json.loads(Path(path).read_text())
         if data.get("format") != FORMAT:
-            raise ValueError(f"format {data.get('format')!r}, expected {FORMAT!r}")
+            raise ConfigurationError(f"format {data.get('format')!r}, expected {FORMAT!r}")
         if data["layout"] != layout.name:
-            raise ValueError(f"made for layout {data['layout']!r}, not {layout.name!r}")
+            raise ConfigurationError(f"made for layout {data['layout']!r}, not {layout.name!r}")
         baseline = np.array(data["baseline"], dtype=np.float64)
         gain = np.array(data["counts_per_newton"], dtype=np.float64)
         dead = np.array(data["dead"], dtype=bool)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import FloatArray
 from handsdk.interfaces.tactile import TactileCalibration
 
@@ -34,7 +35,7 @@ class DriftTracker:
 
     def __init__(self, baseline: npt.ArrayLike, time_constant: float = 30.0, contact_threshold: float = 200.0) -> None:
         if time_constant <= 0 or contact_threshold <= 0:
-            raise ValueError("time_constant and contact_threshold must be positive")
+            raise ConfigurationError("time_constant and contact_threshold must be positive")
         self.baseline: FloatArray = np.array(baseline, dtype=np.float64)
         self.time_constant = time_constant
         self.contact_threshold = contact_threshold
@@ -47,7 +48,7 @@ class DriftTracker:
         """Take one reading ``dt`` s after the previous; returns the (n_taxels, 3) unloaded mask."""
         reading = np.asarray(counts, dtype=np.float64)
         if reading.shape != self.baseline.shape:
-            raise ValueError(f"counts {reading.shape} do not match the baseline {self.baseline.shape}")
+            raise ConfigurationError(f"counts {reading.shape} do not match the baseline {self.baseline.shape}")
         unloaded = np.abs(reading - self.baseline) < self.contact_threshold
         alpha = 1.0 - np.exp(-max(dt, 0.0) / self.time_constant)
         self.baseline = np.where(unloaded, self.baseline + alpha * (reading - self.baseline), self.baseline)

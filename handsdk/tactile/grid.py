@@ -18,6 +18,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.layout import TactileLayout
 from handsdk.interfaces.samples import FloatArray, TactileFrame
 
@@ -44,7 +45,7 @@ def frames_to_grids(frames: Sequence[TactileFrame], layout: TactileLayout,
     """
     for frame in frames:
         if frame.layout != layout.name:
-            raise ValueError(f"frame from {frame.source!r} follows layout {frame.layout!r}, not {layout.name!r}")
+            raise ConfigurationError(f"frame from {frame.source!r} follows layout {frame.layout!r}, not {layout.name!r}")
     stacked = np.stack([getattr(f, values) for f in frames]) if frames else np.zeros((0, layout.n_taxels, 3))
     grids = layout.to_grid(stacked)
     return np.moveaxis(grids, 1, -1) if channels_last else grids

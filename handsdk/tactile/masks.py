@@ -19,6 +19,8 @@ from collections.abc import Iterable
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.interfaces.errors import ConfigurationError
+
 
 def find_dead_taxels(samples: npt.ArrayLike, min_std: float = 0.1, saturation: tuple[float, float] = (0.0, 65535.0),
                      max_rest_deviation: float = 8000.0) -> npt.NDArray[np.bool_]:
@@ -35,7 +37,7 @@ def find_dead_taxels(samples: npt.ArrayLike, min_std: float = 0.1, saturation: t
     """
     data = np.asarray(samples, dtype=np.float64)
     if data.ndim != 3 or data.shape[2] != 3 or data.shape[0] < 2:
-        raise ValueError(f"samples must be (n_samples >= 2, n_taxels, 3), got {data.shape}")
+        raise ConfigurationError(f"samples must be (n_samples >= 2, n_taxels, 3), got {data.shape}")
     stuck = np.all(data.std(axis=0) < min_std, axis=1)
     low, high = saturation
     pinned = np.any(np.mean((data <= low) | (data >= high), axis=0) > 0.5, axis=1)
@@ -49,6 +51,6 @@ def dead_taxels_from_indices(indices: Iterable[int], n_taxels: int) -> npt.NDArr
     mask = np.zeros(n_taxels, dtype=bool)
     for index in indices:
         if not 0 <= index < n_taxels:
-            raise ValueError(f"taxel index {index} outside 0..{n_taxels - 1}")
+            raise ConfigurationError(f"taxel index {index} outside 0..{n_taxels - 1}")
         mask[index] = True
     return mask
