@@ -1,5 +1,5 @@
 """``handsdk ceiling``: how well the demonstrations' own corrections do at the true offset, the
-bound on cloning them (:mod:`handsdk.evaluation.ceiling`).
+bound on cloning them (:mod:`handsdk.demonstrations.ceiling`).
 
     handsdk ceiling --data demos wide --tasks twist push --trials 20 --seed 0 --offset-error-mm 0 1 2
 
@@ -50,7 +50,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.data.episode import open_episodes
-    from handsdk.evaluation.ceiling import ceiling_outcomes
+    from handsdk.demonstrations.ceiling import ceiling_outcomes
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache, grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.skills.base import task_parameter

@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.data.features import keep_postures
-    from handsdk.evaluation.collect import collect, write_reports
+    from handsdk.demonstrations.collect import collect, write_reports
     from handsdk.sim.config import ObjectConfig
 
     apply_threads(args)
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _learner(args: argparse.Namespace) -> ControllerPolicy | None:
     """The ``--learner`` policy for ``--demonstrator learned`` (exit 2 on a mismatch or a bad name)."""
-    from handsdk.evaluation.collect import check_learner
+    from handsdk.demonstrations.collect import check_learner
     from handsdk.interfaces import ConfigurationError
     from handsdk.models.policy import ControllerPolicy
 
@@ -101,9 +101,9 @@ def _postures(args: argparse.Namespace, obj: ObjectConfig, task: str,
         ConfigurationError: postures with no goal for ``task``.
         RuntimeError: no postures could be designed (no task's reference trial holds the object).
     """
-    from handsdk.evaluation.posture_design import design
     from handsdk.interfaces import ConfigurationError
     from handsdk.skills.postures import load_postures, postures_name
+    from handsdk.skills.postures.design import design
 
     name = args.postures or postures_name(f"{obj.shape}_{round(obj.size * 1000)}", task)
     if name in designed:

@@ -27,10 +27,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.evaluation.posture_design import TaskDesign, design, no_goal_note
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.sim.config import ObjectConfig
     from handsdk.skills.base import PUSH, TRANSLATE, TWIST
+    from handsdk.skills.postures.design import TaskDesign, design, no_goal_note
 
     try:
         postures = design(ObjectConfig(shape=args.shape, size=args.size),

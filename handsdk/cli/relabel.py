@@ -1,5 +1,5 @@
 """``handsdk relabel``: give recorded DAgger rollouts another expert's labels, in place
-(:func:`handsdk.evaluation.dagger.relabel_rollouts`), e.g. after the demonstrations behind the
+(:func:`handsdk.demonstrations.dagger.relabel_rollouts`), e.g. after the demonstrations behind the
 expert's correction map improved; the trials and what they visited stay.
 
     handsdk ceiling --data new_demos --tasks twist --save better_map
@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.data.episode import episode_paths
-    from handsdk.evaluation.dagger import relabel_rollouts
+    from handsdk.demonstrations.dagger import relabel_rollouts
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.skills.correction_map import load_correction_maps, shipped_map
 

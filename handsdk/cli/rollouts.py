@@ -1,5 +1,5 @@
 """``handsdk rollouts``: record a learned controller's own trials, labelled by an expert (DAgger,
-:mod:`handsdk.evaluation.dagger`), to fine-tune it on the states its errors lead to.
+:mod:`handsdk.demonstrations.dagger`), to fine-tune it on the states its errors lead to.
 
     handsdk rollouts --learner pretrained:twist_push --out rollouts --tasks twist push --trials 150
     handsdk rollouts --learner pretrained:twist_push --out corner --tasks push --offset-mm 2 --centre-mm -3 -3
@@ -45,8 +45,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.data.features import keep_postures
-    from handsdk.evaluation.collect import write_reports
-    from handsdk.evaluation.dagger import collect_rollouts
+    from handsdk.demonstrations.collect import write_reports
+    from handsdk.demonstrations.dagger import collect_rollouts
     from handsdk.evaluation.protocols import ObjectSpec, PostureCache
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.models.policy import ControllerPolicy

@@ -17,7 +17,7 @@ is the demonstrator's correction to the designed motion; and ``progress`` (K,): 
 designed motion is at action k (0 to 1), so ``(commands - nominal) / progress`` is the correction
 of the goal that the correction at that step implies.
 
-A learner's rollout labelled by an expert (:mod:`handsdk.evaluation.dagger`) carries ``expert_goal``
+A learner's rollout labelled by an expert (:mod:`handsdk.demonstrations.dagger`) carries ``expert_goal``
 (8,) rad, the goal correction the expert would have used: its corrections are the expert's
 (``expert_goal * progress``), not what the learner sent.
 """

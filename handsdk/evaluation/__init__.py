@@ -1,1 +1,2 @@
-"""The papers' evaluation protocols in simulation: episodes, outcomes, sweeps."""
+"""The papers' evaluation protocols in simulation (success, grid, sweep, untrained objects), their
+reports and statistics, and the interpolation baseline reused from an earlier run."""

@@ -13,7 +13,7 @@ the middle of the thumb). We judge:
 
 The joint angles are not part of success: a grasp is defined by where the object sits, and a
 controller that adapts to an off-centre object must end at other joint angles than the nominal
-goal (the adaptive demonstrator, :mod:`handsdk.evaluation.demonstrator`, does exactly that). The
+goal (the adaptive demonstrator, :mod:`handsdk.demonstrations.demonstrator`, does exactly that). The
 largest index/thumb joint error from the nominal goal is still reported (``posture_error``), and
 ``posture_tolerance`` (rad) makes it a requirement again where a study wants one.
 """

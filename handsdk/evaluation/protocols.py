@@ -17,7 +17,7 @@ Every trial is one :func:`~handsdk.evaluation.episode.run_episode` on a fresh Mu
 per trial), judged from ground truth (:mod:`handsdk.evaluation.outcome`). The offsets of the
 success and sweep protocols are drawn once from ``seed``, so every controller, task and object
 sees the same initial positions and the comparison is paired. Postures for objects other than
-the shipped ones are designed once (:func:`handsdk.evaluation.posture_design.design`) and cached
+the shipped ones are designed once (:func:`handsdk.skills.postures.design.design`) and cached
 as JSON. :mod:`handsdk.evaluation.report` writes the tables and pictures.
 """
 
@@ -167,7 +167,7 @@ class PostureCache:
             return load_postures(name)
         except ConfigurationError:
             pass
-        from handsdk.evaluation.posture_design import DESIGN_VERSION, design
+        from handsdk.skills.postures.design import DESIGN_VERSION, design
 
         path = None if self.folder is None else self.folder / f"{name}.v{DESIGN_VERSION}.json"
         if path is not None and path.exists():

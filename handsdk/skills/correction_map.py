@@ -1,6 +1,6 @@
 """A clone of the adaptive demonstrator that locates the object once: the correction map.
 
-The adaptive demonstrator (:mod:`handsdk.evaluation.demonstrator`) finds one goal correction per
+The adaptive demonstrator (:mod:`handsdk.demonstrations.demonstrator`) finds one goal correction per
 initial offset. :class:`CorrectionMap` holds them as a function of where the object is (stage
 offset and object size; inverse-distance blend of the nearest demonstrations).
 :class:`OffsetEstimator` finds offset and size from what a skill
@@ -11,7 +11,7 @@ is open loop after that first look, unlike the seeds' networks, which see every 
 
 Saved as ``stem.safetensors`` (arrays) plus ``stem.json`` (a card with format
 ``handsdk-correction-map/1``) by ``handsdk ceiling --save``; ``handsdk eval --controller stem``
-evaluates it. :mod:`handsdk.evaluation.ceiling` runs the same skill with the true offset, the
+evaluates it. :mod:`handsdk.demonstrations.ceiling` runs the same skill with the true offset, the
 bound on any clone of the demonstrations.
 """
 

@@ -122,7 +122,7 @@ def test_controllers_from_names_files_and_folders(tmp_path: Path, monkeypatch: p
 
 
 def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from handsdk.evaluation import posture_design
+    from handsdk.skills.postures import design as posture_design
 
     assert PostureCache().get(ObjectSpec("sphere", 0.04)).name == "sphere_40"  # shipped
     assert PostureCache().get(ObjectSpec("sphere", 0.04), "translate").name == "sphere_40_translate"

@@ -16,7 +16,7 @@ at the end of a try (ground truth from the simulation), and shoots: it runs the 
 far each pad's final contact is from the task's, corrects the goal posture through the
 sensitivity of the final contacts to the goal joints, and runs the trial again from the same
 initial offset, until it succeeds or runs out of tries. Only the successful try is recorded
-(:mod:`handsdk.evaluation.collect`), so the demonstrations cover offsets from which
+(:mod:`handsdk.demonstrations.collect`), so the demonstrations cover offsets from which
 interpolation fails, with the motion that works from there.
 
 The sensitivity (4 contact coordinates and the grip, x 8 goal joints) is measured once per task

@@ -12,8 +12,8 @@ import pytest
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.data.episode import open_episodes
-from handsdk.evaluation.ceiling import ceiling_outcomes
-from handsdk.evaluation.collect import collect
+from handsdk.demonstrations.ceiling import ceiling_outcomes
+from handsdk.demonstrations.collect import collect
 from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.protocols import EvalConfig, evaluate, resolve_controllers
 from handsdk.interfaces.errors import ConfigurationError
@@ -135,7 +135,7 @@ def test_the_command_prints_a_row_per_way_of_locating_and_writes_outcomes(
 
 def test_the_command_runs_each_task_on_its_own_postures(
         push_demo: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    import handsdk.evaluation.ceiling as ceiling
+    import handsdk.demonstrations.ceiling as ceiling
 
     used: dict[str, str] = {}
 

@@ -7,10 +7,10 @@ until ``trials`` successes or ``max_attempts`` offsets.
 
 Four demonstrators:
 
-- ``servo`` (:class:`~handsdk.evaluation.demonstrator.ContactServo`): interpolation corrected at
+- ``servo`` (:class:`~handsdk.demonstrations.demonstrator.ContactServo`): interpolation corrected at
   every step so that the true contacts follow the centred trial's, while the grip holds; one try
   per offset. What it does at a step follows from the contacts at that step.
-- ``adaptive`` (default): :class:`~handsdk.evaluation.demonstrator.AdaptiveDemonstrator`, which
+- ``adaptive`` (default): :class:`~handsdk.demonstrations.demonstrator.AdaptiveDemonstrator`, which
   uses the true final contacts to adapt its goal posture and tries again from the same offset,
   like a teleoperator who sees the object; each offset starts from the goal fitted (affine in
   the offset) to those that worked so far, then from those of the nearest offsets. Only the
@@ -34,7 +34,7 @@ import numpy as np
 from tqdm import tqdm
 
 from handsdk.data.recorder import Recorder
-from handsdk.evaluation.demonstrator import AdaptiveDemonstrator, ContactServo, Demonstration
+from handsdk.demonstrations.demonstrator import AdaptiveDemonstrator, ContactServo, Demonstration
 from handsdk.evaluation.episode import run_episode, trial_rig_config
 from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig

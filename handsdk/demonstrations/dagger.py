@@ -12,7 +12,7 @@ smaller correction.
 random offsets and records every grasped trial, successful or not, with the expert's goal
 correction for the *true* offset as its label (``outcome.extra["expert_goal_correction"]``).
 The expert is the correction map at the true offset, the ceiling of
-:mod:`handsdk.evaluation.ceiling`: the demonstrator's open-loop command, so the label at each
+:mod:`handsdk.demonstrations.ceiling`: the demonstrator's open-loop command, so the label at each
 step is ``nominal + expert_goal_correction * progress`` whatever the learner did before.
 :func:`relabel_rollouts` gives recorded rollouts another expert's label (a map from better
 demonstrations), so the states they visited are kept when the expert changes.
@@ -36,7 +36,7 @@ from tqdm import tqdm
 from handsdk.data.episode import read_metadata, update_metadata
 from handsdk.data.features import EXPERT_LABEL
 from handsdk.data.recorder import Recorder
-from handsdk.evaluation.collect import random_offsets
+from handsdk.demonstrations.collect import random_offsets
 from handsdk.evaluation.episode import run_episode, trial_rig_config
 from handsdk.evaluation.outcome import ENCODER_OFFSETS
 from handsdk.interfaces import JointTarget, Observation
@@ -111,7 +111,7 @@ def collect_rollouts(out: Path, postures: Postures, task: str, obj: ObjectConfig
     random offsets (the square of ``half_width`` about ``centre``, m), each labelled with the
     expert's goal correction at its true offset. A ``centre`` off zero aims the rollouts at the
     corner where the learner fails (``handsdk eval``'s outcomes say where). ``encoder_error``
-    (rad): as :func:`~handsdk.evaluation.collect.collect`'s; each label then allows for the
+    (rad): as :func:`~handsdk.demonstrations.collect.collect`'s; each label then allows for the
     trial's draw (:func:`expert_label`), which the blend (``mix``) does not know beforehand."""
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)

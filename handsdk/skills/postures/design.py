@@ -102,6 +102,7 @@ def solve_postures(obj: ObjectConfig, design: TaskDesign = TaskDesign(), name: s
                     pregrasp=pregrasp, start=start,
                     goals=goals, final_contacts={t: np.zeros((2, 2)) for t in goals},
                     duration=design.duration, grasp_force=design.grasp_force,
+                    # the design's name as postures files (and their digests) have always recorded it
                     source="handsdk.evaluation.posture_design (pinch goals solved on the MuJoCo "
                            "model; final contacts from the centred reference trial)"
                     + (f"; start grasp flexed {design.start_flex:g} rad further on index j1 and thumb j2"

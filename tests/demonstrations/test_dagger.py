@@ -18,7 +18,7 @@ from handsdk.config import seed_rig_config
 from handsdk.data.datasets import SequenceDataset, TransitionDataset
 from handsdk.data.episode import Episode, episode_paths, open_episodes, read_metadata, update_metadata
 from handsdk.data.features import GRASP_LOST_MARGIN, StepArrays, step_arrays
-from handsdk.evaluation.dagger import BlendedSkill, RelabelReport, relabel_rollouts
+from handsdk.demonstrations.dagger import BlendedSkill, RelabelReport, relabel_rollouts
 from handsdk.evaluation.episode import grasp
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.card import read_card, save_controller, shipped_path

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.collect import collect, write_reports
-from handsdk.evaluation.demonstrator import (
+from handsdk.demonstrations.collect import collect, write_reports
+from handsdk.demonstrations.demonstrator import (
     GRIP_KEY,
     AdaptiveDemonstrator,
     ContactServo,
@@ -193,8 +193,8 @@ def test_without_the_grip_guard_the_servo_winds_up_and_drops(rig: Rig, twist_ref
 
 
 def test_the_fitted_goal_extrapolates_an_affine_trend_of_earlier_successes() -> None:
-    from handsdk.evaluation.collect import MIN_FIT, fitted_goal
-    from handsdk.evaluation.demonstrator import Demonstration
+    from handsdk.demonstrations.collect import MIN_FIT, fitted_goal
+    from handsdk.demonstrations.demonstrator import Demonstration
 
     rng = np.random.default_rng(0)
     slope = rng.normal(size=(2, 16))

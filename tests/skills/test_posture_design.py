@@ -134,8 +134,8 @@ def test_a_guarded_close_presses_on_only_where_the_pads_are_light(tmp_path: Path
 
 
 def test_the_shipped_sphere_postures_are_the_design() -> None:
-    from handsdk.evaluation.posture_design import solve_postures
     from handsdk.sim.config import ObjectConfig
+    from handsdk.skills.postures.design import solve_postures
 
     solved = solve_postures(ObjectConfig(shape="sphere", size=0.04))
     shipped = load_postures("sphere_40")
