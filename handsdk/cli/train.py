@@ -1,4 +1,5 @@
-"""``handsdk train``: train a controller from recorded episodes and write weights + card.
+"""``handsdk train``: train a controller from recorded episodes and write weights + card
+(:func:`handsdk.training.run.train`, which Python code calls with the same options).
 
 Examples::
 
@@ -19,9 +20,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from handsdk.interfaces.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from handsdk.training.run import TrainRun
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -61,7 +66,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         "demonstrator's correction to posture interpolation at the same step (the "
                         "skill adds the designed motion back), or the correction of the goal it "
                         "implies (the skill interpolates towards the corrected goal)")
-    p.add_argument("--repeat", action="append", default=[], metavar="FOLDER=K",
+    p.add_argument("--repeat", action="append", default=[], metavar="FOLDER=K", type=_repeat,
                    help="train on the episodes under FOLDER (one of --data) K times per epoch, e.g. a"
                         " new object's few demonstrations among many older episodes (validation keeps"
                         " them once)")
@@ -101,7 +106,7 @@ def _model_args(pairs: list[str]) -> dict[str, Any]:
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep:
-            raise SystemExit(f"expected KEY=VALUE, got {pair!r}")
+            raise ConfigurationError(f"expected KEY=VALUE, got {pair!r}")
         try:
             out[key] = json.loads(value)
         except json.JSONDecodeError:
@@ -109,28 +114,26 @@ def _model_args(pairs: list[str]) -> dict[str, Any]:
     return out
 
 
-def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    over: dict[str, Any] = {"seed": args.seed, "device": args.device}
-    if args.epochs is not None:
-        over["epochs"] = args.epochs
-    if args.batch_size is not None:
-        over["batch_size"] = args.batch_size
-    if args.lr is not None:
-        over["learning_rate"] = args.lr
+def _repeat(text: str) -> tuple[Path, int]:
+    """``--repeat FOLDER=K``."""
+    folder, sep, times = text.rpartition("=")
+    if not sep or not times.isdigit() or int(times) < 1:
+        raise argparse.ArgumentTypeError(f"takes FOLDER=K with K >= 1, got {text!r}")
+    return Path(folder), int(times)
+
+
+def _training(args: argparse.Namespace) -> dict[str, Any]:
+    """The TrainConfig settings the options give (the rest: the preset's)."""
+    over: dict[str, Any] = {"device": args.device}
+    for field, value in (("epochs", args.epochs), ("batch_size", args.batch_size), ("learning_rate", args.lr),
+                         ("optimiser", args.optimiser), ("anchor", args.anchor),
+                         ("start_windows", args.start_windows)):
+        if value is not None:
+            over[field] = value
     if args.patience is not None:
-        over["patience"] = args.patience or None
+        over["patience"] = args.patience or None  # 0: off
     if args.window is not None:
-        over["window"] = args.window or None
-    if args.start_windows is not None:
-        if not 0.0 <= args.start_windows <= 1.0:
-            raise SystemExit(f"handsdk train: --start-windows takes a fraction in [0, 1], got {args.start_windows}")
-        over["start_windows"] = args.start_windows
-    if args.optimiser is not None:
-        over["optimiser"] = args.optimiser
-    if args.anchor is not None:
-        if args.anchor < 0:
-            raise SystemExit(f"handsdk train: --anchor takes a weight >= 0, got {args.anchor}")
-        over["anchor"] = args.anchor
+        over["window"] = args.window or None  # 0: whole trials
     if args.freeze:
         over["frozen"] = tuple(args.freeze)
     if args.part_weight:
@@ -138,163 +141,39 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return over
 
 
-def run(args: argparse.Namespace) -> int:
-    import torch
+def train_run(args: argparse.Namespace) -> TrainRun:
+    """The :class:`~handsdk.training.run.TrainRun` the options describe."""
+    from handsdk.training.run import TrainRun
 
-    from handsdk.data.normalize import normalizer_from_dict
-    from handsdk.models.card import save_controller
-    from handsdk.models.registry import ARCHITECTURES, architecture, build
-    from handsdk.training.config import TrainConfig, preset
-    from handsdk.training.trainer import fit, seed_everything
+    return TrainRun(
+        data=tuple(args.data), synthetic=args.synthetic, arch=args.arch, preset=args.preset,
+        training=_training(args), tasks=tuple(args.task) if args.task else None, val_fraction=args.val_fraction,
+        every=args.every, max_steps=args.max_steps, cut_lost_grasps=args.cut_lost_grasps,
+        min_joint_distance=args.min_joint_distance, joint_target=args.joint_target, repeat=dict(args.repeat),
+        distil=tuple(args.distil), teacher=args.teacher, model_args=_model_args(args.model_arg), init=args.init,
+        seed=args.seed, dtype=args.dtype, out=args.out, quiet=args.quiet,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from handsdk.training.run import train
 
     if args.list:
+        from handsdk.models.registry import ARCHITECTURES
+
         width = max(map(len, ARCHITECTURES))
         for name, arch in ARCHITECTURES.items():
             print(f"{name:{width}s}  {arch.summary}")
         return 0
     if args.threads:
+        import torch
+
         torch.set_num_threads(args.threads)
-    start = _initial(args)
-    if args.anchor and start is None:
-        raise SystemExit("handsdk train: --anchor pulls towards the --init network's weights; give --init")
-    recurrent = architecture(args.arch).cls.is_recurrent
-    if args.distil and (start is None or not recurrent):
-        raise SystemExit("handsdk train: --distil needs --init with a recurrent network (the teacher is the"
-                         " initial network, run over whole trials)")
-    teacher = _teacher(args, start)
-    train, val, data = _datasets(args, recurrent, None if start is None else normalizer_from_dict(
-        start.card.normalisation.model_dump()), teacher=teacher)
-    model_args = _model_args(args.model_arg)
-    if model_args.get("pb_mode") == "trial":
-        model_args.setdefault("n_pb", getattr(train, "n_episodes", len(train)))
-    config = TrainConfig(**{**preset(args.preset, args.arch).model_dump(), **_overrides(args)})
-    seed_everything(args.seed)
-    model = build(args.arch, **model_args) if start is None else start.model.train()
-    result = fit(
-        model, train, val, config, architecture=args.arch, data=data,
-        out_dir=args.out / "checkpoints" / args.arch, quiet=args.quiet,
-    )
-    weights, card_path = save_controller(args.out / args.arch, result.model, result.card, dtype=args.dtype)
-    m = result.card.metrics
+    trained = train(train_run(args))
+    m = trained.metrics
     print(
-        f"{args.arch}: best val loss {m.val_loss:.5g} (train {m.train_loss:.5g}) at epoch {m.best_epoch} of"
+        f"{trained.arch}: best val loss {m.val_loss:.5g} (train {m.train_loss:.5g}) at epoch {m.best_epoch} of"
         f" {m.epochs_run}, {m.optimiser_steps} steps, {m.wall_time_s:.0f} s on {m.device}\n"
-        f"wrote {weights} and {card_path}"
+        f"wrote {trained.weights} and {trained.card}"
     )
     return 0
-
-
-def _initial(args: argparse.Namespace) -> Any:
-    """The ``--init`` controller (a ``ControllerPolicy``), with ``args`` set from its card;
-    None without ``--init``."""
-    from handsdk.models.policy import ControllerPolicy
-
-    if args.init is None:
-        return None
-    policy = ControllerPolicy.load(args.init)
-    card = policy.card
-    if card.ensemble:
-        raise SystemExit(f"--init {args.init} is an ensemble of {len(card.ensemble)} networks: fine-tune each of"
-                         " them and ensemble the results again (handsdk average --outputs)")
-    args.arch = card.architecture
-    args.joint_target = card.inputs.joint_output
-    if args.model_arg:
-        raise SystemExit("--model-arg does not apply with --init: the network keeps its card's arguments")
-    print(f"fine-tuning {args.init} ({card.architecture}, {card.inputs.joint_output} joints, its normalisation)",
-          file=sys.stderr)
-    return policy
-
-
-def _teacher(args: argparse.Namespace, start: Any) -> Any:
-    """The network ``--distil`` episodes learn from: ``--teacher``, else the ``--init`` network."""
-    from handsdk.models.policy import ControllerPolicy
-
-    if args.teacher is None:
-        return None if start is None else start.model
-    if not args.distil:
-        raise SystemExit("handsdk train: --teacher labels the --distil episodes: name them with --distil")
-    teacher = ControllerPolicy.load(args.teacher)
-    # its predictions become targets in the student's units: they must mean the same thing
-    differ = [field for field in ("architecture", "inputs", "normalisation")
-              if getattr(teacher.card, field) != getattr(start.card, field)]
-    if differ:
-        raise SystemExit(f"handsdk train: --teacher {args.teacher} and --init {args.init} differ in their"
-                         f" {', '.join(differ)}: a teacher's predictions are targets only for a network that"
-                         " reads and writes what it does")
-    print(f"distilling {args.teacher} into the episodes under {', '.join(map(str, args.distil))}", file=sys.stderr)
-    return teacher.model
-
-
-def _datasets(args: argparse.Namespace, recurrent: bool, normalizer: Any = None,
-              teacher: Any = None) -> tuple[Any, Any, Any]:
-    """(train, validation, data summary); with ``--distil``, the trials under its folders take
-    ``teacher``'s joint predictions as targets (in both splits)."""
-    from handsdk.training.distillation import TeacherJoints
-    from handsdk.training.episodes import (
-        episode_datasets,
-        episode_objects,
-        episode_tasks,
-        find_episodes,
-        is_under,
-        repeat_episodes,
-        split_episodes,
-    )
-    from handsdk.training.synthetic import SyntheticSteps, SyntheticTrials
-    from handsdk.training.trainer import summarise
-
-    if args.synthetic:
-        kind = SyntheticTrials if recurrent else SyntheticSteps
-        synthetic = kind(12, 60, seed=args.seed), kind(6, 60, seed=args.seed + 1)
-        return *synthetic, summarise(*synthetic).model_copy(update={"source": "synthetic"})
-    if not args.data:
-        print("handsdk train: give --data FOLDER... (episodes from `handsdk collect`) or --synthetic", file=sys.stderr)
-        raise SystemExit(2)
-    paths = find_episodes(args.data, args.task)
-    train_paths, val_paths = split_episodes(paths, args.val_fraction, args.seed)
-    objects, tasks = episode_objects(train_paths), episode_tasks(train_paths)  # each episode once
-    repeats = _repeats(args.repeat, args.data)
-    train_paths = repeat_episodes(train_paths, repeats)
-    train, val = episode_datasets(
-        train_paths, val_paths, recurrent=recurrent, every=args.every, min_joint_distance=args.min_joint_distance,
-        joint_target=args.joint_target, max_steps=args.max_steps, normalizer=normalizer,
-        cut_lost_grasps=args.cut_lost_grasps,
-    )
-    distil = [_among_data("--distil", folder, args.data) for folder in args.distil]
-    if distil:
-        def distilled(split: Any, paths: list[Path]) -> Any:  # a trial is its episode's position in paths
-            trials = {i for i, path in enumerate(paths) if is_under(path, distil)}
-            return TeacherJoints(split, teacher, trials, quiet=args.quiet)
-        train, val = distilled(train, train_paths), (None if val is None else distilled(val, val_paths))
-    data = summarise(train, val).model_copy(
-        update={"source": " ".join(str(d) for d in args.data)
-                + "".join(f" (repeat {root} x{times})" for root, times in repeats.items()),
-                "objects": objects,
-                "tasks": tasks,
-                "notes": f"joint outputs: {args.joint_target} joints"
-                         + (f"; fine-tuned from {args.init}" if args.init else "")
-                         + (f"; joint targets under {', '.join(map(str, distil))} from"
-                            f" {'the initial network' if args.teacher is None else args.teacher} (distilled)"
-                            if distil else "")
-                         + ("; dropped rollouts cut where their grasp was lost" if args.cut_lost_grasps else "")}
-    )
-    return train, val, data
-
-
-def _repeats(pairs: list[str], data: list[Path]) -> dict[Path, int]:
-    """``--repeat FOLDER=K`` pairs; each FOLDER must be one of (or inside one of) ``--data``."""
-    out: dict[Path, int] = {}
-    for pair in pairs:
-        folder, sep, times = pair.rpartition("=")
-        if not sep or not times.isdigit() or int(times) < 1:
-            raise SystemExit(f"handsdk train: --repeat takes FOLDER=K with K >= 1, got {pair!r}")
-        out[_among_data("--repeat", Path(folder), data)] = int(times)
-    return out
-
-
-def _among_data(flag: str, folder: Path, data: list[Path]) -> Path:
-    """``folder``, checked to be one of (or inside one of) ``--data``."""
-    from handsdk.training.episodes import is_under
-
-    if not is_under(folder, data):
-        raise SystemExit(f"handsdk train: {flag} {folder}: not among --data")
-    return folder

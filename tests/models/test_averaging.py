@@ -145,8 +145,9 @@ def test_the_command_writes_an_ensemble_with_outputs(tmp_path: Path, capsys: pyt
     assert "ensemble): 0.5 x" in capsys.readouterr().out
     model, card = load_controller(tmp_path / "e")
     assert isinstance(model, Ensemble) and card.ensemble == [0.5, 0.5]
-    with pytest.raises(SystemExit, match="is an ensemble of 2 networks"):  # fine-tune its networks instead
-        main(["train", "--synthetic", "--init", str(tmp_path / "e"), "--out", str(tmp_path / "t")])
+    # fine-tune its networks instead
+    assert main(["train", "--synthetic", "--init", str(tmp_path / "e"), "--out", str(tmp_path / "t")]) == 2
+    assert "is an ensemble of 2 networks" in capsys.readouterr().err
     assert main(["average", str(a), str(b), "--outputs", "--keep", "encoder.", "--out", str(tmp_path / "x")]) == 2
     assert "--keep applies to a weight average" in capsys.readouterr().err
     assert not (tmp_path / "x.safetensors").exists()

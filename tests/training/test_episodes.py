@@ -56,7 +56,8 @@ def test_repeat_weighs_one_folders_episodes_more(runs: Path, tmp_path: Path) -> 
         repeat_episodes(paths, {runs: 0})
 
 
-def test_train_command_repeats_training_episodes_only(runs: Path, tmp_path: Path) -> None:
+def test_train_command_repeats_training_episodes_only(runs: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
     args = ["train", "--data", str(runs), "--epochs", "1", "--window", "10", "--out", str(tmp_path), "--quiet",
             "--model-arg", "lstm_size=4", "--model-arg", "hidden=[4, 4]", "--val-fraction", "0.4"]
     assert main(args + ["--repeat", f"{runs}=2"]) == 0
@@ -64,21 +65,22 @@ def test_train_command_repeats_training_episodes_only(runs: Path, tmp_path: Path
     assert data["source"] == f"{runs} (repeat {runs} x2)"
     assert (data["n_train"], data["n_val"]) == (6, 2)  # 3 training trials twice, 2 once
     assert sum(int(label.split(" x")[1]) for label in data["tasks"]) == 3  # the card counts each once
-    with pytest.raises(SystemExit, match="not among --data"):
-        main(args + ["--repeat", f"{tmp_path}=2"])
-    with pytest.raises(SystemExit, match="FOLDER=K"):
-        main(args + ["--repeat", str(runs)])
-    with pytest.raises(SystemExit, match="K >= 1"):
-        main(args + ["--repeat", f"{runs}=0"])
+    assert main(args + ["--repeat", f"{tmp_path}=2"]) == 2
+    assert "not among --data" in capsys.readouterr().err
+    for bad in (str(runs), f"{runs}=0"):  # refused while parsing
+        with pytest.raises(SystemExit) as exit_:
+            main(args + ["--repeat", bad])
+        assert exit_.value.code == 2 and "FOLDER=K with K >= 1" in capsys.readouterr().err
 
 
-def test_train_command_cuts_windows_from_the_first_step(runs: Path, tmp_path: Path) -> None:
+def test_train_command_cuts_windows_from_the_first_step(runs: Path, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
     args = ["train", "--data", str(runs), "--epochs", "1", "--window", "10", "--out", str(tmp_path), "--quiet",
             "--model-arg", "lstm_size=4", "--model-arg", "hidden=[4, 4]"]
     assert main(args + ["--start-windows", "0.5"]) == 0
     assert json.loads((tmp_path / "seed002-III.json").read_text())["training"]["start_windows"] == 0.5
-    with pytest.raises(SystemExit, match=r"fraction in \[0, 1\]"):
-        main(args + ["--start-windows", "2"])
+    assert main(args + ["--start-windows", "2"]) == 2
+    assert "start_windows: Input should be less than or equal to 1" in capsys.readouterr().err
 
 
 def test_train_command_writes_a_loadable_controller(runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -107,5 +109,5 @@ def test_train_command_synthetic_and_list(tmp_path: Path, capsys: pytest.Capture
                  "--optimiser", "sgd", "--out", str(frozen), "--quiet"]) == 0
     training = json.loads((frozen / "seed001-IV.json").read_text())["training"]
     assert training["frozen"] == ["body."] and training["optimiser"] == "sgd"
-    with pytest.raises(SystemExit):
-        main(["train", "--out", str(tmp_path), "--quiet"])  # neither --data nor --synthetic
+    assert main(["train", "--out", str(tmp_path), "--quiet"]) == 2  # neither --data nor --synthetic
+    assert "give --data" in capsys.readouterr().err
