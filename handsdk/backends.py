@@ -27,7 +27,8 @@ logger = logging.getLogger(__name__)
 
 ENTRY_POINT_GROUP = "handsdk.backends"
 
-# The built-ins, so the registry works from a source checkout that was never pip-installed.
+# The built-ins, so the registry works from a source checkout that was never pip-installed. A
+# backend's key is its folder's name (drivers/<backend>/; sim/ serves mujoco, replay/ replay).
 BUILTIN: dict[str, str] = {
     "hand.mujoco": "handsdk.sim.backends:MujocoHand",
     "tactile.mujoco": "handsdk.sim.backends:MujocoTactileArray",
@@ -35,7 +36,7 @@ BUILTIN: dict[str, str] = {
     "stage.mujoco": "handsdk.sim.backends:MujocoStage",
     "tactile.uskin_serial": "handsdk.drivers.uskin_serial.driver:UskinSerialTactileArray",
     "tactile.xela_ws": "handsdk.drivers.xela_ws.driver:XelaWsTactileArray",
-    "stage.xyz_serial": "handsdk.drivers.xyz_stage.driver:XyzSerialStage",
+    "stage.xyz_stage": "handsdk.drivers.xyz_stage.driver:XyzSerialStage",
     "hand.replay": "handsdk.replay.backends:ReplayHand",
     "tactile.replay": "handsdk.replay.backends:ReplayTactileArray",
     "force_torque.replay": "handsdk.replay.backends:ReplayForceTorque",
@@ -113,3 +114,15 @@ def backend_class(role: str, backend: str) -> type[Device]:
             f"Is the package that provides it installed?"
         ) from err
     return cls  # type: ignore[no-any-return]
+
+
+def build_device(role: str, name: str, config: Any, rig_config: Any = None) -> Device:
+    """A device of the backend its configuration names (``config``: the backend's ``Config``,
+    as :class:`~handsdk.config.RigConfig` validated it), built as a rig builds it, with fresh
+    ``RigResources`` of its own.
+
+    Raises:
+        ConfigurationError: the backend is not registered or does not import.
+    """
+    cls = backend_class(role, config.backend)
+    return cls.from_config(name, config, RigResources(config=rig_config))  # type: ignore[attr-defined,no-any-return]

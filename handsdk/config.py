@@ -88,6 +88,22 @@ class RigConfig(BaseModel):
         """(role, name, config) for every device, in declaration order."""
         return [(role, name, cfg) for (role, name), cfg in self._parsed.items()]
 
+    def find_device(self, role: str, backend: str, name: str | None = None) -> tuple[str, DeviceConfig]:
+        """The (name, config) of the ``role`` device on ``backend``: the one called ``name``, or
+        the only one (a hand's and a stage's name is their role).
+
+        Raises:
+            ConfigurationError: no such device, or several where no name was given.
+        """
+        found = [(n or r, cfg) for r, n, cfg in self.devices()
+                 if r == role and cfg.backend == backend and name in (None, n or r)]
+        if len(found) != 1:
+            what = f"{role} device{'' if name is None else f' {name!r}'} on backend {backend!r}"
+            names = ", ".join(n for n, _ in found)
+            raise ConfigurationError(f"rig {self.name!r} has {len(found) or 'no'} {what}"
+                                     + (f" ({names}): name one" if found else ""))
+        return found[0]
+
 
 def parse_rig_config(data: Mapping[str, Any] | str | Path) -> RigConfig:
     """Validate a rig configuration from a mapping or a JSON file.
@@ -96,11 +112,7 @@ def parse_rig_config(data: Mapping[str, Any] | str | Path) -> RigConfig:
         ConfigurationError: listing every invalid field by its dotted path.
     """
     if isinstance(data, (str, Path)):
-        path = Path(data)
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise ConfigurationError(f"cannot read rig configuration {path}: {err}") from err
+        data = read_rig_file(data)
     try:
         return RigConfig.model_validate(data)
     except ValidationError as err:
@@ -110,6 +122,21 @@ def parse_rig_config(data: Mapping[str, Any] | str | Path) -> RigConfig:
             msg = e["msg"].removeprefix("Value error, ")
             lines.append(f"{loc}: {msg}" if loc else msg)
         raise ConfigurationError("invalid rig configuration: " + "; ".join(lines)) from err
+
+
+def read_rig_file(path: str | Path) -> dict[str, Any]:
+    """A rig configuration file's JSON, unvalidated.
+
+    Raises:
+        ConfigurationError: the file does not read or is not a JSON object.
+    """
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise ConfigurationError(f"cannot read rig configuration {path}: {err}") from err
+    if not isinstance(data, dict):
+        raise ConfigurationError(f"rig configuration {path} is not a JSON object")
+    return data
 
 
 def seed_rig_config(**sim: Any) -> dict[str, Any]:

@@ -110,7 +110,7 @@ def test_rig_configuration_with_these_backends_validates():
 
     config = parse_rig_config({
         "backend": "mujoco",
-        "stage": {"backend": "xyz_serial", "protocol": "grbl", "port": "/dev/ttyACM0"},
+        "stage": {"backend": "xyz_stage", "protocol": "grbl", "port": "/dev/ttyACM0"},
         "tactile": {"index": {"backend": "uskin_serial", "port": "/dev/ttyUSB0", "sensor_id": 0},
                     "palm": {"backend": "xela_ws", "sensor": 51, "model": "uSPa46"}},
     })

@@ -227,7 +227,7 @@ def test_grbl_conformance_kit(grbl_emulator):
 
 
 def test_registered_and_built_from_config(zaber_emulator):
-    cls = backend_class("stage", "xyz_serial")
+    cls = backend_class("stage", "xyz_stage")
     config = XyzSerialStageConfig(protocol="zaber", port=zaber_emulator.path)
     with cls.from_config("stage", config, RigResources(config=None)) as stage:
         assert stage.position().shape == (3,)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, PositiveFloat, model_validator
 
 from handsdk.config import DeviceConfig
 
@@ -16,7 +16,7 @@ class XyzSerialStageConfig(DeviceConfig):
     1e-05
     """
 
-    backend: Literal["xyz_serial"] = "xyz_serial"
+    backend: Literal["xyz_stage"] = "xyz_stage"
     protocol: Literal["zaber", "grbl"] = Field(description="zaber: Zaber ASCII devices (one per "
                                                "axis or one 3-axis controller); grbl: a GRBL gantry")
     port: str = Field(description="device path or pyserial URL (/dev/serial/by-id/... survives replug)")
@@ -31,16 +31,27 @@ class XyzSerialStageConfig(DeviceConfig):
     zaber_axes: tuple[tuple[int, int], tuple[int, int], tuple[int, int]] = Field(
         ((1, 1), (2, 1), (3, 1)), description="(device address, axis) for x, y, z; three single-axis "
         "devices by default, ((1, 1), (1, 2), (1, 3)) for one 3-axis controller")
-    zaber_microstep: float = Field(0.49609375e-6, gt=0, description="m per microstep; product "
-                                   "specific (this default is the zaber_device README's example)")
+    zaber_microstep: PositiveFloat | tuple[PositiveFloat, PositiveFloat, PositiveFloat] = Field(
+        0.49609375e-6, description="m per microstep, one for all axes or one per axis (x, y, z); "
+        "product specific (this default is the zaber_device README's example)")
     zaber_checksums: bool = Field(False, description="append :CC checksums to commands")
     grbl_boot_timeout: float = Field(2.5, gt=0, description="s to wait for the welcome line after "
                                      "opening (the DTR reset of an Arduino takes about 2 s)")
+    grbl_hold_timeout: float = Field(5.0, gt=0, description="s a feed hold may take to bring the "
+                                     "gantry to rest before stop() resets Grbl anyway")
     grbl_unlock: bool = Field(False, description="send $X instead of homing when Grbl boots in "
                               "Alarm; only if the position is known some other way")
+
+    @property
+    def microsteps(self) -> tuple[float, float, float]:
+        """m per microstep on x, y, z."""
+        step = self.zaber_microstep
+        return step if isinstance(step, tuple) else (step, step, step)
 
     @model_validator(mode="after")
     def _limits_ordered(self) -> XyzSerialStageConfig:
         if any(lo >= hi for lo, hi in zip(self.lower, self.upper)):
             raise ValueError(f"lower {self.lower} must be below upper {self.upper} on every axis")
+        if len(set(self.zaber_axes)) != 3:
+            raise ValueError(f"zaber_axes {self.zaber_axes} name one (device, axis) twice")
         return self

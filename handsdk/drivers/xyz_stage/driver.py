@@ -205,7 +205,7 @@ class GrblClient:
 class XyzSerialStage(Stage):
     """A serial XYZ stage, Zaber ASCII or GRBL (``config.protocol``)."""
 
-    backend: ClassVar[str] = "xyz_serial"
+    backend: ClassVar[str] = "xyz_stage"
     Config = XyzSerialStageConfig
 
     def __init__(self, name: str, config: XyzSerialStageConfig, clock: Clock | None = None) -> None:
