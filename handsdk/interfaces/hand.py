@@ -67,14 +67,14 @@ class Hand(Device):
             NotActiveError: the hand is not active.
 
         Returns:
-            The target actually sent: clamped to the joint limits and to ``spec.max_step`` from
-            the previous target.
+            The target actually sent: clamped to the joint limits and rate-limited from the
+            previous target (``spec.max_speed`` times the time since it, at most ``spec.max_step``).
         """
         self._require_active()
         reference = (
             self._last_sent.positions if self._last_sent is not None else self._read().positions
         )
-        safe = self._guard.apply(target, reference)
+        safe = self._guard.apply(target, reference, self.clock.now())
         sent = self._send(safe)
         self._last_sent = sent
         return sent
@@ -97,3 +97,4 @@ class Hand(Device):
 def hold_target(state: HandState) -> JointTarget:
     """A target that holds the hand where it is."""
     return JointTarget(np.array(state.positions), timestamp=state.timestamp)
+        self._guard.reset()
