@@ -82,6 +82,7 @@ class Hand(Device):
     def activate(self) -> Hand:
         # The first target after activation is stepped from the measured posture.
         self._last_sent = None
+        self._guard.reset()
         super().activate()
         return self
 
@@ -97,4 +98,3 @@ class Hand(Device):
 def hold_target(state: HandState) -> JointTarget:
     """A target that holds the hand where it is."""
     return JointTarget(np.array(state.positions), timestamp=state.timestamp)
-        self._guard.reset()

@@ -22,8 +22,7 @@ class HandSpec:
         lower, upper: (n_joints,) rad, joint limits.
         torque_limits: (n_joints,) N*m, the most torque the controller applies.
         max_step: rad, the largest change of target per control cycle the safety layer lets through.
-        active_joints: indices of the coordinates a task moves (the others hold their park posture).
-        transmission: joints, coupling and springs, where the joints are not the motors.
+        active_joints: indices of the joints a task moves (the others hold their park posture).
         max_speed: rad/s, the fastest a target may move between commands (the safety layer's
             rate limit; ``max_step`` caps one command after a pause). None: ``max_step`` per 10 ms.
     """
@@ -35,6 +34,7 @@ class HandSpec:
     torque_limits: FloatArray
     max_step: float
     active_joints: tuple[int, ...] = ()
+    max_speed: float | None = None
 
     @property
     def n_joints(self) -> int:
@@ -89,15 +89,3 @@ def frozen_array(values: object) -> FloatArray:
     out = np.array(values, dtype=np.float64)
     out.setflags(write=False)
     return out
-    transmission: Transmission | None = None
-    max_speed: float | None = None
-
-    def __post_init__(self) -> None:
-        t = self.transmission
-        if t is None:
-            return
-        n = len(self.joint_names)
-        if any(not 0 <= m < n for m in t.drive) or len(t.drive) != t.n_joints:
-            raise ConfigurationError(f"{self.name}: transmission drives must name one of {n} motors per joint")
-        if any(not 0 <= s.joint < t.n_joints for s in t.springs):
-            raise ConfigurationError(f"{self.name}: a spring names a joint outside 0..{t.n_joints - 1}")
