@@ -124,6 +124,14 @@ class Rig:
     def cameras(self) -> dict[str, TactileCamera]:
         return self._named("camera")
 
+    @property
+    def scene_object(self) -> dict[str, Any] | None:
+        """The object in the rig's simulated world (recorded with each episode), or None when no
+        device of the rig is simulated."""
+        if any(cfg.backend == "mujoco" for _, _, cfg in self.config.devices()):
+            return self.config.sim.object.model_dump()
+        return None
+
     # -- time -------------------------------------------------------------------------------
     @property
     def time(self) -> float:

@@ -40,7 +40,7 @@ def load_step_arrays(episodes: Sequence[str | Path | Episode]) -> list[StepArray
     out = []
     for trial, ep in enumerate(episodes):
         episode = ep if isinstance(ep, Episode) else Episode.open(ep)
-        out.append(step_arrays(episode, trial))
+        out.append(step_arrays(episode.require_steps("learn from"), trial))
     return out
 
 
@@ -99,15 +99,15 @@ class _EpisodeDataset(Dataset[Sample]):
                  joint_target: JointTarget = "measured", max_steps: int | None = None,
                  cut_lost_grasps: bool = False) -> None:
         if max_steps is not None and max_steps < 2:
-            raise ValueError(f"max_steps must be at least 2, not {max_steps}")
+            raise ConfigurationError(f"max_steps must be at least 2, not {max_steps}")
         arrays = load_step_arrays(episodes)
         if cut_lost_grasps:
             arrays = [a.until_grasp_lost() for a in arrays]
         self.arrays = [a.head(max_steps) for a in arrays]
         if not self.arrays:
-            raise ValueError("a dataset needs at least one episode")
+            raise ConfigurationError("a dataset needs at least one episode")
         if joint_target not in JOINT_TARGETS:
-            raise ValueError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
+            raise ConfigurationError(f"joint_target must be one of {JOINT_TARGETS}, not {joint_target!r}")
         relabelled = [Path(a.path).name for a in self.arrays if a.expert_goal is not None]
         if relabelled and joint_target not in CORRECTIONS:
             raise ConfigurationError(
@@ -224,7 +224,7 @@ class SequenceDataset(_EpisodeDataset):
     ) -> None:
         super().__init__(episodes, normalizer, joint_target, max_steps, cut_lost_grasps)
         if every < 1 or (length is not None and length < 1):
-            raise ValueError("length and every must be positive")
+            raise ConfigurationError("length and every must be positive")
         self.sequences = [{k: v[::every] for k, v in e.items()} for e in self.per_episode]
         self.sequence_targets = [c[::every] for c in self.per_episode_targets]
         usable = [int(s["joints"].shape[0]) - 1 for s in self.sequences]  # the last has no next

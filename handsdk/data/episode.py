@@ -3,6 +3,11 @@
 >>> Episode.open("runs/episode_000000.h5").steps.action.shape   # doctest: +SKIP
 (400, 16)
 
+A damaged file gives one typed error, quickly (:mod:`handsdk.data.integrity` says how):
+:class:`EpisodeFormatError` for a file that is not an episode, :class:`EpisodeCorruptError` for
+one cut short or failing a checksum. A killed recording opens, and says so (:attr:`Episode.state`:
+"incomplete: the writer died, 450 steps (4.49 s) recovered").
+
 Without handsdk, a finished episode is ``h5py.File(path, "r")``; a partial one (the writer died)
 needs ``h5py.File(path, "r", swmr=True)``, because the writer's "open" flag is still set.
 """
@@ -19,20 +24,36 @@ import h5py
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.data.errors import EpisodeCorruptError, EpisodeEmptyError, EpisodeFormatError
+from handsdk.data.integrity import DIGEST_ATTR, metadata_digest, open_hdf5, probe, writer_is_alive
 from handsdk.data.schema import (
     FINISHED_SUFFIX,
     FORMAT,
     PARTIAL_SUFFIX,
+    STATUS_ABORTED,
     STATUS_COMPLETE,
+    STATUS_RECORDING,
     layout_from_dict,
     to_json,
 )
-from handsdk.interfaces.errors import HandsdkError
 from handsdk.interfaces.layout import TactileLayout
 
+__all__ = [
+    "Episode",
+    "EpisodeCorruptError",
+    "EpisodeEmptyError",
+    "EpisodeFormatError",
+    "Steps",
+    "Stream",
+    "episode_paths",
+    "open_episodes",
+    "read_metadata",
+    "update_metadata",
+]
 
-class EpisodeFormatError(HandsdkError, ValueError):
-    """A file is not a readable handsdk episode."""
+# What h5py, numpy and json raise on a damaged file (after the checks that name the damage)
+_READ_ERRORS = (OSError, KeyError, ValueError, TypeError, IndexError, AttributeError, RuntimeError,
+                ArithmeticError, MemoryError)
 
 
 @dataclass(frozen=True)
@@ -103,6 +124,8 @@ class Episode:
         streams: by path.
         steps: the control steps.
         is_partial: the recording did not finish (read up to its last flush).
+        writer_alive: for an unfinished recording, whether its writer still runs (None: unknown,
+            e.g. written on another host; also None for a finished episode).
     """
 
     path: Path
@@ -110,27 +133,72 @@ class Episode:
     streams: dict[str, Stream]
     steps: Steps
     is_partial: bool = False
+    writer_alive: bool | None = None
     _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def open(cls, path: str | Path) -> Episode:
-        """Load an episode file (finished or partial).
+        """Load an episode file (finished or partial), checking it.
 
         Raises:
             EpisodeFormatError: not an HDF5 file, or not a handsdk episode.
+            EpisodeCorruptError: damaged (cut short, a checksum failed, parts unreadable).
         """
         path = Path(path)
+        left_open = probe(path).open_for_write
         try:
-            with h5py.File(path, "r", swmr=True, locking=False) as f:
+            with open_hdf5(path, swmr=left_open) as f:
                 if f.attrs.get("format") != FORMAT:
                     raise EpisodeFormatError(f"{path} is HDF5 but not a {FORMAT} file")
                 attrs = {k: _decode(v) for k, v in f.attrs.items()}
-                streams = {p: _read_stream(f[f"streams/{p}"], p) for p in _stream_paths(f)}
-                steps = _read_steps(f["steps"], streams)
-        except OSError as err:
-            raise EpisodeFormatError(f"cannot read episode {path}: {err}") from err
-        partial = path.name.endswith(PARTIAL_SUFFIX) or attrs.get("status") != STATUS_COMPLETE
-        return cls(path, attrs, streams, steps, partial)
+                finished = not left_open and attrs.get("status") in (STATUS_COMPLETE, STATUS_ABORTED)
+                _check_digest(f, attrs, finished)
+                streams = {p: _read_stream(f[f"streams/{p}"], p, finished) for p in _stream_paths(f)}
+                steps = _read_steps(f["steps"], streams, finished)
+        except EpisodeCorruptError as err:
+            raise EpisodeCorruptError(f"episode {path} is damaged: {err}; copy it again from its source") from err
+        except EpisodeFormatError:
+            raise
+        except _READ_ERRORS as err:
+            raise EpisodeCorruptError(
+                f"episode {path} is damaged: {_first_line(err)}; copy it again from its source"
+            ) from err
+        if finished and "n_steps" in attrs and int(attrs["n_steps"]) != len(steps):
+            raise EpisodeCorruptError(
+                f"episode {path} is damaged: {len(steps)} readable steps of the {attrs['n_steps']} recorded"
+            )
+        partial = path.name.endswith(PARTIAL_SUFFIX) or not finished or attrs["status"] != STATUS_COMPLETE
+        alive = writer_is_alive(attrs) if attrs.get("status") == STATUS_RECORDING else None
+        return cls(path, attrs, streams, steps, partial, alive)
+
+    @property
+    def status(self) -> str:
+        """``complete``, ``aborted`` or ``recording`` (as the file says; see :attr:`state`)."""
+        return str(self.attrs.get("status", ""))
+
+    @property
+    def state(self) -> str:
+        """One line on how the recording ended and what was read of it."""
+        got = f"{len(self.steps)} steps ({self.duration:.2f} s)"
+        if self.status == STATUS_COMPLETE:
+            return f"complete, {got}"
+        if self.status == STATUS_ABORTED:
+            return f"aborted ({self.attrs.get('error', 'no reason stored')}), {got} kept"
+        if self.writer_alive:
+            return f"still recording (writer pid {self.attrs.get('writer_pid')}), {got} so far"
+        if self.writer_alive is False:
+            return f"incomplete: the writer died, {got} recovered"
+        return f"incomplete: never finished (written on {self.attrs.get('writer_host', 'an unknown host')}), {got} read"
+
+    def require_steps(self, purpose: str = "read") -> Episode:
+        """This episode, if it has at least one step.
+
+        Raises:
+            EpisodeEmptyError: it has none.
+        """
+        if len(self.steps) == 0:
+            raise EpisodeEmptyError(f"episode {self.path} has no steps ({self.state}): nothing to {purpose}")
+        return self
 
     # -- convenience ------------------------------------------------------------------------
     @property
@@ -192,17 +260,45 @@ def open_episodes(root: str | Path, include_partial: bool = False) -> Iterator[E
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
-    """An episode file's root metadata, JSON-valued keys decoded, without reading its streams."""
-    with h5py.File(path, "r", locking=False) as f:
-        return {k: _decode(v) for k, v in f.attrs.items()}
+    """An episode file's root metadata, JSON-valued keys decoded, without reading its streams.
+
+    Raises:
+        EpisodeFormatError: not an HDF5 file. EpisodeCorruptError: damaged.
+    """
+    path = Path(path)
+    left_open = probe(path).open_for_write
+    try:
+        with open_hdf5(path, swmr=left_open) as f:
+            return {k: _decode(v) for k, v in f.attrs.items()}
+    except _READ_ERRORS as err:
+        raise EpisodeCorruptError(f"episode {path} is damaged: {_first_line(err)}") from err
 
 
 def update_metadata(path: str | Path, **values: Any) -> None:
     """Rewrite root metadata of a finished episode file in place (``outcome`` and other
-    JSON-valued keys as their JSON), e.g. a rollout given another expert's label."""
+    JSON-valued keys as their JSON), e.g. a rollout given another expert's label; the metadata
+    digest is renewed."""
     with h5py.File(path, "r+", locking=False) as f:
         for key, value in values.items():
             f.attrs[key] = to_json(value) if isinstance(value, (dict, list)) else value
+        if DIGEST_ATTR in f.attrs:
+            f.attrs[DIGEST_ATTR] = metadata_digest(f, with_shapes=True)
+
+
+def _first_line(err: BaseException) -> str:
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0] if text else ''}"
+
+
+def _check_digest(f: h5py.File, attrs: dict[str, Any], finished: bool) -> None:
+    """Compare the writer's metadata digest (format 2 on) with the file's metadata now."""
+    stored = attrs.get(DIGEST_ATTR)
+    if stored is None:
+        if attrs.get("format_version", 1) != 1:
+            raise EpisodeCorruptError(f"its metadata digest ({DIGEST_ATTR}) is missing")
+        return
+    if stored != metadata_digest(f, with_shapes=finished):
+        raise EpisodeCorruptError("its metadata (attributes, datasets) fail their digest")
 
 
 def _decode(value: Any) -> Any:
@@ -229,16 +325,19 @@ def _stream_paths(f: h5py.File) -> list[str]:
     return sorted(paths)
 
 
-def _read_stream(group: h5py.Group, path: str) -> Stream:
+def _read_stream(group: h5py.Group, path: str, finished: bool) -> Stream:
     n = group["time"].shape[0]
     fields = {k: group[k][:n] for k in group if k != "time" and isinstance(group[k], h5py.Dataset)}
     # A killed writer may leave fields of different lengths: keep the rows every field has; a
     # write that failed mid-flush may leave a tail of unwritten (zero) rows: timestamps that go
-    # back mark where it starts.
-    n = min([n, *(v.shape[0] for v in fields.values())])
-    n = _valid_prefix(group["time"][:n])
+    # back mark where it starts. A finished episode has neither.
+    whole = min([n, *(v.shape[0] for v in fields.values())])
+    valid = _valid_prefix(group["time"][:whole])
+    if finished and valid != n:
+        raise EpisodeCorruptError(f"stream {path} has {valid} whole rows of its {n}")
     return Stream(
-        path, group["time"][:n], {k: v[:n] for k, v in fields.items()}, {k: _decode(v) for k, v in group.attrs.items()}
+        path, group["time"][:valid], {k: v[:valid] for k, v in fields.items()},
+        {k: _decode(v) for k, v in group.attrs.items()},
     )
 
 
@@ -248,16 +347,18 @@ def _valid_prefix(times: npt.NDArray[np.float64]) -> int:
     return int(back[0]) + 1 if back.size else int(times.shape[0])
 
 
-def _read_steps(group: h5py.Group, streams: dict[str, Stream]) -> Steps:
+def _read_steps(group: h5py.Group, streams: dict[str, Stream], finished: bool) -> Steps:
     index = {p: group[f"index/{p}"][:] for p in streams if f"index/{p}" in group}
     lengths = [group[k].shape[0] for k in ("time", "action", "action_time", "has_action")]
     lengths += [v.shape[0] for v in index.values()]
     n = _valid_prefix(group["time"][: min(lengths)])
     # Keep only steps whose rows are on disk (streams are flushed before steps, so normally all).
     for p, rows in index.items():
-        bad = np.nonzero(rows[:n] >= len(streams[p]))[0]
+        bad = np.nonzero((rows[:n] >= len(streams[p])) | (rows[:n] < -1))[0]
         if bad.size:
             n = int(bad[0])
+    if finished and n != max(lengths):
+        raise EpisodeCorruptError(f"{n} whole steps of the {max(lengths)} stored")
     return Steps(
         time=group["time"][:n],
         action=group["action"][:n],

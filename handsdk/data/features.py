@@ -111,13 +111,12 @@ class StepArrays:
         Raises:
             ConfigurationError: the episode names no postures, or sent no commands.
         """
-        if self.commands is None or self.nominal is None:
+        if self.commands is None or self.nominal is None or self.progress is None:
             raise ConfigurationError(
                 f"episode {Path(self.path).name} has no designed motion to correct (it names no"
                 " shipped postures, and no postures/<name>.json lies in its folder or the two above),"
                 " so it cannot give correction targets")
         if self.expert_goal is not None:
-            assert self.progress is not None  # set together with nominal
             return np.asarray(self.progress[:, None] * self.expert_goal[None, :], dtype=np.float64)
         return self.commands - self.nominal
 
@@ -130,8 +129,7 @@ class StepArrays:
             ConfigurationError: as :meth:`corrections`.
         """
         corrections = self.corrections()
-        assert self.progress is not None  # set together with nominal
-        return corrections / self.progress[:, None]
+        return np.asarray(corrections / np.asarray(self.progress)[:, None], dtype=np.float64)  # set: corrections() checked
 
 
 def step_arrays(

@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from handsdk.data.features import StepArrays, resultant_force
 from handsdk.data.normalize import Normalizer
+from handsdk.interfaces.errors import ConfigurationError
 
 Indices = npt.NDArray[np.int64]
 T = TypeVar("T")
@@ -46,7 +47,7 @@ class Preprocessing:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.keep_fraction <= 1.0:
-            raise ValueError(f"keep_fraction must be in (0, 1], got {self.keep_fraction}")
+            raise ConfigurationError(f"keep_fraction must be in (0, 1], got {self.keep_fraction}")
 
 
 def above_force(arrays: StepArrays, steps: Indices, min_force: float) -> Indices:
@@ -100,7 +101,7 @@ def split_by_trial(
         groups: a label per episode (its task) so each task is split in the same proportion.
     """
     if not 0.0 <= validation_fraction < 1.0:
-        raise ValueError(f"validation_fraction must be in [0, 1), got {validation_fraction}")
+        raise ConfigurationError(f"validation_fraction must be in [0, 1), got {validation_fraction}")
     labels = list(groups) if groups is not None else [""] * len(episodes)
     rng = np.random.default_rng(seed)
     train: list[int] = []

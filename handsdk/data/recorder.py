@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any, Self
 import numpy as np
 from tqdm import tqdm
 
+from handsdk.data.errors import RecordingError, StorageError
 from handsdk.data.schema import (
     FINISHED_SUFFIX,
     PARTIAL_SUFFIX,
@@ -38,8 +39,9 @@ from handsdk.data.schema import (
     stream_path,
     to_json,
 )
-from handsdk.data.writer import EpisodeWriter, StorageError, StreamLayout
+from handsdk.data.writer import EpisodeWriter, StreamLayout, check_flush_interval
 from handsdk.interfaces import (
+    ConfigurationError,
     Hand,
     JointTarget,
     Observation,
@@ -55,6 +57,18 @@ if TYPE_CHECKING:
 logger = logging.getLogger(__name__)
 
 Policy = Callable[[Observation], JointTarget]
+COMPRESSED_ROLES = ("tactile", "camera")  # the bulk of an episode: taxel frames, images
+
+
+def check_step_count(n_steps: int) -> int:
+    """``n_steps`` if an episode can have that many steps.
+
+    Raises:
+        ConfigurationError: fewer than one, or not a whole number.
+    """
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+        raise ConfigurationError(f"an episode needs at least one step, not {n_steps!r}")
+    return int(n_steps)
 
 
 class Recorder:
@@ -63,14 +77,16 @@ class Recorder:
     Args:
         rig: the rig whose devices are recorded (any backend).
         root: the folder; episodes are numbered after the ones already there.
-        flush_every_s: the most a crash can lose, s (of wall time or of episode time).
+        flush_every_s: the most a crash can lose, s (of wall time or of episode time), a hard bound.
         record_stage: also store the stage's state at every step when the rig has a stage.
         record_cameras: also store each tactile camera's newest image at every step (each new
             frame once, at the camera's own rate).
         progress: show a tqdm bar per episode; None: only when stderr is a terminal.
+        compression: compress taxel and image streams (deflate, see ``docs/data.md``).
 
     Raises:
         StorageError: ``root`` cannot be created or written.
+        ConfigurationError: ``flush_every_s`` is not positive.
     """
 
     def __init__(
@@ -82,13 +98,15 @@ class Recorder:
         record_stage: bool = True,
         record_cameras: bool = True,
         progress: bool | None = None,
+        compression: bool = True,
     ) -> None:
         self.rig = rig
         self.root = Path(root)
-        self.flush_every_s = flush_every_s
+        self.flush_every_s = check_flush_interval(flush_every_s)
         self.record_stage = record_stage
         self.record_cameras = record_cameras
         self.progress = sys.stderr.isatty() if progress is None else progress
+        self.compression = compression
         self.finished: list[Path] = []
         self._current: EpisodeRecording | None = None
         try:
@@ -122,18 +140,24 @@ class Recorder:
         Args:
             task: e.g. ``"twist"``.
             task_parameter: seed 002's task input (twist -1, push +1).
-            object: what is held (a ``ObjectConfig``, a mapping ...).
+            object: what is held (a ``ObjectConfig``, a mapping ...); by default the object of
+                the rig's simulated world (``rig.scene_object``), if it has one.
             stage_offset: (3,) m, where the stage put the object relative to the nominal grasp.
             controller: which skill or controller produced the actions.
             expected_steps: for the progress bar only.
             extra: more metadata, each stored as a JSON attribute.
+
+        Raises:
+            RecordingError: an episode is being recorded already.
         """
         if self._current is not None and not self._current.is_closed:
-            raise RuntimeError("an episode is already being recorded; finish it first")
+            raise RecordingError("an episode is already being recorded; finish it first")
+        if object is None or object == {}:
+            object = self.rig.scene_object or {}
         attrs = {
             "task": task,
             "task_parameter": float(task_parameter),
-            "object": to_json(object if object is not None else {}),
+            "object": to_json(object),
             "stage_offset": to_json(list(stage_offset) if stage_offset is not None else [0.0, 0.0, 0.0]),
             "controller": controller,
             **{k: to_json(v) for k, v in extra.items()},
@@ -142,13 +166,19 @@ class Recorder:
         return self._current
 
     def run_episode(self, policy: Policy, n_steps: int, **metadata: Any) -> Path:
-        """Observe, command, record and tick ``n_steps`` times; returns the finished file."""
+        """Observe, command, record and tick ``n_steps`` times; returns the finished file.
+
+        Raises:
+            ConfigurationError: ``n_steps`` is not a positive whole number.
+        """
+        check_step_count(n_steps)
         with self.episode(expected_steps=n_steps, **metadata) as ep:
             for _ in range(n_steps):
                 obs = self.rig.observe()
                 ep.record(obs, self.rig.hand.command(policy(obs)))
                 self.rig.tick()
-        assert ep.path is not None
+        if ep.path is None:
+            raise RecordingError(f"episode of {n_steps} steps left no file")
         return ep.path
 
     def __enter__(self) -> Self:
@@ -246,13 +276,15 @@ class EpisodeRecording:
             elif isinstance(sample, StageState):
                 attrs.update(role="stage")
             layouts[path] = StreamLayout(
-                {k: np.asarray(v) for k, v in sample_fields(sample).items()}, attrs
+                {k: np.asarray(v) for k, v in sample_fields(sample).items()}, attrs,
+                compress=path.split("/")[0] in COMPRESSED_ROLES,
             )
         hand = rig.hand
         attrs = {**self._attrs, **_rig_attrs(rig, hand, devices), "started_unix": time.time()}
         writer = EpisodeWriter(
             self._recorder.next_path(), attrs, layouts, (hand.spec.n_joints,),
-            flush_every_s=self._recorder.flush_every_s,
+            flush_every_s=self._recorder.flush_every_s, compression=self._recorder.compression,
+            step_period_s=float(rig.period),
         )
         self.path = writer.path
         if self._recorder.progress:

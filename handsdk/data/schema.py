@@ -16,7 +16,8 @@ timestamp did not change since the last step is not stored twice). Step ``k`` is
 step: the observation the controller saw (rows ``index/<stream>[k]``) *before* it sent
 ``action[k]``, the target that actually went out after safety.
 
-Every dataset carries a ``unit`` attribute. Structured metadata is stored as JSON strings so any
+Every dataset carries a ``unit`` attribute and HDF5's Fletcher-32 checksum per chunk; the root's
+``metadata_sha256`` covers every attribute and the layout (:mod:`handsdk.data.integrity`). Structured metadata is stored as JSON strings so any
 HDF5 reader gets it without handsdk. This module imports only numpy and the sample types.
 """
 
@@ -34,7 +35,7 @@ from handsdk.interfaces.layout import TactileLayout
 from handsdk.interfaces.samples import CameraImage, HandState, StageState, TactileFrame, Wrench
 
 FORMAT = "handsdk.episode"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: per-chunk Fletcher-32, compressed taxels and images, metadata digest, writer
 FINISHED_SUFFIX = ".h5"
 PARTIAL_SUFFIX = ".partial.h5"
 
