@@ -1,113 +1,169 @@
-"""``handsdk check <device>``: the conformance kit against real hardware, gently.
+"""``handsdk check ROLE.BACKEND``: the conformance kit against a device, gently.
 
-    handsdk check allegro --interface socketcan --channel can0                 # read-only checks
-    handsdk check allegro --interface socketcan --channel can0 --allow-motion  # + small moves
-    handsdk check allegro --interface pcan --channel PCAN_USBBUS1 --allow-motion --torque-scale 0.2
+    handsdk check hand.allegro_can --rig my_rig.json                  # read-only checks
+    handsdk check hand.allegro_can --rig my_rig.json --allow-motion   # + small moves
+    handsdk check hand.allegro_can interface=pcan channel=PCAN_USBBUS1 torque_scale=0.2 --allow-motion
+    handsdk check tactile.uskin_serial port=/dev/serial/by-id/usb-FTDI_... sensor_id=0
+    handsdk check tactile.xela_ws --rig my_rig.json --device index
+    handsdk check stage.xyz_stage protocol=zaber port=/dev/serial/by-id/usb-Zaber_... --allow-motion
 
-Without ``--allow-motion`` the hand is only connected and read (identity, joint state); with it,
-each chosen joint moves a few hundredths of a radian towards the middle of its range, at a
-fraction of the published torque limits. Exit status 0 when every check passes.
+Any registered backend (``handsdk.backends``: the built-ins and those that join through the
+``handsdk.backends`` entry points) is built through the registry, from its section of the rig
+file (``--rig``, passed on unchanged) and the ``KEY=VALUE`` settings after it (JSON values, or
+text), validated by the backend's own configuration model. ``allegro``, ``uskin``, ``xela`` and
+``stage`` are short for the built-in hardware backends.
 
-Other devices add their own check as a module ``handsdk/cli/_check_<device>.py`` defining
-``register_check(subparsers)``; this module finds them, so nothing here changes.
+Hands: without ``--allow-motion`` the hand is only connected and read (identity, joint state);
+with it, each chosen joint moves a few hundredths of a radian towards the middle of its range.
+Tactile arrays and F/T sensors are only read and tared (keep them unloaded). Stages are homed and
+moved by 2 mm inside their soft limits, so they need ``--allow-motion``. Exit status 0 when every
+check passes, 1 when one fails, 2 for a bad option or configuration.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import pkgutil
+import dataclasses
+import json
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
+
+from handsdk.interfaces.errors import ConfigurationError, HandsdkError
+
+SHORT_NAMES = {"allegro": "hand.allegro_can", "uskin": "tactile.uskin_serial", "xela": "tactile.xela_ws",
+               "stage": "stage.xyz_stage"}
+SINGLE_ROLES = ("hand", "stage")
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser("check", help="run the conformance kit against a real device",
-                                   description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    devices = parser.add_subparsers(dest="device", required=True, metavar="DEVICE")
-    _register_allegro(devices)
-    for register_check in device_plugins("_check_", "register_check"):
-        register_check(devices)
-
-
-def device_plugins(prefix: str, function: str) -> list[Callable[[Any], None]]:
-    """``function`` of every ``handsdk.cli.<prefix><device>`` module (for check and emulate)."""
-    import handsdk.cli as package
-
-    found = []
-    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
-        if info.name.startswith(prefix):
-            module = importlib.import_module(f"handsdk.cli.{info.name}")
-            if hasattr(module, function):
-                found.append(getattr(module, function))
-    return found
-
-
-def add_can_arguments(parser: argparse.ArgumentParser, default_interface: str) -> None:
-    """The bus and hand options ``check allegro`` and ``emulate allegro`` share."""
-    parser.add_argument("--interface", default=default_interface,
-                        help="python-can interface: socketcan, pcan, kvaser, slcan, virtual ...")
-    parser.add_argument("--channel", default="can0", help="can0 (SocketCAN), PCAN_USBBUS1 (PCAN) ...")
-    parser.add_argument("--side", choices=("right", "left"), default="right")
-    parser.add_argument("--hand-id", type=int, default=0, help="2-bit CAN hand id (default 0)")
-    parser.add_argument("--temperature-layout", choices=("int32", "per_joint"), default="per_joint",
-                        help="TEMPERATURE payload: int32 (LNX4/ROS4 firmware) or per_joint (ROS2)")
-
-
-def _register_allegro(devices: Any) -> None:
-    p = devices.add_parser("allegro", help="Allegro Hand V4 over CAN",
-                           description="Conformance checks of an Allegro V4 hand over CAN.")
-    add_can_arguments(p, default_interface="socketcan")
+    p = subparsers.add_parser("check", help="run the conformance kit against a real device",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("target", metavar="ROLE.BACKEND",
+                   help=f"a registered backend, e.g. hand.allegro_can (short: {', '.join(SHORT_NAMES)})")
+    p.add_argument("settings", nargs="*", metavar="KEY=VALUE", type=_setting,
+                   help="the backend's settings, over the rig file's, right after ROLE.BACKEND (e.g."
+                        " port=/dev/ttyUSB0 sensor_id=1)")
+    p.add_argument("--rig", type=Path, default=None, metavar="FILE", help="rig configuration JSON holding the device")
+    p.add_argument("--device", default=None, metavar="NAME",
+                   help="which of the rig's devices of that role (tactile, force_torque: e.g. index)")
     p.add_argument("--allow-motion", action="store_true",
-                   help="opt in to the small moves (the hand must have free space around it)")
-    p.add_argument("--torque-scale", type=float, default=0.3,
-                   help="fraction of the published per-joint PWM limits allowed (default 0.3)")
-    p.add_argument("--amplitude", type=float, default=0.05, help="rad of each small move (default 0.05)")
+                   help="opt in to the moves (hands: small joint moves; stages: homing and 2 mm moves)")
+    p.add_argument("--amplitude-rad", "--amplitude", type=float, default=0.05,
+                   help="hands: rad of each small move (default 0.05)")
     p.add_argument("--joints", default="index,thumb",
-                   help="fingers to move: any of index,middle,ring,thumb (default index,thumb)")
-    p.set_defaults(handler=_run_allegro)
+                   help="hands: the joints to move, by name or name prefix (default index,thumb)")
+    p.set_defaults(handler=run)
 
 
-def _run_allegro(args: argparse.Namespace) -> int:
-    from handsdk.drivers.allegro_can import AllegroCanConfig, AllegroCanHand
-    from handsdk.hands import allegro
-    from handsdk.interfaces import HandsdkError
+def _setting(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def device_config(target: str, settings: dict[str, Any], rig: Path | None = None,
+                  device: str | None = None) -> tuple[str, str, Any, Any]:
+    """(role, name, the backend's validated config, the rig's config) for ``ROLE.BACKEND``: its
+    section of the rig file with ``settings`` over it, or ``settings`` alone.
+
+    Raises:
+        ConfigurationError: an unknown role or backend, a setting the backend refuses, no such
+            device in the rig file.
+    """
+    from handsdk.backends import backend_class
+    from handsdk.config import ROLES_NAMED, parse_rig_config, read_rig_file
+
+    role, dot, backend = SHORT_NAMES.get(target, target).partition(".")
+    if not dot or role not in (*SINGLE_ROLES, *ROLES_NAMED):
+        raise ConfigurationError(f"expected ROLE.BACKEND with ROLE one of {', '.join((*SINGLE_ROLES, *ROLES_NAMED))},"
+                                 f" got {target!r}")
+    backend_class(role, backend)  # unknown backends fail here, listing the known ones
+    data: dict[str, Any] = read_rig_file(rig) if rig is not None else {"name": "check"}
+    section: dict[str, Any]
+    if role in SINGLE_ROLES:
+        section = data.setdefault(role, {})
+    else:
+        name = device or (next(iter(data.get(role, {})), None) if rig is not None else None) or backend
+        section = data.setdefault(role, {}).setdefault(name, {})
+    if rig is None:
+        section["backend"] = backend
+    section.update(settings)
+    config = parse_rig_config(data)
+    name, found = config.find_device(role, backend, None if role in SINGLE_ROLES else device)
+    return role, name, found, config
+
+
+def run(args: argparse.Namespace) -> int:
+    from handsdk.backends import build_device
+
+    role, name, config, rig_config = device_config(args.target, dict(args.settings), args.rig, args.device)
+
+    def make() -> Any:
+        return build_device(role, name, config, rig_config)
+
+    print(f"checking {role}.{config.backend} {name!r}" + (" (moves ALLOWED)" if args.allow_motion else ""))
+    if role == "hand":
+        return _check_hand(make(), args)
+    if role == "stage" and not args.allow_motion:
+        print("the stage checks home and move the stage; clear its travel and pass --allow-motion")
+        return 2
+    kit = _kit(role)
+    try:
+        names = kit(make)
+    except (AssertionError, HandsdkError) as err:
+        print(f"FAILED {err}")
+        return 1
+    for check in names:
+        print(f"ok  {check}")
+    return 0
+
+
+def _kit(role: str) -> Callable[[Callable[[], Any]], list[str]]:
+    if role == "tactile":
+        from handsdk.testing.tactile import check_tactile_array
+
+        return check_tactile_array
+    if role == "force_torque":
+        from handsdk.testing.force_torque import check_force_torque
+
+        return check_force_torque
+    if role == "stage":
+        from handsdk.testing.stage import check_stage
+
+        return check_stage
+    raise ConfigurationError(f"no conformance kit for {role} devices yet")
+
+
+def _check_hand(hand: Any, args: argparse.Namespace) -> int:
     from handsdk.testing.hand import check_hand
 
-    fingers = [f.strip() for f in args.joints.split(",") if f.strip()]
-    unknown = [f for f in fingers if f not in allegro.FINGERS]
-    if unknown:
-        print(f"unknown finger(s) {unknown}; choose from {allegro.FINGERS}")
-        return 2
-    joints = [4 * allegro.FINGERS.index(f) + j for f in fingers for j in range(4)]
-    try:
-        config = AllegroCanConfig(interface=args.interface, channel=args.channel, side=args.side,
-                                  hand_id=args.hand_id, temperature_layout=args.temperature_layout,
-                                  torque_scale=args.torque_scale)
-    except ValueError as err:
-        print(f"invalid option: {err}")
-        return 2
-    hand = AllegroCanHand("hand", config)
+    prefixes = [p.strip() for p in args.joints.split(",") if p.strip()]
+    joints = [i for i, joint in enumerate(hand.spec.joint_names) if any(joint.startswith(p) for p in prefixes)]
+    if not joints:
+        raise ConfigurationError(f"--joints {args.joints}: no joint of {hand.spec.name} starts so;"
+                                 f" its joints: {', '.join(hand.spec.joint_names)}")
+    wait_cycle = getattr(hand, "wait_cycle", None)  # a hand with a clock of its own (the Allegro's 3 ms)
 
     def advance() -> None:
-        for _ in range(3):  # about 10 ms of the hand's own 3 ms clock
-            hand.wait_cycle(timeout=0.1)
+        for _ in range(3):
+            wait_cycle(timeout=0.1)  # type: ignore[misc]  # only passed where it is not None
 
-    print(f"checking the Allegro hand on {args.interface}:{args.channel} (hand id {args.hand_id}); "
-          + ("small moves ALLOWED" if args.allow_motion else "read-only (add --allow-motion to move)"))
     try:
-        report = check_hand(hand, advance=advance, joints=joints, amplitude=args.amplitude,
-                            allow_motion=args.allow_motion)
+        report = check_hand(hand, advance=advance if wait_cycle else None, joints=joints,
+                            amplitude=args.amplitude_rad, allow_motion=args.allow_motion)
     except HandsdkError as err:
         print(f"error: {err}")
         return 1
     finally:
         hand.close()
     print(report)
-    d = hand.diagnostics
-    if d.info is not None:
-        print(f"hand: serial {d.serial}, hardware {d.info.hardware_version:#06x}, firmware "
-              f"{d.info.firmware_version:#06x}, {'left' if d.info.is_left else 'right'}, board "
-              f"{d.info.temperature_c} C; {d.cycles} cycles, {d.protocol_errors} bad frames, "
-              f"{d.unknown_frames} unknown ids")
+    diagnostics = getattr(hand, "diagnostics", None)
+    if dataclasses.is_dataclass(diagnostics) and not isinstance(diagnostics, type):
+        plain = {k: v for k, v in dataclasses.asdict(diagnostics).items() if isinstance(v, (str, int, float))}
+        print("diagnostics: " + ", ".join(f"{k} {v}" for k, v in plain.items()))
     return 0 if report.passed else 1

@@ -32,7 +32,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--no-probe", action="store_true", help="list ports without sending anything")
     parser.add_argument("--port", action="append", default=[], help="also probe this port or URL (repeatable)")
     parser.add_argument("--no-list", action="store_true", help="probe only the --port ones")
-    parser.add_argument("--timeout", type=float, default=0.5, help="s to listen per probe")
+    parser.add_argument("--timeout-s", "--timeout", type=float, default=0.5, help="s to listen per probe")
     parser.set_defaults(handler=_run)
 
 
@@ -147,6 +147,6 @@ def _run(args: argparse.Namespace) -> int:
         print("no serial ports found")
         return 0
     for name, description in ports:
-        answer = "" if args.no_probe else f"  -> {identify(name, args.timeout)}"
+        answer = "" if args.no_probe else f"  -> {identify(name, args.timeout_s)}"
         print(f"{name}  [{description}]{answer}")
     return 0

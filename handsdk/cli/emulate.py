@@ -1,15 +1,15 @@
 """``handsdk emulate <device>``: run a device's firmware emulator standalone.
 
     handsdk emulate allegro --interface socketcan --channel vcan0          # until Ctrl-C
-    handsdk emulate allegro --interface socketcan --channel vcan0 --drop 0.05 --duration 60
+    handsdk emulate allegro --interface socketcan --channel vcan0 --drop 0.05 --duration-s 60
 
 A virtual SocketCAN device works as a bench without hardware::
 
     sudo modprobe vcan && sudo ip link add dev vcan0 type vcan && sudo ip link set vcan0 up
 
 (python-can's ``virtual`` interface only reaches buses in the same process.) The emulated hand is
-backed by the MuJoCo world unless ``--plant static``. Other devices add
-``handsdk/cli/_emulate_<device>.py`` with ``register_emulate(subparsers)``.
+backed by the MuJoCo world unless ``--plant static``. The tactile and stage emulators are in
+``_emulate_tactile_stage.py``.
 """
 
 from __future__ import annotations
@@ -19,9 +19,20 @@ import logging
 import time
 from typing import Any
 
-from handsdk.cli.check import add_can_arguments, device_plugins
+from handsdk.cli._emulate_tactile_stage import register_emulate
 
 logger = logging.getLogger(__name__)
+
+
+def add_can_arguments(parser: argparse.ArgumentParser, default_interface: str) -> None:
+    """The bus and hand options of the emulated Allegro."""
+    parser.add_argument("--interface", default=default_interface,
+                        help="python-can interface: socketcan, pcan, kvaser, slcan, virtual ...")
+    parser.add_argument("--channel", default="can0", help="can0 (SocketCAN), PCAN_USBBUS1 (PCAN) ...")
+    parser.add_argument("--side", choices=("right", "left"), default="right")
+    parser.add_argument("--hand-id", type=int, default=0, help="2-bit CAN hand id (default 0)")
+    parser.add_argument("--temperature-layout", choices=("int32", "per_joint"), default="per_joint",
+                        help="TEMPERATURE payload: int32 (LNX4/ROS4 firmware) or per_joint (ROS2)")
 
 
 def register(subparsers: Any) -> None:
@@ -34,15 +45,14 @@ def register(subparsers: Any) -> None:
                    help="world: the MuJoCo scene takes the torques; static: the hand never moves")
     p.add_argument("--serial", default="EMU00001", help="8 ASCII characters for SERIAL")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--duration", type=float, default=0.0, help="s to run (0 = until Ctrl-C)")
+    p.add_argument("--duration-s", "--duration", type=float, default=0.0, help="s to run (0 = until Ctrl-C)")
     for name, what in (("drop", "dropped"), ("duplicate", "duplicated"), ("late", "late"),
                        ("wrong-dlc", "wrong-DLC"), ("unknown-id", "unknown-id")):
         p.add_argument(f"--{name}", type=float, default=0.0, help=f"probability of {what} frames")
     p.add_argument("--over-temperature", action="store_true", help="raise the high-temperature bit")
     p.add_argument("--internal-fault", action="store_true", help="raise the internal-fault bit")
     p.set_defaults(handler=_run_allegro)
-    for register_emulate in device_plugins("_emulate_", "register_emulate"):
-        register_emulate(devices)
+    register_emulate(devices)
 
 
 def _run_allegro(args: argparse.Namespace) -> int:
@@ -61,7 +71,7 @@ def _run_allegro(args: argparse.Namespace) -> int:
     start = time.monotonic()
     try:
         emulator.start()
-        while args.duration <= 0 or time.monotonic() - start < args.duration:
+        while args.duration_s <= 0 or time.monotonic() - start < args.duration_s:
             time.sleep(0.1)
     finally:
         emulator.close()

@@ -36,7 +36,7 @@ def test_identifies_each_device(emulators):
 
 def test_command_prints_one_line_per_port(emulators, capsys):
     board, zaber, _, _ = emulators
-    assert main(["devices", "--no-list", "--timeout", "0.3", "--port", board.path, "--port", zaber.path]) == 0
+    assert main(["devices", "--no-list", "--timeout-s", "0.3", "--port", board.path, "--port", zaber.path]) == 0
     out = capsys.readouterr().out.splitlines()
     assert len(out) == 2 and "uSkin serial board" in out[0] and "Zaber ASCII" in out[1]
 
@@ -49,13 +49,13 @@ def test_no_probe_sends_nothing(emulators, capsys):
 
 def test_check_and_emulate_commands(emulators, capsys):
     board, zaber, _, _ = emulators
-    assert main(["check", "uskin", "--port", board.path]) == 0
-    assert main(["check", "stage", "--protocol", "zaber", "--port", zaber.path]) == 2  # no --allow-motion
-    assert main(["check", "stage", "--protocol", "zaber", "--port", zaber.path, "--allow-motion"]) == 0
-    assert main(["check", "uskin", "--port", board.path, "--sensor-id", "1", "--layout", "xela_uspa44_16"]) == 0
+    assert main(["check", "uskin", f"port={board.path}"]) == 0
+    assert main(["check", "stage", "protocol=zaber", f"port={zaber.path}"]) == 2  # no --allow-motion
+    assert main(["check", "stage.xyz_stage", "protocol=zaber", f"port={zaber.path}", "--allow-motion"]) == 0
+    assert main(["check", "tactile.uskin_serial", f"port={board.path}", "sensor_id=1", "layout=xela_uspa44_16"]) == 0
     out = capsys.readouterr().out
     assert "ok  check_tare_zeroes_an_unloaded_array" in out and "ok  check_move_by_is_relative" in out
-    assert main(["emulate", "zaber", "--duration", "0.05"]) == 0
+    assert main(["emulate", "zaber", "--duration-s", "0.05"]) == 0
     assert "emulating zaber at " in capsys.readouterr().out
 
 
