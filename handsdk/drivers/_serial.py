@@ -145,6 +145,17 @@ class ReconnectingPort:
             self._lost(err)
             return b""
 
+    def read_waiting(self) -> bytes:
+        """Whatever bytes have already arrived, without waiting (``b""`` when none or down)."""
+        if self._port is None:
+            return b""
+        try:
+            waiting = self._port.in_waiting
+            return bytes(self._port.read(waiting)) if waiting else b""
+        except (serial.SerialException, OSError, TypeError) as err:
+            self._lost(err)
+            return b""
+
     def write(self, data: bytes) -> None:
         with self._lock:
             if not self._try_reopen():
@@ -194,7 +205,11 @@ class LinePort:
         self.port.reset_input()
 
     def read_line(self, timeout: float) -> str | None:
-        """The next non-empty line, or None if none completes within ``timeout`` s."""
+        """The next non-empty line, or None if none completes within ``timeout`` s (``<= 0``: only
+        from bytes that have already arrived, without waiting)."""
+        if timeout <= 0:
+            self._buffer += self.port.read_waiting()
+            return self._pop_line()
         deadline = self.port.clock.now() + timeout
         while True:
             line = self._pop_line()

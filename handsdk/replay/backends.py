@@ -240,6 +240,13 @@ class ReplayStage(_ReplayDevice, Stage):
         homed = self._followed.is_homed if self._followed is not None else self._state_now().is_homed
         self._followed = StageState(self.clock.now(), self.name, np.array(position), True, homed)
 
+    def _stop(self) -> None:
+        self.commands.append((self._source.timebase.step, "stop", None))
+
+    def _confirm(self, target: npt.NDArray[np.float64] | None) -> None:
+        if self.follow_commands:  # a recording goes where it went: nothing to confirm otherwise
+            super()._confirm(target)
+
     def _wait(self, seconds: float) -> None:
         self._source.timebase.advance(seconds)
 

@@ -171,6 +171,10 @@ class MujocoStage(Stage):
     def _move_to(self, position: np.ndarray) -> None:
         self.world.move_stage(position)
 
+    def _stop(self) -> None:
+        """Hold the holder where it is: a move to its own position, done at the next step."""
+        self.world.move_stage(self.world.world_to_stage(self.world.stage_holder_position()))
+
     def _wait(self, seconds: float) -> None:
         self.world.step_control()
 

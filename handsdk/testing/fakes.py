@@ -86,3 +86,6 @@ class FakeStage(Stage):
 
     def _move_to(self, position: np.ndarray) -> None:
         self._p = np.array(position)
+
+    def _stop(self) -> None:
+        """Nothing to halt: moves arrive instantly."""

@@ -197,7 +197,7 @@ def test_grbl_lost_reply_is_a_timeout(grbl_emulator):
         stage.activate()
         stage.home()
         grbl_emulator.drop_replies(1)
-        with pytest.raises(DeviceTimeoutError, match="lost reply"):
+        with pytest.raises(DeviceTimeoutError, match="lost or late reply"):
             stage.move_to([0.001, 0.0, 0.0], wait=False)
 
 

@@ -1,10 +1,11 @@
 """``XyzSerialStage``: a three-axis stage on a serial port, Zaber ASCII or GRBL by configuration.
 
 The :class:`~handsdk.interfaces.stage.Stage` base enforces soft limits and resolution before a
-protocol client sees a move; a client turns metres into its device's units and each protocol's
-errors into typed ones (Zaber ``RJ`` -> :class:`ZaberRejectedError`, fault flags ->
-``DeviceFaultError``; Grbl ``error:N`` -> :class:`GrblError`, ``ALARM`` -> :class:`GrblAlarmError`; a
-reply that never comes -> ``DeviceTimeoutError``).
+protocol client sees a move, and confirms where a waited move ended; a client
+(:class:`~.zaber_client.ZaberClient`, :class:`~.grbl_client.GrblClient`) turns metres into its
+device's units and each protocol's errors into typed ones (Zaber ``RJ`` -> ``ZaberRejectedError``,
+fault flags -> ``DeviceFaultError``; Grbl ``error:N`` -> ``GrblError``, ``ALARM`` ->
+``GrblAlarmError``; a reply that never comes -> ``DeviceTimeoutError``). Closing stops the stage.
 
 >>> from handsdk.sim.emulators.xyz_stage import ZaberEmulator
 >>> emulator = ZaberEmulator(); emulator.start()
@@ -18,16 +19,13 @@ reply that never comes -> ``DeviceTimeoutError``).
 from __future__ import annotations
 
 import logging
-import time
 from typing import Any, ClassVar, Protocol
 
-import numpy as np
-
 from handsdk.drivers._serial import LinePort, ReconnectingPort
-from handsdk.drivers.xyz_stage import grbl, zaber
 from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
+from handsdk.drivers.xyz_stage.grbl_client import GrblClient
+from handsdk.drivers.xyz_stage.zaber_client import ZaberClient
 from handsdk.interfaces.device import Clock
-from handsdk.interfaces.errors import DeviceNotFoundError, DeviceTimeoutError, ProtocolError
 from handsdk.interfaces.samples import FloatArray, StageState
 from handsdk.interfaces.specs import StageSpec, frozen_array
 from handsdk.interfaces.stage import Stage
@@ -44,162 +42,13 @@ class StageClient(Protocol):
 
     def move_to(self, position: FloatArray) -> None: ...
 
+    def stop(self) -> None:
+        """Halt every axis where it is and drop queued moves."""
+        ...
+
     def status(self) -> tuple[FloatArray, bool, bool]:
         """(position (3,) m, is_idle, is_homed)."""
         ...
-
-
-class ZaberClient:
-    """Zaber ASCII, one command per axis; replies matched by message id."""
-
-    def __init__(self, lines: LinePort, config: XyzSerialStageConfig, where: str) -> None:
-        self.lines = lines
-        self.config = config
-        self.where = where
-        self._next_id = 0
-
-    def request(self, device: int, axis: int, text: str) -> zaber.ZaberReply:
-        """Send one command and return its reply; alerts and info lines are skipped."""
-        self._next_id = (self._next_id + 1) % 100
-        command = zaber.ZaberCommand(device, axis, text, self._next_id)
-        self.lines.write_bytes(command.encode(self.config.zaber_checksums))
-        deadline = time.monotonic() + self.config.reply_timeout
-        while (remaining := deadline - time.monotonic()) > 0:
-            line = self.lines.read_line(remaining)
-            if line is None:
-                break
-            try:
-                reply = zaber.parse_reply(line)
-            except ProtocolError as err:
-                logger.warning("%s: skipping %s", self.where, err)
-                continue
-            if reply.kind == "reply" and reply.message_id == command.message_id:
-                reply.raise_for_fault(self.where)
-                return reply
-        raise DeviceTimeoutError(f"{self.where}: no reply from Zaber device {device} axis {axis} to "
-                                 f"{text!r} within {self.config.reply_timeout} s (cable, baud rate, "
-                                 f"device address?)")
-
-    def connect(self) -> None:
-        for device, axis in self.config.zaber_axes:
-            self.request(device, axis, "get pos")
-
-    def home(self) -> None:
-        for device, axis in self.config.zaber_axes:
-            self.request(device, axis, "home")
-
-    def move_to(self, position: FloatArray) -> None:
-        steps = np.rint(position / self.config.zaber_microstep).astype(np.int64)
-        for (device, axis), target in zip(self.config.zaber_axes, steps.tolist()):
-            self.request(device, axis, f"move abs {target}")
-
-    def status(self) -> tuple[FloatArray, bool, bool]:
-        position = np.zeros(3)
-        idle = homed = True
-        for index, (device, axis) in enumerate(self.config.zaber_axes):
-            reply = self.request(device, axis, "get pos")
-            position[index] = reply.value * self.config.zaber_microstep
-            idle &= not reply.is_busy
-            homed &= reply.warning not in zaber.NOT_HOMED_FLAGS
-        return position, idle, homed
-
-
-class GrblClient:
-    """Grbl in simple streaming mode: one line, then wait for its ``ok``."""
-
-    def __init__(self, lines: LinePort, config: XyzSerialStageConfig, where: str) -> None:
-        self.lines = lines
-        self.config = config
-        self.where = where
-        self._homed = False
-        self.alarm: grbl.GrblAlarmError | None = None
-
-    def _handle_unsolicited(self, line: str) -> None:
-        error = grbl.error_for(line, self.where)
-        if isinstance(error, grbl.GrblAlarmError):
-            self.alarm = error
-            self._homed = False
-            logger.warning("%s", error)
-        elif grbl.is_banner(line):
-            logger.warning("%s: Grbl reset (%s); position lost, home again", self.where, line)
-            self._homed = False
-
-    def send_line(self, text: str, timeout: float | None = None) -> None:
-        """Send one line and wait for ``ok``; ``error:N`` raises :class:`GrblError`."""
-        if len(text) + 1 > grbl.RX_BUFFER_SIZE:
-            raise ValueError(f"Grbl line longer than its {grbl.RX_BUFFER_SIZE}-byte buffer: {text!r}")
-        self.lines.write_line(text)
-        deadline = time.monotonic() + (timeout or self.config.reply_timeout)
-        while (remaining := deadline - time.monotonic()) > 0:
-            line = self.lines.read_line(remaining)
-            if line is None:
-                break
-            if line == "ok":
-                return
-            error = grbl.error_for(line, self.where)
-            if error is not None:  # error:N answers this line; ALARM:N (soft limit) replaces its ok
-                self._handle_unsolicited(line)
-                raise error
-            self._handle_unsolicited(line)
-        raise DeviceTimeoutError(f"{self.where}: Grbl did not answer {text!r} within "
-                                 f"{timeout or self.config.reply_timeout} s (lost reply)")
-
-    def connect(self) -> None:
-        banner = self._wait_banner(self.config.grbl_boot_timeout)
-        if banner is None:  # DTR held off (no reset) or the reset came before we read: reset now
-            self.lines.write_bytes(grbl.SOFT_RESET)
-            banner = self._wait_banner(self.config.grbl_boot_timeout)
-        if banner is None:
-            raise DeviceNotFoundError(f"{self.where}: no Grbl welcome line on {self.config.port} "
-                                      f"within {self.config.grbl_boot_timeout} s; is it a Grbl "
-                                      f"controller at {self.config.baudrate} baud?")
-        self.status()  # learns whether Grbl booted in Alarm (homing enabled: it does)
-        if self.alarm is not None and self.config.grbl_unlock:
-            self.send_line("$X")
-            self.alarm = None
-        if self.alarm is None:
-            self.send_line("G21 G90")  # mm, absolute; refused (error:9) while in Alarm
-
-    def _wait_banner(self, timeout: float) -> str | None:
-        deadline = time.monotonic() + timeout
-        while (remaining := deadline - time.monotonic()) > 0:
-            line = self.lines.read_line(remaining)
-            if line is None:
-                return None
-            if grbl.is_banner(line):
-                self._homed = False
-                return line
-        return None
-
-    def home(self) -> None:
-        self.send_line("$H", timeout=self.config.home_timeout)  # ok comes when the cycle is done
-        self.alarm = None
-        self._homed = True
-        self.send_line("G21 G90")
-
-    def move_to(self, position: FloatArray) -> None:
-        if self.alarm is not None:
-            raise self.alarm
-        x, y, z = (1000.0 * position).tolist()
-        feed = self.config.max_speed * 60000.0  # mm/min
-        self.send_line(f"G90 G1 X{x:.4f} Y{y:.4f} Z{z:.4f} F{feed:.1f}")
-
-    def status(self) -> tuple[FloatArray, bool, bool]:
-        self.lines.write_bytes(grbl.STATUS_QUERY)
-        deadline = time.monotonic() + self.config.reply_timeout
-        while (remaining := deadline - time.monotonic()) > 0:
-            line = self.lines.read_line(remaining)
-            if line is None:
-                break
-            if line.startswith("<"):
-                report = grbl.parse_status(line)
-                if report.state == "Alarm" and self.alarm is None:
-                    self.alarm = grbl.GrblAlarmError(f"{self.where}: Grbl is in Alarm; home ($H) "
-                                                     f"or unlock ($X)", 0)
-                return report.machine_position / 1000.0, report.is_idle, self._homed
-            self._handle_unsolicited(line)
-        raise DeviceTimeoutError(f"{self.where}: no Grbl status report within "
-                                 f"{self.config.reply_timeout} s (lost reply)")
 
 
 class XyzSerialStage(Stage):
@@ -250,3 +99,6 @@ class XyzSerialStage(Stage):
 
     def _move_to(self, position: FloatArray) -> None:
         self._client.move_to(position)
+
+    def _stop(self) -> None:
+        self._client.stop()

@@ -13,7 +13,14 @@ Facts (reference/stage_twendy.md A.3; gnea/grbl ``doc/markdown/interface.md``,
 * with homing enabled (``$22=1``) Grbl boots in Alarm and needs ``$H`` (home) or ``$X`` (unlock);
 * status 1.1: ``<Idle|MPos:0.000,-10.000,5.000|FS:0,0|WCO:...>``; 0.9:
   ``<Idle,MPos:0.000,0.000,0.000,WPos:...>``; positions in mm; WPos = MPos - WCO;
-* ``ALARM:N`` (1-9) and ``[MSG:...]`` lines arrive unsolicited.
+* ``ALARM:N`` (1-9) and ``[MSG:...]`` lines arrive unsolicited;
+* a hard or soft limit (ALARM:1, ALARM:2) is a critical event: ``[MSG:Reset to continue]``
+  follows, and Grbl takes nothing but a soft reset (it answers no ``?`` meanwhile); after the reset
+  it is in Alarm until ``$H`` or ``$X`` (interface.md, "Feedback Messages", "Status Reports");
+* feed hold: ``Hold:1`` while decelerating ("reset will throw an alarm"), ``Hold:0`` once at rest;
+  a reset in ``Hold:0`` or at rest keeps the position, one while moving throws ALARM:3;
+* ``$G`` answers ``[GC:...]`` then ``ok``; lines are answered in the order sent, so the ``ok``
+  after a ``[GC:`` line ends every earlier line's answer (the driver's resynchronisation).
 
 This module imports nothing from handsdk but the errors.
 """
@@ -32,6 +39,12 @@ BAUDRATE = 115200
 RX_BUFFER_SIZE = 128  # bytes, Grbl's serial receive buffer [S17]
 SOFT_RESET = b"\x18"
 STATUS_QUERY = b"?"
+FEED_HOLD = b"!"
+CYCLE_START = b"~"
+PARSER_STATE = "$G"  # answered by one [GC:...] line, then ok
+RESET_TO_CONTINUE = "[MSG:Reset to continue]"
+CRITICAL_ALARMS = frozenset({1, 2})  # hard and soft limit: locked until a soft reset [S17]
+HOMING_ALARMS = frozenset({6, 7, 8, 9})
 STATES = ("Idle", "Run", "Hold", "Jog", "Alarm", "Door", "Check", "Home", "Sleep")
 
 # error:N meanings, paraphrased from doc/csv/error_codes_en_US.csv [S17]
@@ -63,7 +76,7 @@ ALARM_CODES: dict[int, str] = {
     9: "homing fail: limit switch not found",
 }
 
-_STATUS_RE = re.compile(r"^<([A-Za-z]+)(?::(\d))?[|,](.*)>$")
+_STATUS_RE = re.compile(r"^<([A-Za-z]+)(?::(\d))?[|,](.*)>$", re.ASCII)
 _BANNER_RE = re.compile(r"^Grbl \S+ \[.*\]$")
 
 
@@ -83,19 +96,27 @@ class GrblAlarmError(DeviceFaultError):
         self.code = code
 
 
+class GrblHomingError(GrblAlarmError):
+    """Homing failed (ALARM:6-9), after the driver's own recovery: a person has to look (limit
+    switches, wiring, an obstacle) before homing again."""
+
+
 def error_for(line: str, where: str) -> GrblError | GrblAlarmError | None:
     """The typed error an ``error:N`` or ``ALARM:N`` line means, else None."""
     for prefix, table in (("error:", ERROR_CODES), ("ALARM:", ALARM_CODES)):
         if line.startswith(prefix):
-            try:
-                code = int(line[len(prefix):])
-            except ValueError as err:
-                raise ProtocolError(f"{where}: malformed Grbl line {line!r}") from err
+            digits = line[len(prefix):]
+            if not (digits.isascii() and digits.isdigit() and len(digits) <= 3):
+                raise ProtocolError(f"{where}: malformed Grbl line {line!r}")
+            code = int(digits)
             text = table.get(code, "unknown code")
             if prefix == "error:":
                 return GrblError(f"{where}: Grbl error {code} ({text})", code)
-            return GrblAlarmError(f"{where}: Grbl alarm {code} ({text}); home ($H) or unlock ($X) "
-                                  f"once the cause is fixed", code)
+            if code in CRITICAL_ALARMS:
+                advice = "Grbl is locked until a soft reset; home() resets and homes it"
+            else:
+                advice = "home() once the cause is fixed"
+            return GrblAlarmError(f"{where}: Grbl alarm {code} ({text}); {advice}", code)
     return None
 
 
@@ -152,7 +173,7 @@ def parse_status(line: str) -> GrblStatus:
                 key, _, value = part.partition(":")
                 fields[key] = value
         else:  # 0.9: MPos:x,y,z,WPos:x,y,z
-            for chunk in re.finditer(r"(\w+):([-\d.,]+?)(?=,\w+:|$)", rest):
+            for chunk in re.finditer(r"(\w+):([-\d.,]+?)(?=,\w+:|$)", rest, re.ASCII):
                 fields[chunk.group(1)] = chunk.group(2)
         if "MPos" in fields:
             mpos = _xyz(fields["MPos"])

@@ -107,7 +107,7 @@ class ZaberCommand:
             raise ProtocolError(f"Zaber command {line!r} does not start with '/'")
         words = text[1:].split()
         numbers: list[int] = []
-        while words and words[0].isdigit() and len(numbers) < 3:
+        while words and _is_number(words[0]) and len(numbers) < 3:
             numbers.append(int(words.pop(0)))
         device = numbers[0] if numbers else 0
         axis = numbers[1] if len(numbers) > 1 else 0
@@ -161,10 +161,12 @@ class ZaberReply:
     @property
     def value(self) -> int:
         """DATA as an integer (``get pos``)."""
-        try:
-            return int(self.data.split()[0])
-        except (ValueError, IndexError) as err:
-            raise ProtocolError(f"Zaber reply data {self.data!r} is not an integer") from err
+        word = self.data.split()[0] if self.data.split() else ""
+        digits = word[1:] if word.startswith("-") else word
+        if not _is_number(digits):
+            raise ProtocolError(f"Zaber reply data {self.data!r} is not an integer of at most "
+                                f"{_MAX_DIGITS} digits")
+        return int(word)
 
     def raise_for_fault(self, where: str) -> None:
         """Raise :class:`ZaberRejectedError` for RJ, :class:`DeviceFaultError` for an F* flag."""
@@ -199,7 +201,7 @@ def parse_reply(line: str) -> ZaberReply:
             return ZaberReply("alert", device, axis, is_busy=_status(words[2]), warning=words[3],
                               data=" ".join(words[4:]))
         rest = words[2:]
-        message_id = int(rest.pop(0)) if rest and rest[0].isdigit() else None
+        message_id = int(rest.pop(0)) if rest and _is_number(rest[0]) else None
         flag, status, warning = rest[0], rest[1], rest[2]
         if flag not in ("OK", "RJ") or len(warning) != 2:
             raise ValueError(flag)
@@ -207,6 +209,14 @@ def parse_reply(line: str) -> ZaberReply:
                           " ".join(rest[3:]))
     except (IndexError, ValueError) as err:
         raise ProtocolError(f"malformed Zaber reply {line!r}") from err
+
+
+_MAX_DIGITS = 19  # a device's values are 64-bit integers at most
+
+
+def _is_number(word: str) -> bool:
+    """ASCII digits only (``'²'.isdigit()`` is true, and ``int`` refuses it), and not too long."""
+    return word.isascii() and word.isdigit() and len(word) <= _MAX_DIGITS
 
 
 def _status(word: str) -> bool:
