@@ -102,6 +102,9 @@ class TactileFrame:
         forces: (n_taxels, 3) N in the taxel's frame (x, y shear, z normal, z >= 0 pressing),
             after tare and calibration.
         layout: name of the :class:`~handsdk.interfaces.layout.TactileLayout` the rows follow.
+        device_time: s, the device's own timestamp of the reading (xela_server's ``time``), on
+            the device's clock, or None where the device sends none; ``timestamp`` is when it
+            arrived, on the rig's clock.
     """
 
     timestamp: float
@@ -110,6 +113,7 @@ class TactileFrame:
     forces: FloatArray
     layout: str
     age: float = 0.0
+    device_time: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "counts", _frozen(self.counts))

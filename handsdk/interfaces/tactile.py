@@ -20,12 +20,14 @@ from handsdk.interfaces.samples import FloatArray, TactileFrame
 
 
 class RawTactile(NamedTuple):
-    """What a backend returns: when, the raw counts (n_taxels, 3), and forces in N if the device
-    calibrates them itself (XELA's ``"calibrated"`` field), else None."""
+    """What a backend returns: when, the raw counts (n_taxels, 3), forces in N if the device
+    calibrates them itself (XELA's ``"calibrated"`` field), else None, and the device's own
+    timestamp of the reading if it sends one."""
 
     timestamp: float
     counts: FloatArray
     forces: FloatArray | None = None
+    device_time: float | None = None
 
 
 @dataclass
@@ -91,6 +93,7 @@ class TactileArray(Device):
             forces=forces,
             layout=self._layout.name,
             age=max(0.0, self.clock.now() - raw.timestamp),
+            device_time=raw.device_time,
         )
 
     def tare(self, n_samples: int = 20) -> FloatArray:

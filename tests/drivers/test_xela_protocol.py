@@ -104,3 +104,72 @@ def test_round_trip(model, sensor, number, with_forces, data):
     reading = parse_message(text).sensors[sensor]
     assert reading.model == model and np.array_equal(reading.counts, counts)
     assert (reading.forces is None) == (forces is None)
+
+
+# -- hostile values (issue 38 item 6): any message parses or raises ProtocolError, nothing else ----
+def _digits(min_size: int, max_size: int) -> st.SearchStrategy[str]:
+    return st.text("0123456789", min_size=min_size, max_size=max_size).map(lambda s: "1" + s)
+
+
+hostile_tokens = st.one_of(
+    _digits(0, 20), _digits(300, 400), _digits(4300, 4400),  # fine, OverflowError in float(), ValueError in int()
+    st.sampled_from(["NaN", "Infinity", "-Infinity", "-1", "0", "1.5e308", "1e999", "true", "null", "[]", "{}"]),
+    st.text(max_size=6).map(json.dumps),  # any string, Unicode digits included
+)
+hostile_keys = st.sampled_from(["1", "2", "01", "\u00b2", "\u0663", "\uff11", "type", "message"]) | st.text(max_size=3)
+
+
+@settings(max_examples=400, deadline=None)
+@given(hostile_tokens, hostile_tokens, hostile_tokens, hostile_tokens, hostile_keys,
+       st.sampled_from(["7FFF,8000,7530", "\u0661,2,3", "0x1,2,3", "1_0,2,3", "FFFFF,1,2", ""]))
+def test_hostile_values_parse_or_raise_protocol_error(number, taxels, stamp, force, key, data):
+    text = (f'{{"message": {number}, {json.dumps(key)}: {{"time": {stamp}, "model": "uSPa44", '
+            f'"taxels": {taxels}, "data": {json.dumps(data)}, "calibrated": [{force}, 0, 0]}}}}')
+    try:
+        broadcast = parse_message(text)
+    except ProtocolError:
+        return
+    for reading in (broadcast.sensors.values() if broadcast else []):
+        assert reading.counts.shape == (1, 3) and reading.time is not None and np.isfinite(reading.time)
+
+
+@pytest.mark.parametrize("name", sorted(__import__("handsdk.sim.emulators.xela_server",
+                                                   fromlist=["HOSTILE_MESSAGES"]).HOSTILE_MESSAGES))
+def test_every_hostile_message_of_the_emulator_parses_or_raises_protocol_error(name):
+    from handsdk.sim.emulators.xela_server import HOSTILE_MESSAGES
+
+    try:
+        broadcast = parse_message(HOSTILE_MESSAGES[name])
+    except ProtocolError:
+        return
+    assert broadcast is None or broadcast.sensors == {}  # nothing of them is a reading
+
+
+def test_only_ascii_digit_keys_are_sensors():
+    text = json.dumps({"message": 2, "\u00b2": {"model": "uSPa44", "taxels": 1, "data": "1,2,3"},
+                       "3": {"model": "uSPa44", "taxels": 1, "data": "1,2,3"}})
+    assert sorted(parse_message(text).sensors) == [3]
+
+
+def test_the_server_time_is_kept_and_optional():
+    text = '{"message": 2, "1": {"time": 1700000000.25, "model": "uSPa44", "taxels": 1, "data": "1,2,3"}}'
+    assert parse_message(text).sensors[1].time == 1700000000.25
+    assert parse_message(text.replace('"time": 1700000000.25, ', "")).sensors[1].time is None
+
+
+# -- one connection's ordering: duplicates and late broadcasts are dropped and counted ------------
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.integers(0, 3000), min_size=1, max_size=40))
+def test_a_connection_keeps_the_newest_broadcast_and_counts_the_rest(numbers):
+    from handsdk.drivers.xela_ws.connection import REORDER_WINDOW, XelaConnection
+
+    connection = XelaConnection("ws://unused")
+    newest = None
+    for step, number in enumerate(numbers):
+        reading = XelaSensorReading(1, "uSPa44", float(number), np.full((16, 3), float(number)), None)
+        connection.on_message(format_message(number, [reading]), received=float(step))
+        if newest is None or not newest - REORDER_WINDOW <= number <= newest:
+            newest = number
+        assert connection.latest(1).reading.time == newest
+    stats = connection.stats
+    assert stats.messages + stats.duplicates + stats.late == len(numbers) and stats.bad == 0

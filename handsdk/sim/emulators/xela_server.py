@@ -3,7 +3,9 @@
 Each module has a position number, a XELA model string and a counts source (any callable returning
 (n_taxels, 3) counts; at rest by default). The server sends ``{"message": "Welcome"}`` to each new
 client, then broadcasts one JSON object per period to all clients (:meth:`start`), or one per
-:meth:`broadcast` call. Faults: malformed messages (:meth:`send_raw`), dropped clients
+:meth:`broadcast` call. Faults, on demand: malformed messages (:meth:`send_raw`), valid JSON with
+hostile values (:meth:`send_hostile`, one of :data:`HOSTILE_MESSAGES`), a broadcast sent twice
+(:meth:`send_duplicate`), an old broadcast sent late (:meth:`send_late`), dropped clients
 (:meth:`drop_clients`), a server that goes away and comes back (:meth:`stop_server`, :meth:`start`).
 
 The JSON is written by :func:`handsdk.drivers.xela_ws.protocol.format_message`, the table the client
@@ -17,6 +19,8 @@ True
 
 from __future__ import annotations
 
+import collections
+import json
 import logging
 import threading
 import time
@@ -34,6 +38,37 @@ from handsdk.layouts import load_layout
 logger = logging.getLogger(__name__)
 
 CountsSource = Callable[[], npt.ArrayLike]
+
+
+def _entry(**fields: object) -> dict[str, object]:
+    """A sensor entry, valid but for the fields given."""
+    return {"time": 1.0, "sensor": "1", "model": "uSPa44", "taxels": 1, "data": "7FFF,8000,7530", **fields}
+
+
+def _message(**entries: object) -> str:
+    return json.dumps({"message": 10**9, "type": "routine", **entries})
+
+
+# Valid JSON (but the last), hostile values: a client must count each as a bad message or parse it,
+# never die on it. Integers over 4300 digits are written as text: int -> str refuses them.
+HOSTILE_MESSAGES: dict[str, str | bytes] = {
+    "unicode_digit_key": _message(**{"\u00b2": _entry(), "\u0663": _entry()}),  # '²', Arabic-Indic 3
+    "huge_taxels": _message(**{"1": _entry(taxels=10**300)}),  # OverflowError in float()
+    "huge_time": _message(**{"1": _entry(time=10**400)}),
+    "huge_calibrated": _message(**{"1": _entry(calibrated=[1.0, 2.0, 10**400])}),
+    "over_4300_digits": '{"message": 1, "1": {"model": "uSPa44", "taxels": ' + "9" * 4400 + ', "data": "1,2,3"}}',
+    "huge_message_number": json.dumps({"message": 10**500}),
+    "nan_time": '{"message": 1, "1": {"time": NaN, "model": "uSPa44", "taxels": 1, "data": "1,2,3"}}',
+    "float_taxels": _message(**{"1": _entry(taxels=1.0)}),
+    "negative_taxels": _message(**{"1": _entry(taxels=-3)}),
+    "unicode_hex": _message(**{"1": _entry(data="\u0661\u0662,2,3")}),  # int('١٢', 16) == 18
+    "underscore_hex": _message(**{"1": _entry(data="7_FFF,8000,7530")}),
+    "data_of_objects": _message(**{"1": _entry(data=[{}, [], None])}),
+    "deep_nesting": '{"message": 1, "1": ' + "[" * 100_000 + "]" * 100_000 + "}",
+    "sensor_twice": '{"message": 1, "1": ' + json.dumps(_entry()) + ', "01": ' + json.dumps(_entry()) + "}",
+    "not_an_object": "[1, 2, 3]",
+    "bad_utf8": b'{"message": 1, "\xff\xfe": 1}',  # a binary frame that is not UTF-8
+}
 
 
 def _constant(counts: np.ndarray) -> CountsSource:
@@ -61,11 +96,18 @@ class XelaServerEmulator:
         self.calibrated = calibrated
         self.port = port
         self.message_number = 0
+        self.sent: collections.deque[str] = collections.deque(maxlen=64)  # recent broadcasts, newest last
         self._clients: set[ServerConnection] = set()
         self._lock = threading.Lock()
         self._server: Server | None = None
         self._threads: list[threading.Thread] = []
         self._stop = threading.Event()
+
+    @property
+    def client_count(self) -> int:
+        """Websocket clients connected now."""
+        with self._lock:
+            return len(self._clients)
 
     @property
     def url(self) -> str:
@@ -115,9 +157,25 @@ class XelaServerEmulator:
     def broadcast(self) -> None:
         """Send one broadcast to every client."""
         self.message_number += 1
-        self.send_raw(format_message(self.message_number, self.readings()))
+        text = format_message(self.message_number, self.readings())
+        self.sent.append(text)
+        self.send_raw(text)
 
-    def send_raw(self, text: str) -> None:
+    def send_duplicate(self) -> None:
+        """Send the newest broadcast again, as is (its message number repeats)."""
+        if self.sent:
+            self.send_raw(self.sent[-1])
+
+    def send_late(self, messages_ago: int = 5) -> None:
+        """Send the broadcast from ``messages_ago`` broadcasts back again (it arrives late)."""
+        if self.sent:
+            self.send_raw(self.sent[-min(messages_ago + 1, len(self.sent))])
+
+    def send_hostile(self, name: str) -> None:
+        """Send one of :data:`HOSTILE_MESSAGES`."""
+        self.send_raw(HOSTILE_MESSAGES[name])
+
+    def send_raw(self, text: str | bytes) -> None:
         """Send ``text`` as is to every client (malformed JSON, a wrong model...)."""
         with self._lock:
             clients = list(self._clients)
