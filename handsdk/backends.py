@@ -43,6 +43,11 @@ BUILTIN: dict[str, str] = {
     "stage.replay": "handsdk.replay.backends:ReplayStage",
     "camera.replay": "handsdk.replay.backends:ReplayTactileCamera",
     "hand.allegro_can": "handsdk.drivers.allegro_can:AllegroCanHand",
+    "hand.twendy_mujoco": "handsdk.sim.twendy_backends:TwendyMujocoHand",
+    "tactile.twendy_mujoco": "handsdk.sim.twendy_backends:TwendyMujocoSkin",
+    "force_torque.twendy_mujoco": "handsdk.sim.twendy_backends:TwendyMujocoForceTorque",
+    "stage.twendy_mujoco": "handsdk.sim.twendy_backends:TwendyMujocoStage",
+    "hand.twendy_bridge": "handsdk.drivers.twendy_bridge:TwendyBridgeHand",
 }
 
 

@@ -8,6 +8,7 @@ backend can send an unchecked target.
 from __future__ import annotations
 
 from abc import abstractmethod
+from dataclasses import replace
 from typing import ClassVar
 
 import numpy as np
@@ -21,6 +22,11 @@ from handsdk.interfaces.specs import HandSpec
 
 class Hand(Device):
     """A multi-joint hand commanded by joint position targets.
+
+    Targets and ``positions`` are in the spec's commanded coordinates: the joints where the
+    motors are the joints (the Allegro), the motors where they differ (the TWENDY-ONE: 13
+    motors for 16 joints). There ``read()`` also checks the spring displacements and fills in
+    the joint angles from ``spec.transmission`` if the backend left them out.
 
     >>> from handsdk.testing.fakes import FakeHand
     >>> with FakeHand() as hand:
@@ -57,7 +63,26 @@ class Hand(Device):
                 f"{self.label} returned positions {state.positions.shape}, "
                 f"velocities {state.velocities.shape}; expected ({n},)"
             )
+        if self._spec.transmission is not None:
+            state = self._with_joint_angles(state)
         return stamped(state, self.clock.now())
+
+    def _with_joint_angles(self, state: HandState) -> HandState:
+        """Check a coupled, sprung hand's extra state; derive the joint angles if the backend
+        gave only motors and springs."""
+        t = self._spec.transmission
+        if t is None:
+            return state
+        springs = state.spring_displacements
+        if springs is None or springs.shape != (t.n_springs,):
+            raise ProtocolError(f"{self.label} returned spring displacements "
+                                f"{None if springs is None else springs.shape}; expected ({t.n_springs},)")
+        if state.joint_angles is None:
+            return replace(state, joint_angles=t.joint_angles(state.positions, springs))
+        if state.joint_angles.shape != (t.n_joints,):
+            raise ProtocolError(f"{self.label} returned joint angles {state.joint_angles.shape}; "
+                                f"expected ({t.n_joints},)")
+        return state
 
     def command(self, target: JointTarget) -> JointTarget:
         """Send a target through the safety layer.

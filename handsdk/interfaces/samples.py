@@ -175,6 +175,7 @@ class CameraImage:
     Attributes:
         image: (height, width, 3) uint8 RGB.
         stream_mode: name of the stream mode it was captured in (e.g. ``"QVGA_60"``).
+        frame_number: the source's running frame count (dropped frames leave gaps; -1 unknown).
     """
 
     timestamp: float
@@ -182,6 +183,7 @@ class CameraImage:
     image: npt.NDArray[np.uint8]
     stream_mode: str
     age: float = 0.0
+    frame_number: int = -1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "image", _frozen(self.image, dtype=np.uint8))
