@@ -14,7 +14,6 @@ from pydantic import Field
 
 from handsdk.backends import RigResources
 from handsdk.config import DeviceConfig
-from handsdk.hands.allegro import allegro_spec
 from handsdk.interfaces import (
     ConfigurationError,
     ForceTorque,
@@ -53,7 +52,7 @@ class MujocoHandConfig(DeviceConfig):
 
 
 class MujocoHand(Hand):
-    """The simulated Allegro hand; targets go to the PD law running inside the physics."""
+    """The world's hand (``SimConfig.hand``); targets go to the PD law running inside the physics."""
 
     backend: ClassVar[str] = "mujoco"
     Config = MujocoHandConfig
@@ -62,7 +61,7 @@ class MujocoHand(Hand):
         if world.config.hand_drive != "pd":
             raise ConfigurationError("sim.hand_drive must be 'pd' for the mujoco hand backend "
                                      "('torque' is for the CAN emulator)")
-        super().__init__(name, allegro_spec(max_step=max_step), clock=world)
+        super().__init__(name, world.hand.device_spec(max_step), clock=world)
         self.world = world
 
     @classmethod
@@ -85,7 +84,8 @@ class MujocoHand(Hand):
 
 class _FingertipConfig(DeviceConfig):
     backend: Literal["mujoco"] = "mujoco"
-    fingertip: Literal["index", "thumb"] = Field(description="which simulated fingertip")
+    fingertip: str = Field(description="which simulated fingertip: a finger of the world's hand "
+                           "whose fingertip module has the sensor (the seeds': index, thumb)")
 
 
 class MujocoTactileArray(TactileArray):
@@ -95,7 +95,7 @@ class MujocoTactileArray(TactileArray):
     Config = _FingertipConfig
 
     def __init__(self, name: str, world: World, fingertip: str) -> None:
-        super().__init__(name, world.layout, clock=world)
+        super().__init__(name, world.tactile_layout(fingertip), clock=world)
         self.world = world
         self.fingertip = fingertip
 
@@ -117,6 +117,7 @@ class MujocoForceTorque(ForceTorque):
     Config = _FingertipConfig
 
     def __init__(self, name: str, world: World, fingertip: str) -> None:
+        world.force_torque_sensors(fingertip)  # ConfigurationError if that fingertip has none
         super().__init__(name, clock=world)
         self.world = world
         self.fingertip = fingertip

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from handsdk.interfaces.layout import TactileLayout
-from handsdk.sim.world import FINGERTIPS, World
+from handsdk.sim.world import World
 
 CELL = 22  # px per taxel cell in the maps
 
@@ -42,7 +42,8 @@ def taxel_map(layout: TactileLayout, forces: np.ndarray, full_scale: float = 0.1
 
 
 class Filmstrip:
-    """Collects frames of a run (camera image over both taxel maps) and writes one PNG."""
+    """Collects frames of a run (camera image over the taxel map of every tactile fingertip) and
+    writes one PNG."""
 
     def __init__(self, world: World, width: int = 320, height: int = 240) -> None:
         self.world = world
@@ -60,7 +61,7 @@ class Filmstrip:
         self.renderer.update_scene(w.data, camera=self.camera)
         frame = self.renderer.render().copy()
         cv2.putText(frame, label, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
-        maps = [taxel_map(w.layout, w.taxel_forces(f), title=f) for f in FINGERTIPS]
+        maps = [taxel_map(w.tactile_layout(f), w.taxel_forces(f), title=f) for f in w.tactile_fingers]
         strip = np.concatenate(maps, axis=1)
         pad = np.full((strip.shape[0], frame.shape[1], 3), 255, np.uint8)
         x0 = (frame.shape[1] - strip.shape[1]) // 2

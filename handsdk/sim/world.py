@@ -1,10 +1,13 @@
 """The MuJoCo world: parts composed with ``mujoco.MjSpec``, compiled once, stepped, read out.
 
-Roles (after dm_control's composer): entities in :mod:`handsdk.sim.entities` build their own
-fragments; this module composes them (the seeds' scene: Allegro right hand, palm down, uSkin
-fingertips with an F/T sensor each on index and thumb, the object, the XYZ stage), steps the
-physics and offers named readouts. Sim backends read only through these readouts; skills never
-see MuJoCo.
+Roles (after dm_control's composer): the parts in :mod:`handsdk.sim.entities` build themselves;
+:func:`compose` puts them together: the table, the hand named by ``SimConfig.hand``, a fingertip
+module on each of its fingers (``SimConfig.fingertips``; the others get the hand's bare tip),
+attached at the finger's tip mount under the prefix ``"<finger>_"``, the object and the XYZ
+stage. The world steps the physics and offers named readouts, finding every name through what
+the parts declare (:mod:`handsdk.sim.entities.base`), so a new hand or fingertip is a new entity
+file and a configuration line. Sim backends read only through these readouts; skills never see
+MuJoCo.
 
 Determinism: every random effect draws from one ``np.random.Generator`` seeded by
 ``SimConfig.seed``; MuJoCo itself is deterministic for the same inputs.
@@ -21,67 +24,79 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.hands import allegro
-from handsdk.layouts import load_layout
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.layout import TactileLayout
 from handsdk.sim.config import SimConfig
-from handsdk.sim.entities.allegro_hand import PALM_QUAT, build_hand
-from handsdk.sim.entities.fingertip import PAD_CENTRE, PAD_SEMI_AXES, add_taxel_sensor, build_fingertip
-from handsdk.sim.entities.ft_sensor import add_ft_sensor
-from handsdk.sim.entities.objects import build_object
-from handsdk.sim.entities.stage import STAGE_WELD, build_stage
+from handsdk.sim.entities import registry
+from handsdk.sim.entities.allegro_hand import PALM_POS as PALM_POS  # the default hand's place
+from handsdk.sim.entities.base import FingertipModule, HandEntity, prefixed
+from handsdk.sim.entities.objects import GraspedObject
+from handsdk.sim.entities.stage import STAGE_HOLDER, STAGE_WELD, Stage
+from handsdk.sim.entities.table import Table
 from handsdk.sim.tactile_model import TaxelModel
 
 logger = logging.getLogger(__name__)
 
-FINGERTIPS = ("index", "thumb")  # the seeds' two fingers (seed 001 Sec. III-A)
-PALM_POS = (0.0, 0.0, 0.20)  # m: palm upright, its base 20 cm above the floor
 DROP_HEIGHT = 0.12  # m: an object whose centre falls below this was dropped
+OBJECT_START = (0.1, 0.0, 0.2)  # m: where the object and the stage's holder are built
 
 
-def build_spec(config: SimConfig) -> mujoco.MjSpec:
-    """Compose the seeds' scene as an MjSpec (not compiled)."""
-    layout = load_layout(config.tactile_layout)
+@dataclass(frozen=True)
+class Scene:
+    """A composed scene before compiling, and the parts it was composed from."""
+
+    spec: mujoco.MjSpec
+    hand: HandEntity
+    fingertips: dict[str, FingertipModule]  # every finger of the hand, in its order
+
+
+def compose(config: SimConfig) -> Scene:
+    """Compose the configured scene (not compiled); ConfigurationError for unknown names."""
+    hand = registry.HANDS.create(config.hand, config)
+    unknown = sorted(set(config.fingertips) - set(hand.fingers))
+    if unknown:
+        raise ConfigurationError(f"sim.fingertips names fingers {unknown} that the {config.hand!r} hand "
+                                 f"does not have; its fingers: {', '.join(hand.fingers)}")
+    fingertips = {finger: registry.FINGERTIPS.create(config.fingertips.get(finger, hand.bare_fingertip), config)
+                  for finger in hand.fingers}
     spec = mujoco.MjSpec()
     spec.activate_plugin("mujoco.sensor.touch_grid")
-    spec.modelname = "handsdk_seed_scene"
+    spec.modelname = "handsdk_scene"
     spec.compiler.degree = False  # radians everywhere: the published limits are radians
     spec.option.timestep = config.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # the contact readout assumes it
     spec.option.impratio = 5.0  # stiffer friction cones: less creep in a light pinch
     spec.option.noslip_iterations = config.noslip_iterations
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
-    spec.worldbody.add_light(name="key", pos=[0.1, -0.3, 0.8], dir=[-0.1, 0.4, -1.0])
-    spec.worldbody.add_light(name="fill", pos=[0.5, 0.4, 0.4], dir=[-1.0, -0.6, -0.5], diffuse=[0.4, 0.4, 0.4])
-    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.5, 0.5, 0.01],
-                            rgba=[0.85, 0.87, 0.9, 1.0])
-    names = build_hand(spec, spec.worldbody, PALM_POS, PALM_QUAT, config.hand_drive)
-    for finger in allegro.FINGERS:
-        mount = spec.site(names.tip_mounts[finger])
-        tip = mount.parent.add_body(name=f"{finger}_fingertip", pos=list(mount.pos))
-        if finger in FINGERTIPS:
-            build_fingertip(tip, prefix=f"{finger}_")
-            add_taxel_sensor(spec, tip, f"{finger}_", layout)
-            add_ft_sensor(spec, f"{finger}_ft", f"{finger}_ft")
-        else:  # parked fingers keep the published round tip
-            tip.add_geom(name=f"{finger}_pad", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0],
-                         pos=[0, 0, 0.012], mass=0.0168, rgba=[0.3, 0.3, 0.3, 1.0])
+    Table().build(spec)
+    hand.build(spec)
+    for finger, module in fingertips.items():
+        mount = spec.site(hand.tip_mounts[finger])
+        if mount is None:
+            raise ConfigurationError(f"the {config.hand!r} hand declares tip mount {hand.tip_mounts[finger]!r} "
+                                     f"for {finger!r} but builds no such site")
+        spec.attach(module.build(), site=mount, prefix=prefixed(finger, ""))
     if config.gravity_compensation:
-        for body in spec.bodies:
-            if body.name not in ("world", "object", "stage_holder"):
-                body.gravcomp = 1.0
-    build_object(spec.worldbody, config.object, pos=(0.1, 0.0, 0.2))
-    build_stage(spec, pos=(0.1, 0.0, 0.2))
-    spec.worldbody.add_camera(name="side", pos=[0.10, -0.32, 0.27], xyaxes=[1, 0, 0, 0, 0.2, 1])
-    return spec
+        root = spec.body(hand.root)
+        for body in [root, *root.find_all(mujoco.mjtObj.mjOBJ_BODY)]:
+            body.gravcomp = 1.0
+    GraspedObject(config.object, OBJECT_START).build(spec)
+    Stage(OBJECT_START).build(spec)
+    return Scene(spec, hand, fingertips)
+
+
+def build_spec(config: SimConfig) -> mujoco.MjSpec:
+    """The configured scene as an MjSpec (not compiled)."""
+    return compose(config).spec
 
 
 @dataclass(frozen=True)
 class WorldSnapshot:
     state: np.ndarray
     stage_target: np.ndarray | None
-    drift: np.ndarray
+    drift: tuple[np.ndarray, ...]  # per taxel group
     steps: int
     encoder_offsets: np.ndarray
 
@@ -90,9 +105,28 @@ class WorldSnapshot:
 class Contact:
     """One contact between the object and a fingertip, in the fingertip frame."""
 
-    geom: str  # "pad" or "nail"
+    geom: str  # which of the module's contact geoms, e.g. "pad" or "nail"
     position: np.ndarray  # (3,) m
     force: np.ndarray  # (3,) N, the object's push on the fingertip
+
+
+@dataclass(frozen=True)
+class _Readout:
+    """One physics step's sensor readings, per taxel group and per F/T fingertip."""
+
+    taxel_forces: list[np.ndarray]  # (n_fingers, n_taxels, 3) N per group
+    counts: list[np.ndarray]  # the same in counts, with the sensor effects
+    wrench: np.ndarray  # (n_ft_fingers, 6) force N, torque N*m
+
+
+@dataclass(frozen=True)
+class _TaxelGroup:
+    """The tactile fingertips that share one layout, read out by one :class:`TaxelModel`."""
+
+    layout: TactileLayout
+    model: TaxelModel
+    fingers: tuple[str, ...]
+    sensordata: np.ndarray  # indices of their touch-grid outputs, finger after finger
 
 
 class World:
@@ -105,52 +139,111 @@ class World:
 
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config or SimConfig()
-        self.layout = load_layout(self.config.tactile_layout)
-        self.spec = build_spec(self.config)
+        scene = compose(self.config)
+        self.spec = scene.spec
+        self.hand = scene.hand
+        self.fingertips = scene.fingertips
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self._qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in allegro.JOINT_NAMES])
-        self._dadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in allegro.JOINT_NAMES])
-        self._act = np.array([m.actuator(f"{j}_act").id for j in allegro.JOINT_NAMES])
+        hand = self.hand
+        self._qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in hand.joints])
+        self._dadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in hand.joints])
+        self._act = np.array([m.actuator(a).id for a in hand.actuators])
+        self._act_joint = np.array(hand.actuated_joints)
         self._object_body = m.body("object").id
         self._object_geom = m.geom("object").id
         self._object_qadr = m.jnt_qposadr[m.joint("object_free").id]
         self._object_dadr = m.jnt_dofadr[m.joint("object_free").id]
-        self._holder_mocap = m.body_mocapid[m.body("stage_holder").id]
+        self._holder_mocap = m.body_mocapid[m.body(STAGE_HOLDER).id]
         self._weld = m.equality(STAGE_WELD).id
-        self._tip_body = {f: m.body(f"{f}_fingertip").id for f in FINGERTIPS}
-        # geom id -> which fingertip (index into FINGERTIPS, -1 none) and kind (0 pad, 1 nail).
+        self._tip_body = {f: m.body(prefixed(f, tip.body)).id for f, tip in self.fingertips.items()}
+        self._contact_fingers = tuple(f for f, tip in self.fingertips.items() if tip.contact_geoms)
+        # geom id -> which fingertip (index into _contact_fingers, -1 none) and which of its
+        # contact geoms (index into the module's contact_geoms).
         self._geom_finger = np.full(m.ngeom, -1)
         self._geom_kind = np.full(m.ngeom, -1)
-        for i, f in enumerate(FINGERTIPS):
-            for kind, part in enumerate(("pad", "nail")):
-                self._geom_finger[m.geom(f"{f}_{part}").id] = i
-                self._geom_kind[m.geom(f"{f}_{part}").id] = kind
-        if m.opt.cone != mujoco.mjtCone.mjCONE_ELLIPTIC:
-            raise RuntimeError("the contact readout assumes elliptic friction cones")
-        self._ft_adr = {f: (m.sensor_adr[m.sensor(f"{f}_ft_force").id],
-                            m.sensor_adr[m.sensor(f"{f}_ft_torque").id]) for f in FINGERTIPS}
+        for i, f in enumerate(self._contact_fingers):
+            for kind, part in enumerate(self.fingertips[f].contact_geoms):
+                self._geom_finger[m.geom(prefixed(f, part)).id] = i
+                self._geom_kind[m.geom(prefixed(f, part)).id] = kind
+        self._tip_ids = np.array([self._tip_body[f] for f in self._contact_fingers], dtype=int)
+        self.ft_fingers = tuple(f for f, tip in self.fingertips.items() if tip.force_torque)
+        self._ft_index = np.array([m.sensor_adr[m.sensor(name).id] + axis for f in self.ft_fingers
+                                   for name in self.force_torque_sensors(f) for axis in range(3)], dtype=int)
         self.rng = np.random.default_rng(self.config.seed)
-        self.taxels = TaxelModel(self.layout, self.config.tactile, self.rng, n_arrays=len(FINGERTIPS))
-        grid = 3 * self.layout.grid_shape[0] * self.layout.grid_shape[1]
-        self._grid_index = np.concatenate([
-            np.arange(m.sensor_adr[m.sensor(f"{f}_taxels").id], m.sensor_adr[m.sensor(f"{f}_taxels").id] + grid)
-            for f in FINGERTIPS])
-        self._tip_ids = np.array([self._tip_body[f] for f in FINGERTIPS])
-        self._ft_index = np.concatenate([np.arange(fa, fa + 3).tolist() + np.arange(ta, ta + 3).tolist()
-                                         for fa, ta in (self._ft_adr[f] for f in FINGERTIPS)])
+        self._taxel_groups = self._group_taxels()
+        self.tactile_fingers = tuple(f for f in self.fingertips if self.fingertips[f].taxels)
+        self._taxel_row = {f: (g, group.fingers.index(f))
+                           for g, group in enumerate(self._taxel_groups) for f in group.fingers}
         self._cache_step = -1
-        self._cache: dict[str, np.ndarray] = {}
+        self._cache: _Readout | None = None
         self._steps_per_period: dict[float, int] = {}
         self._steps = 0
         self.stage_origin = np.array(self.model.body_pos[self._object_body])
         self.stage_rotation = np.eye(3)
         self.stage_speed = 0.02  # m/s, holder travel speed
         self._stage_target: np.ndarray | None = None
-        self._encoder_offsets = np.zeros(len(allegro.JOINT_NAMES))  # rad, link minus reading
+        self._encoder_offsets = np.zeros(len(hand.joints))  # rad, link minus reading
         self._encoders_exact = False  # within exact_encoders()
         self.reset()
+
+    def force_torque_sensors(self, finger: str) -> tuple[str, str]:
+        """The model's names of ``finger``'s force and torque sensors; ConfigurationError if none."""
+        tip = self.fingertips.get(finger)
+        if tip is None or tip.force_torque is None:
+            raise ConfigurationError(f"the {finger!r} fingertip has no F/T sensor; these have: "
+                                     f"{', '.join(self.ft_fingers)}")
+        return prefixed(finger, tip.force_torque[0]), prefixed(finger, tip.force_torque[1])
+
+    def _group_taxels(self) -> list[_TaxelGroup]:
+        """One :class:`TaxelModel` per distinct layout, over the fingertips that use it."""
+        m = self.model
+        by_layout: dict[str, list[str]] = {}
+        layouts: dict[str, TactileLayout] = {}
+        for f, tip in self.fingertips.items():
+            if tip.taxels is None:
+                continue
+            if tip.layout is None:
+                raise ConfigurationError(f"fingertip module {type(tip).__name__} declares taxels but no layout")
+            by_layout.setdefault(tip.layout.name, []).append(f)
+            layouts[tip.layout.name] = tip.layout
+        groups = []
+        for name, fingers in by_layout.items():
+            layout = layouts[name]
+            grid = 3 * layout.grid_shape[0] * layout.grid_shape[1]
+            index = np.concatenate([np.arange(adr, adr + grid) for adr in (
+                m.sensor_adr[m.sensor(prefixed(f, str(self.fingertips[f].taxels))).id] for f in fingers)])
+            model = TaxelModel(layout, self.config.tactile, self.rng, n_arrays=len(fingers))
+            groups.append(_TaxelGroup(layout, model, tuple(fingers), index))
+        return groups
+
+    def tactile_layout(self, finger: str) -> TactileLayout:
+        """The layout of ``finger``'s taxels."""
+        return self._taxel_groups[self._taxel(finger)[0]].layout
+
+    def _taxel(self, finger: str) -> tuple[int, int]:
+        """(group, row) of a tactile fingertip."""
+        where = self._taxel_row.get(finger)
+        if where is None:
+            raise ConfigurationError(f"the {finger} fingertip has no taxels; these have: "
+                                     f"{', '.join(self.tactile_fingers)}")
+        return where
+
+    @property
+    def layout(self) -> TactileLayout:
+        """The layout of the first tactile fingertip (the seeds' scene has one for both)."""
+        return self._first_group().layout
+
+    @property
+    def taxels(self) -> TaxelModel:
+        """The taxel model of the first tactile fingertip's layout."""
+        return self._first_group().model
+
+    def _first_group(self) -> _TaxelGroup:
+        if not self._taxel_groups:
+            raise ConfigurationError("no fingertip of this world has taxels")
+        return self._taxel_groups[0]
 
     # -- time -------------------------------------------------------------------------------
     @property
@@ -180,7 +273,7 @@ class World:
         if n is None:
             n = round(period / self.timestep)
             if abs(n * self.timestep - period) > 1e-9 or n < 1:
-                raise ValueError(f"period {period} s is not a whole number of {self.timestep} s steps")
+                raise ConfigurationError(f"period {period} s is not a whole number of {self.timestep} s steps")
             self._steps_per_period[period] = n
         self.step(n)
 
@@ -193,10 +286,10 @@ class World:
         pos = np.asarray(object_position if object_position is not None else
                          self.model.body_pos[self._object_body], dtype=float)
         self._encoder_offsets = self._draw_encoder_offsets(pos)
-        q = np.asarray(allegro.HOME if hand_posture is None else hand_posture, dtype=float)
+        q = np.asarray(self.hand.home if hand_posture is None else hand_posture, dtype=float)
         self.data.qpos[self._qadr] = q + self._encoder_offsets  # the encoders read ``q``
         if self.config.hand_drive == "pd":
-            self.data.ctrl[self._act] = q + self._encoder_offsets
+            self.data.ctrl[self._act] = (q + self._encoder_offsets)[self._act_joint]
         self.data.qpos[self._object_qadr:self._object_qadr + 3] = pos
         self.data.qpos[self._object_qadr + 3:self._object_qadr + 7] = [1, 0, 0, 0]
         self.data.mocap_pos[self._holder_mocap] = pos
@@ -214,11 +307,12 @@ class World:
         at one placement (the adaptive demonstrator's retries, its replay) meets the same hand,
         and the other effects draw as they would without it."""
         bound = self.config.sensors.encoder_error
+        n = len(self.hand.joints)
         if bound == 0 or self._encoders_exact:
-            return np.zeros(len(allegro.JOINT_NAMES))
+            return np.zeros(n)
         place = np.rint(np.asarray(object_position) * 1e6).astype(np.int64) & 0xFFFFFFFF
         rng = np.random.default_rng([self.config.seed & 0xFFFFFFFF, *place.tolist()])
-        return rng.uniform(-bound, bound, len(allegro.JOINT_NAMES))
+        return rng.uniform(-bound, bound, n)
 
     @contextmanager
     def exact_encoders(self) -> Iterator[None]:
@@ -232,7 +326,7 @@ class World:
 
     @property
     def encoder_offsets(self) -> np.ndarray:
-        """This placement's draw of ``SensorEffects.encoder_error``: link minus reading, rad (16,)."""
+        """This placement's draw of ``SensorEffects.encoder_error``: link minus reading, rad (n_joints,)."""
         return self._encoder_offsets.copy()
 
     def snapshot(self) -> WorldSnapshot:
@@ -240,8 +334,8 @@ class World:
         spec = mujoco.mjtState.mjSTATE_INTEGRATION
         state = np.empty(mujoco.mj_stateSize(self.model, spec))
         mujoco.mj_getState(self.model, self.data, state, spec)
-        return WorldSnapshot(state, self._stage_target, self.taxels._drift.copy(), self._steps,
-                             self._encoder_offsets.copy())
+        drift = tuple(group.model._drift.copy() for group in self._taxel_groups)
+        return WorldSnapshot(state, self._stage_target, drift, self._steps, self._encoder_offsets.copy())
 
     def restore(self, snap: WorldSnapshot) -> None:
         """Return to a :meth:`snapshot` (the random generator is not rewound).
@@ -253,21 +347,23 @@ class World:
         mujoco.mj_setState(self.model, self.data, snap.state, mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(self.model, self.data)
         self._stage_target = None if snap.stage_target is None else snap.stage_target.copy()
-        self.taxels._drift[:] = snap.drift
+        for group, drift in zip(self._taxel_groups, snap.drift, strict=True):
+            group.model._drift[:] = drift
         self._steps = snap.steps
         self._encoder_offsets = snap.encoder_offsets.copy()
         self._cache_step = -1
 
     # -- hand -------------------------------------------------------------------------------
     def hand_positions(self) -> np.ndarray:
-        """What the encoders read, rad (16,): quantised, and off the links by :attr:`encoder_offsets`."""
+        """What the encoders read, rad (n_joints,): quantised, and off the links by :attr:`encoder_offsets`."""
         q = self.link_positions() - self._encoder_offsets
-        if self.config.sensors.encoder_quantise:
-            q = np.rint(q * (1.0 / allegro.ENCODER_RAD_PER_COUNT)) * allegro.ENCODER_RAD_PER_COUNT
+        resolution = self.hand.encoder_resolution
+        if self.config.sensors.encoder_quantise and resolution is not None:
+            q = np.rint(q * (1.0 / resolution)) * resolution
         return np.asarray(q, dtype=np.float64)
 
     def link_positions(self) -> np.ndarray:
-        """Where the links are, rad (16,): ground truth, as :meth:`object_position` is."""
+        """Where the links are, rad (n_joints,): ground truth, as :meth:`object_position` is."""
         return np.asarray(self.data.qpos[self._qadr], dtype=np.float64)  # fancy indexing: a copy
 
     def hand_velocities(self) -> np.ndarray:
@@ -278,9 +374,9 @@ class World:
         return np.asarray(self.data.actuator_force[self._act], dtype=np.float64)
 
     def set_hand_targets(self, positions: npt.ArrayLike) -> None:
-        """PD targets, rad (``hand_drive="pd"``)."""
+        """Position targets, rad, one per actuator (``hand_drive="pd"``)."""
         self._require_drive("pd")
-        self.data.ctrl[self._act] = np.asarray(positions, dtype=float) + self._encoder_offsets
+        self.data.ctrl[self._act] = np.asarray(positions, dtype=float) + self._encoder_offsets[self._act_joint]
 
     def set_hand_torques(self, torques: npt.ArrayLike) -> None:
         """Joint torques, N*m, clamped by the model to the published limits (``hand_drive="torque"``)."""
@@ -289,23 +385,35 @@ class World:
 
     def _require_drive(self, drive: str) -> None:
         if self.config.hand_drive != drive:
-            raise RuntimeError(f"the world's hand is driven by {self.config.hand_drive!r}, not {drive!r}")
+            raise ConfigurationError(f"the world's hand is driven by {self.config.hand_drive!r}, not {drive!r}")
 
     # -- fingertips -------------------------------------------------------------------------
     def fingertip_pose(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
         """World position (3,) and rotation (3, 3) of a fingertip frame."""
+        self._fingertip(finger)
         b = self._tip_body[finger]
         return self.data.xpos[b].copy(), self.data.xmat[b].reshape(3, 3).copy()
 
+    def _fingertip(self, finger: str) -> FingertipModule:
+        tip = self.fingertips.get(finger)
+        if tip is None:
+            raise ConfigurationError(f"the {self.config.hand!r} hand has no finger {finger!r}; "
+                                     f"its fingers: {', '.join(self.fingertips)}")
+        return tip
+
     def pad_centre(self, finger: str) -> np.ndarray:
         """World position of the pad's palmar centre (the stage's (0, 0) for that finger)."""
-        return np.array(self.data.site(f"{finger}_pad_centre").xpos, dtype=np.float64)
+        site = self._fingertip(finger).pad_centre
+        if site is None:
+            raise ConfigurationError(f"the {finger} fingertip ({type(self.fingertips[finger]).__name__}) "
+                                     "declares no pad centre")
+        return np.array(self.data.site(prefixed(finger, site)).xpos, dtype=np.float64)
 
     def _object_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Every object-fingertip contact, vectorised over MuJoCo's contact arrays: positions
         (k, 3) m and the forces the object exerts on the fingertip (k, 3) N, each in its
-        fingertip's frame, which fingertip (k,) (index into ``FINGERTIPS``) and the geom kind
-        (k,) (0 pad, 1 nail)."""
+        fingertip's frame, which fingertip (k,) (index into ``_contact_fingers``) and which of
+        its contact geoms (k,) (index into the module's ``contact_geoms``)."""
         d = self.data
         n = d.ncon
         empty = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), np.zeros(0, int))
@@ -330,57 +438,67 @@ class World:
         return (np.einsum("kij,ki->kj", rot, rel), np.einsum("kij,ki->kj", rot, sign * world_force),
                 f, kind[keep])
 
+    def _contact_finger(self, finger: str) -> int:
+        if finger not in self._contact_fingers:
+            raise ConfigurationError(f"no fingertip {finger!r} with contact geoms; these have: "
+                                     f"{', '.join(self._contact_fingers)}")
+        return self._contact_fingers.index(finger)
+
     def contacts(self, finger: str) -> list[Contact]:
         """Object-fingertip contacts, in the fingertip frame."""
+        i = self._contact_finger(finger)
+        names = self.fingertips[finger].contact_geoms
         positions, forces, fingers, kinds = self._object_contacts()
-        mine = fingers == FINGERTIPS.index(finger)
-        return [Contact(("pad", "nail")[k], p, f)
-                for p, f, k in zip(positions[mine], forces[mine], kinds[mine])]
+        mine = fingers == i
+        return [Contact(names[k], p, f) for p, f, k in zip(positions[mine], forces[mine], kinds[mine])]
 
     def contact_location(self, finger: str) -> tuple[float, float] | None:
         """Where the object touches a pad: (height m from the pad centre, positive towards the tip;
         angle rad around it, 0 = palmar), force-weighted over the pad contacts; None if none."""
+        i = self._contact_finger(finger)
         positions, forces, fingers, kinds = self._object_contacts()
-        pad = (kinds == 0) & (fingers == FINGERTIPS.index(finger))
+        pad = (kinds == 0) & (fingers == i)
         if not pad.any():
             return None
         weights = np.maximum(np.linalg.norm(forces[pad], axis=1), 1e-9)
-        p = np.average(positions[pad], axis=0, weights=weights)
-        return (float(p[2] - PAD_CENTRE[2]),
-                float(np.arctan2(p[1] / PAD_SEMI_AXES[1], p[0] / PAD_SEMI_AXES[0])))
+        return self.fingertips[finger].pad_coordinates(np.average(positions[pad], axis=0, weights=weights))
 
-    def _readouts(self) -> dict[str, np.ndarray]:
-        """Taxel forces, counts and wrenches of both fingertips, computed once per physics step
-        however often read (a sample read twice is the same sample, noise included)."""
-        if self._cache_step != self._steps:
-            rows, cols = self.layout.grid_shape
-            binned = self.data.sensordata[self._grid_index].reshape(len(FINGERTIPS), 3, rows, cols)
-            taxel_forces = self.taxels.forces(binned)
-            wrench = np.array(self.data.sensordata[self._ft_index]).reshape(len(FINGERTIPS), 6)
+    def _readouts(self) -> _Readout:
+        """Taxel forces, counts and wrenches of every sensing fingertip, computed once per
+        physics step however often read (a sample read twice is the same sample, noise included)."""
+        if self._cache is None or self._cache_step != self._steps:
+            wrench = np.array(self.data.sensordata[self._ft_index]).reshape(len(self.ft_fingers), 6)
             s = self.config.sensors
-            if s.ft_noise:
+            if s.ft_noise and self.ft_fingers:
                 scale = np.array([s.ft_noise_force] * 3 + [s.ft_noise_torque] * 3)
                 wrench += self.rng.normal(0.0, 1.0, wrench.shape) * scale
-            self._cache = {"taxel_forces": taxel_forces,
-                           "counts": self.taxels.counts(taxel_forces, self.config.control_period),
-                           "wrench": wrench}
+            forces, counts = [], []
+            for group in self._taxel_groups:  # after the F/T noise: the draws' order is the seeds' runs'
+                rows, cols = group.layout.grid_shape
+                binned = self.data.sensordata[group.sensordata].reshape(len(group.fingers), 3, rows, cols)
+                forces.append(group.model.forces(binned))
+                counts.append(group.model.counts(forces[-1], self.config.control_period))
+            self._cache = _Readout(forces, counts, wrench)
             self._cache_step = self._steps
         return self._cache
 
     def taxel_forces(self, finger: str) -> np.ndarray:
         """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects."""
-        return np.array(self._readouts()["taxel_forces"][FINGERTIPS.index(finger)], dtype=np.float64)
+        g, row = self._taxel(finger)
+        return np.array(self._readouts().taxel_forces[g][row], dtype=np.float64)
 
     def taxel_counts(self, finger: str) -> np.ndarray:
-        """Raw counts (n, 3) as the uSkin board would report them."""
-        return np.array(self._readouts()["counts"][FINGERTIPS.index(finger)], dtype=np.float64)
+        """Raw counts (n, 3) as the skin's electronics would report them."""
+        g, row = self._taxel(finger)
+        return np.array(self._readouts().counts[g][row], dtype=np.float64)
 
     def wrench(self, finger: str) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,) N, torque (3,) N*m) from the fingertip's F/T sensor, in its frame.
 
         The sensor reports the force the distal link exerts on the fingertip, so it carries the
         fingertip's weight and inertia as a real one does (tare it in a fixed orientation)."""
-        reading = self._readouts()["wrench"][FINGERTIPS.index(finger)]
+        self.force_torque_sensors(finger)
+        reading = self._readouts().wrench[self.ft_fingers.index(finger)]
         return reading[:3].copy(), reading[3:].copy()
 
     # -- object and stage -------------------------------------------------------------------
@@ -406,20 +524,22 @@ class World:
 
     def define_stage_frame(self, grasp_posture: npt.ArrayLike) -> None:
         """Set the stage's (0, 0, 0) to the object centre of a pinch at ``grasp_posture``: the
-        midpoint of the index and thumb pad centres. Axes: z from the thumb pad to the index pad
-        (the grip axis), x along the index fingertip towards its tip (made square to z), y = z x x.
+        midpoint of the pad centres of the hand's :attr:`~HandEntity.pinch` fingers (index and
+        thumb on the Allegro). Axes: z from the opposing pad to the upper one (the grip axis), x
+        along the upper fingertip towards its tip (made square to z), y = z x x.
         Seed 002 Fig. 5: "(X, Y) = (0, 0) is the center of the fingertip"."""
+        upper, opposing = self.hand.pinch
         saved = self.data.qpos.copy()
         self.data.qpos[self._qadr] = grasp_posture
         mujoco.mj_kinematics(self.model, self.data)
-        index, thumb = self.pad_centre("index"), self.pad_centre("thumb")
-        along = self.fingertip_pose("index")[1][:, 2]
+        top, bottom = self.pad_centre(upper), self.pad_centre(opposing)
+        along = self.fingertip_pose(upper)[1][:, 2]
         self.data.qpos[:] = saved
         mujoco.mj_kinematics(self.model, self.data)
-        z = (index - thumb) / np.linalg.norm(index - thumb)
+        z = (top - bottom) / np.linalg.norm(top - bottom)
         x = along - z * (along @ z)
         x /= np.linalg.norm(x)
-        self.stage_origin = (index + thumb) / 2
+        self.stage_origin = (top + bottom) / 2
         self.stage_rotation = np.stack([x, np.cross(z, x), z], axis=1)
 
     def stage_to_world(self, offset: npt.ArrayLike) -> np.ndarray:

@@ -9,15 +9,27 @@ Joints are driven by torque: in ``pd`` mode one general actuator per joint compu
 ``Kp*(q_des - q) - Kd*qdot`` with the published gains and clamps it to the published per-joint
 torque limit (:mod:`handsdk.hands.allegro`); in ``torque`` mode the actuator passes a torque
 through (the CAN emulator then runs the driver's own PD on the bus side).
+
+:class:`AllegroHand` is the hand entity ``"allegro"`` of the composed world
+(:mod:`handsdk.sim.entities.base`); :func:`build_hand` adds the same tree to any spec (the
+gravity model builds it alone).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import mujoco
 
 from handsdk.hands import allegro
+from handsdk.interfaces.specs import HandSpec, frozen_array
+from handsdk.sim.entities.base import HandEntity
+from handsdk.sim.entities.registry import HANDS
+
+if TYPE_CHECKING:
+    from handsdk.sim.config import SimConfig
 
 # (name, body pos, body quat) of each finger's base in the palm frame, §3 "Finger bases".
 FINGER_BASES = {
@@ -27,6 +39,7 @@ FINGER_BASES = {
 }
 THUMB_BASE = ((-0.0182, 0.019333, -0.045987), (0.477714, -0.521334, -0.521334, -0.477714))
 PALM_QUAT = (1.0, 0.0, 0.0, 0.0)  # upright: fingers up (+z), palm facing +x (the seeds set-up)
+PALM_POS = (0.0, 0.0, 0.20)  # m: the palm's base 20 cm above the floor
 
 LINK_HALF = (0.0098, 0.01375)  # §3 collision boxes: half-sizes across the link, m
 # Finger chain, §3: (child offset along z, joint axis, box half-length, link mass from the URDF).
@@ -137,3 +150,28 @@ def _add_actuators(spec: mujoco.MjSpec, drive: str) -> None:
             act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
             act.gainprm[0] = 1.0
             act.ctrlrange = [-limit[i], limit[i]]
+
+
+@HANDS.register("allegro")
+class AllegroHand(HandEntity):
+    """The right Allegro V4, upright at :data:`PALM_POS`; middle and ring parked (seed 001 Sec. III-A)."""
+
+    model_name = "allegro_v4_right"
+    root = "palm"
+    joints = allegro.JOINT_NAMES
+    actuators = tuple(f"{j}_act" for j in allegro.JOINT_NAMES)
+    fingers = allegro.FINGERS
+    tip_mounts = MappingProxyType({finger: f"{finger}_tip_mount" for finger in allegro.FINGERS})
+    pinch = ("index", "thumb")
+    home = frozen_array(allegro.HOME)
+    bare_fingertip = "round"
+    encoder_resolution = float(allegro.ENCODER_RAD_PER_COUNT)
+
+    def __init__(self, config: SimConfig) -> None:
+        self.drive = config.hand_drive
+
+    def build(self, spec: mujoco.MjSpec) -> None:
+        build_hand(spec, spec.worldbody, PALM_POS, PALM_QUAT, self.drive)
+
+    def device_spec(self, max_step: float) -> HandSpec:
+        return allegro.allegro_spec(max_step=max_step)

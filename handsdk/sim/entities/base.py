@@ -1,16 +1,23 @@
 """What a part of the MuJoCo world declares: the hand, a fingertip module, the scenery.
 
-Every part builds its own ``mujoco.MjSpec``; :mod:`handsdk.sim.world` attaches it to the scene
-with ``MjSpec.attach`` (the hand at a frame, each fingertip module at its finger's tip-mount site,
-named with the prefix ``"<finger>_"``) and then reads the world through the names the part
-declares here, never through names of its own. Attachment carries a part's sensors, actuators,
-plugins (``touch_grid``), excluded pairs and equalities with it, so no part needs to be built
-into a body of another.
+:mod:`handsdk.sim.world` composes a scene from parts and then reads it through the names the
+parts declare here, never through names of its own:
+
+* a fingertip module builds its own ``mujoco.MjSpec``, which the world attaches at its finger's
+  tip-mount site with ``MjSpec.attach`` and the prefix ``"<finger>_"``; attachment carries the
+  module's geoms, sites, sensors and ``touch_grid`` plugin with it, so one module serves every
+  finger under the same local names;
+* the hand, the table, the object and the stage add themselves to the world's spec under its
+  worldbody (:class:`ScenePart`). Their names are the world's own vocabulary (joint
+  ``"index_0"``, body ``"object"``, addressed by postures, tests and readouts), and an
+  attachment with an empty prefix makes MuJoCo warn at every compile and write MUJOCO_LOG.TXT,
+  so they are built in place rather than attached.
 
 Adding a hand
     Write one file in ``handsdk/sim/entities/`` with a :class:`HandEntity` subclass, decorated
     ``@HANDS.register("myhand")``, whose ``__init__`` takes the :class:`~handsdk.sim.config.SimConfig`;
-    fill in the attributes below and :meth:`HandEntity.build`. Select it with
+    fill in the attributes below and :meth:`ScenePart.build` (root body :attr:`HandEntity.root`
+    under the worldbody, with a ``<finger>_tip_mount``-like site per finger). Select it with
     ``SimConfig(hand="myhand", fingertips={...})`` (or ``sim: {hand: myhand}`` in a rig file).
     The registry imports every module of this package on first use, so nothing else is edited.
 
@@ -53,21 +60,21 @@ def prefixed(finger: str, name: str) -> str:
     return f"{finger}_{name}"
 
 
-class Part(ABC):
-    """A piece of the scene that builds itself as its own spec."""
+class ScenePart(ABC):
+    """A part built in place into the world's spec."""
 
     @abstractmethod
-    def build(self) -> mujoco.MjSpec:
-        """A fresh spec of this part (not compiled); called once per world."""
+    def build(self, spec: mujoco.MjSpec) -> None:
+        """Add this part to ``spec`` (the world's, not compiled), under its worldbody; called
+        once per world. Options (timestep, solver) are the world's: a part leaves them alone."""
 
 
-class HandEntity(Part):
+class HandEntity(ScenePart):
     """A hand: its kinematic tree, actuators and what the world needs to know to read it.
 
     Attributes:
         model_name: the hand's name in :class:`~handsdk.interfaces.specs.HandSpec`.
-        root: the name of the hand's root body in its spec (attached at :attr:`pose`).
-        pose: where the root goes in the world: position (m) and quaternion (w, x, y, z).
+        root: the name of the hand's root body (every body of the hand is below it).
         joints: joint names, in the order of every positions array the hand reports.
         actuators: actuator names, in the order of every command array.
         actuated_joints: for each actuator, the index in :attr:`joints` of the joint whose
@@ -87,7 +94,6 @@ class HandEntity(Part):
 
     model_name: str
     root: str
-    pose: tuple[tuple[float, float, float], tuple[float, float, float, float]]
     joints: tuple[str, ...]
     actuators: tuple[str, ...]
     fingers: tuple[str, ...]
@@ -110,8 +116,8 @@ class HandEntity(Part):
         """The Hand interface's spec of this hand (names, limits), as its driver reports it."""
 
 
-class FingertipModule(Part):
-    """A fingertip, built onto a finger's tip mount: its contact geoms and its sensors.
+class FingertipModule(ABC):
+    """A fingertip, attached at a finger's tip mount: its contact geoms and its sensors.
 
     Attributes:
         body: the name of the module's one root body in its spec.
@@ -129,6 +135,10 @@ class FingertipModule(Part):
     layout: TactileLayout | None = None
     force_torque: tuple[str, str] | None = None
     pad_centre: str | None = None
+
+    @abstractmethod
+    def build(self) -> mujoco.MjSpec:
+        """A fresh spec (see :func:`new_spec`) whose worldbody holds the one body :attr:`body`."""
 
     def pad_coordinates(self, point: np.ndarray) -> tuple[float, float]:
         """Where a point (m, fingertip frame) lies on the pad: (height m from the pad centre,

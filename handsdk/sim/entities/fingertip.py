@@ -18,15 +18,26 @@ the palmar side, covered by soft skin, ending in an edge and a nail. We model:
   model (:mod:`handsdk.sim.tactile_model`) adds the skin's crosstalk and the chip's effects.
 
 Frame: the fingertip body's origin is the F/T sensor's mount on the distal link; z runs along
-the finger, +x is palmar.
+the finger, +x is palmar. :class:`USkinFingertip` is the fingertip module ``"uskin"``
+(:mod:`handsdk.sim.entities.base`): pad, nail, taxels and the F/T sensor inside
+(:mod:`handsdk.sim.entities.ft_sensor`).
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from handsdk.interfaces.layout import TactileLayout
+from handsdk.layouts import load_layout
+from handsdk.sim.entities.base import FingertipModule, new_spec
+from handsdk.sim.entities.ft_sensor import add_ft_sensor
+from handsdk.sim.entities.registry import FINGERTIPS
+
+if TYPE_CHECKING:
+    from handsdk.sim.config import SimConfig
 
 # Pad ellipsoid semi-axes (m): palmar depth, width (the Allegro tip's 12 mm radius, ref §3), and
 # length along the finger. The long axis makes the pad flatter along the finger than across it,
@@ -81,15 +92,14 @@ def taxel_fov(layout: TactileLayout) -> tuple[float, float]:
     return 2 * half_h, 2 * half_v
 
 
-def add_taxel_sensor(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str,
-                     layout: TactileLayout) -> str:
+def add_taxel_sensor(spec: mujoco.MjSpec, body: mujoco.MjsBody, layout: TactileLayout) -> str:
     """Add the fingertip's ``touch_grid`` sensor shaped like ``layout``; returns its name."""
-    site = f"{prefix}taxels"
+    site = "taxels"
     body.add_site(name=site, pos=list(TAXEL_SITE_POS), quat=_matrix_to_quat(_SITE_AXES),
                   size=[0.001], rgba=[0, 0, 0, 0])
     rows, cols = layout.grid_shape
     h, v = taxel_fov(layout)
-    plugin = spec.add_plugin(name=f"{prefix}taxel_grid", plugin_name="mujoco.sensor.touch_grid", active=True)
+    plugin = spec.add_plugin(name="taxel_grid", plugin_name="mujoco.sensor.touch_grid", active=True)
     plugin.config = {"nchannel": "3", "size": f"{cols} {rows}", "fov": f"{h:.3f} {v:.3f}", "gamma": "0"}
     sensor = spec.add_sensor(name=site, type=mujoco.mjtSensor.mjSENS_PLUGIN,
                              objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
@@ -97,18 +107,44 @@ def add_taxel_sensor(spec: mujoco.MjSpec, body: mujoco.MjsBody, prefix: str,
     return site
 
 
-def build_fingertip(body: mujoco.MjsBody, prefix: str) -> None:
-    """Add the pad, nail and F/T site to an (already placed, jointless) fingertip body."""
+def build_skin(body: mujoco.MjsBody) -> None:
+    """Add the pad, nail, F/T site and pad-centre site to a (jointless) fingertip body."""
     body.add_geom(
-        name=f"{prefix}pad", type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=list(PAD_SEMI_AXES),
+        name="pad", type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=list(PAD_SEMI_AXES),
         pos=list(PAD_CENTRE), mass=FINGERTIP_MASS * 0.8, condim=4, friction=list(SKIN_FRICTION),
         solref=list(SKIN_SOLREF), solimp=list(SKIN_SOLIMP), rgba=[0.85, 0.8, 0.7, 1.0], priority=1,
     )
     body.add_geom(
-        name=f"{prefix}nail", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(NAIL_HALF),
+        name="nail", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(NAIL_HALF),
         pos=list(NAIL_POS), mass=FINGERTIP_MASS * 0.2, condim=3, friction=list(NAIL_FRICTION),
         rgba=[0.95, 0.95, 0.95, 1.0], priority=1,
     )
-    body.add_site(name=f"{prefix}ft", pos=[0.0, 0.0, 0.0], size=[0.003], rgba=[0.2, 0.6, 1.0, 0.5])
-    body.add_site(name=f"{prefix}pad_centre", pos=list(pad_point(PAD_CENTRE[2], 0.0)[0]),
+    body.add_site(name="ft", pos=[0.0, 0.0, 0.0], size=[0.003], rgba=[0.2, 0.6, 1.0, 0.5])
+    body.add_site(name="pad_centre", pos=list(pad_point(PAD_CENTRE[2], 0.0)[0]),
                   size=[0.001], rgba=[1, 0, 0, 0])
+
+
+@FINGERTIPS.register("uskin")
+class USkinFingertip(FingertipModule):
+    """The seeds' fingertip: the skin above, taxels shaped like ``SimConfig.tactile_layout``,
+    a 6-axis F/T sensor between it and the distal link."""
+
+    contact_geoms = ("pad", "nail")
+    taxels = "taxels"
+    force_torque = ("ft_force", "ft_torque")
+    pad_centre = "pad_centre"
+
+    def __init__(self, config: SimConfig) -> None:
+        self.layout: TactileLayout = load_layout(config.tactile_layout)
+
+    def build(self) -> mujoco.MjSpec:
+        spec = new_spec()
+        tip = spec.worldbody.add_body(name=self.body)
+        build_skin(tip)
+        add_taxel_sensor(spec, tip, self.layout)
+        add_ft_sensor(spec, "ft", "ft")
+        return spec
+
+    def pad_coordinates(self, point: np.ndarray) -> tuple[float, float]:
+        return (float(point[2] - PAD_CENTRE[2]),
+                float(np.arctan2(point[1] / PAD_SEMI_AXES[1], point[0] / PAD_SEMI_AXES[0])))

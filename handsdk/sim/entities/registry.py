@@ -30,17 +30,22 @@ Factory = Callable[["SimConfig"], T]
 F = TypeVar("F", bound=Callable[..., object])
 
 _discovered = False
+_broken: dict[str, str] = {}  # module -> why it did not import
 
 
 def _discover() -> None:
-    """Import every module of this package once, so their decorators run."""
+    """Import every module of this package once, so their decorators run. A module that fails
+    to import is remembered, not raised: it breaks only a look-up of a name it may have held."""
     global _discovered
     if _discovered:
         return
     _discovered = True
     package = importlib.import_module("handsdk.sim.entities")
     for module in pkgutil.walk_packages(package.__path__, prefix=f"{package.__name__}."):
-        importlib.import_module(module.name)
+        try:
+            importlib.import_module(module.name)
+        except Exception as error:  # any failure of a plug-in's import: reported with the look-up
+            _broken[module.name] = f"{type(error).__name__}: {error}"
 
 
 class Registry(Generic[T]):
@@ -75,8 +80,9 @@ class Registry(Generic[T]):
         _discover()
         factory = self._factories.get(name)
         if factory is None:
+            broken = "".join(f"; {module} did not import ({why})" for module, why in _broken.items())
             raise ConfigurationError(f"unknown {self.kind} {name!r} in {self.config_field}; known: "
-                                     f"{', '.join(self.names())}")
+                                     f"{', '.join(self.names())}{broken}")
         return factory(config)
 
 
