@@ -18,8 +18,8 @@ import torch
 from torch import nn
 from torch.utils.data import DataLoader
 
-from handsdk.cli.record import load_controller
 from handsdk.config import seed_rig_config
+from handsdk.controllers import as_policy, resolve
 from handsdk.data import Recorder, episode_paths
 from handsdk.data.datasets import SequenceDataset, TransitionDataset
 from handsdk.rig import Rig
@@ -52,7 +52,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as out:
         with Rig.from_config(seed_rig_config()) as rig, Recorder(rig, out, progress=False) as rec:
             for _i in range(args.episodes):
-                rec.run_episode(load_controller("sine", rig), args.steps, task="twist", task_parameter=-1.0)
+                rec.run_episode(as_policy(resolve("sine", rig=rig)), args.steps, task="twist", task_parameter=-1.0)
         paths = episode_paths(out)
         t0 = time.perf_counter()
         ds = TransitionDataset(paths)

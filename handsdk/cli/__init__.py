@@ -45,13 +45,14 @@ def version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="handsdk", usage="handsdk [-h] [-v] [--version] COMMAND ...",
+    parser = OneLineParser(prog="handsdk", usage="%(prog)s [-h] [-v] [--version] COMMAND ...",
                            description="The SDK of tactile, dexterous robot hands: devices, simulation,"
                                        " recordings, skills.",
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     parser.add_argument("--version", action="version", version=f"handsdk {version()}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", help=argparse.SUPPRESS)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", help=argparse.SUPPRESS,
+                                prog="handsdk")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
             continue

@@ -2,6 +2,10 @@
 
     handsdk replay runs/twist/episode_000003.h5                     # resend the recorded actions
     handsdk replay runs/twist/episode_000003.h5 --controller mypkg.skills:TwistSkill
+    handsdk replay runs/twist/episode_000003.h5 --controller pretrained:twist_push --object sphere_40
+
+``--controller`` takes the names of every command that runs a controller (:mod:`handsdk.controllers`);
+the ones that run between postures use the ``--object``'s (default sphere_40) for the episode's task.
 
 The episode is served through the replay backends on its recorded time; every command is
 logged and compared with the action recorded at the same step (max and RMS difference, rad).
@@ -15,24 +19,35 @@ from typing import Any
 
 import numpy as np
 
+from handsdk.cli._options import add_controller_argument, add_object_argument, add_postures_arguments
+from handsdk.skills.base import TASKS
+
 
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser("replay", help="replay a recorded episode through a controller",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("episode", type=Path)
-    p.add_argument("--controller", default="recorded", help="recorded | hold | sine | module:attr")
+    add_controller_argument(p, "recorded")
+    add_object_argument(p, None)
+    add_postures_arguments(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.cli.record import build_rig, load_controller
+    from handsdk.cli.record import controller_skill
+    from handsdk.config import rig_config_of
+    from handsdk.rig import Rig
 
-    with build_rig(str(args.episode)) as rig:
+    with Rig.from_config(rig_config_of(args.episode)) as rig:
         episode = rig.hand.episode
-        policy = load_controller(args.controller, rig, episode.task_parameter)
+        task = episode.task if episode.task in TASKS else episode.task_parameter
+        skill = controller_skill(args, rig, task)
+        obs = rig.observe()
+        skill.reset(obs, task=task)
         for _ in range(len(episode.steps)):
-            rig.hand.command(policy(rig.observe()))
+            rig.hand.command(skill.step(obs))
             rig.tick()
+            obs = rig.observe()
         diff = rig.hand.compare_with_recorded()
     rms = float(np.sqrt(np.mean(diff.error**2))) if diff.error.size else 0.0
     print(f"{args.episode.name}: {len(episode.steps)} steps, {episode.duration:.2f} s, "

@@ -15,7 +15,7 @@ def test_record_the_seed_rig_then_info_and_plot(tmp_path: Path, capsys: pytest.C
     out = tmp_path / "runs"
     assert main(["record", "--rig", "seed", "--out", str(out), "--episodes", "2", "--steps", "20",
                  "--controller", "sine", "--task", "push", "--task-parameter", "1",
-                 "--object", '{"shape": "sphere", "size": 0.04}', "--quiet"]) == 0
+                 "--object", "sphere_40", "--quiet"]) == 0
     with h5py.File(out / "episode_000001.h5", "r") as f:
         assert f["streams/tactile/index/counts"].shape == (20, 24, 3)
         assert f["streams/force_torque/thumb/torque"].shape == (20, 3)

@@ -1,0 +1,162 @@
+"""The options several commands share, each defined once: the controller (one vocabulary,
+:mod:`handsdk.controllers`), the object (``sphere_40``, or shape and size in mm: ``cylinder:35``),
+and the simulated trials' options (:func:`add_trial_options`: the offsets' square, the postures
+and the grasp force, the encoder error and the torch threads). Units are in the flag names; the
+names they replaced stay as aliases.
+
+>>> parser = argparse.ArgumentParser()
+>>> add_object_argument(parser)
+>>> parser.parse_args(["--object", "cylinder:35"]).object
+ObjectSpec(shape='cylinder', size=0.035)
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.sim.config import MAX_ENCODER_ERROR  # pydantic only: no MuJoCo at parse time
+from handsdk.skills.grasp import GRASP_FORCE
+
+if TYPE_CHECKING:
+    from handsdk.evaluation.protocols import ObjectSpec
+
+OBJECT_FORMS = "a name <shape>_<mm> or <shape>:<mm> (sphere, cylinder, egg, cube; 20-60 mm), e.g. sphere_40, cylinder:35"
+
+
+# ---------------------------------------------------------------------------- value types
+
+
+def controller_name(text: str) -> str:
+    """A name of the controller vocabulary (see :mod:`handsdk.controllers`)."""
+    from handsdk.controllers import check_name
+
+    try:
+        return check_name(text)
+    except ConfigurationError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def object_spec(text: str) -> ObjectSpec:
+    """An object by name or shape and size in mm (:meth:`ObjectSpec.parse`)."""
+    from handsdk.evaluation.protocols import ObjectSpec
+
+    try:
+        return ObjectSpec.parse(text)
+    except ConfigurationError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def newtons_or_off(text: str) -> float | None:
+    """An argument in N: a finite number > 0, or 0 for off (None)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"expected newtons >= 0 (0: off), got {text!r}")
+    return value or None
+
+
+def radians_of_error(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 <= value <= MAX_ENCODER_ERROR:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"{text} rad is outside [0, {MAX_ENCODER_ERROR}]")
+    return value
+
+
+def thread_count(text: str) -> int:
+    try:
+        count = int(text)
+    except ValueError:
+        count = 0
+    if count < 1:
+        raise argparse.ArgumentTypeError(f"needs a whole number of threads, at least 1 (got {text!r})")
+    return count
+
+
+# ------------------------------------------------------------------------------- options
+
+
+def add_controller_argument(p: argparse.ArgumentParser, default: str | None, *, repeatable: bool = False,
+                            role: str = "the controller to run", aliases: tuple[str, ...] = ()) -> None:
+    """``--controller NAME`` (``repeatable``: several; ``default`` None: required)."""
+    p.add_argument("--controller", *aliases, type=controller_name, metavar="NAME", required=default is None,
+                   action="append" if repeatable else "store", default=None if repeatable else default,
+                   help=f"{role}: interpolation | pretrained | pretrained:NAME | pretrained-map | hold | sine |"
+                        " recorded | a saved controller's stem or file | a folder of them | module:attr"
+                        + (" (repeatable)" if repeatable else "")
+                        + ("" if default is None else f"; default {default}"))
+
+
+def add_object_argument(p: argparse.ArgumentParser, default: str | None = "sphere_40", *,
+                        repeatable: bool = False, aliases: tuple[str, ...] = ()) -> None:
+    """``--object NAME`` (``repeatable``: one or more after the flag), parsed to an ObjectSpec."""
+    p.add_argument("--object", *aliases, type=object_spec, metavar="OBJECT", dest="objects" if repeatable else "object",
+                   nargs="+" if repeatable else None, default=None if default is None else
+                   [object_spec(default)] if repeatable else object_spec(default),
+                   help=f"{OBJECT_FORMS}" + ("" if default is None else f" (default {default})"))
+
+
+def add_offset_arguments(p: argparse.ArgumentParser, default_mm: float = 5.0) -> None:
+    """``--offset-mm`` (the random offsets' half-width) and ``--centre-mm`` (where they centre)."""
+    p.add_argument("--offset-mm", "--half-width", type=float, default=default_mm, metavar="MM",
+                   help=f"random initial offsets uniform in +-this in x and y (default {default_mm:g})")
+    p.add_argument("--centre-mm", type=float, nargs=2, default=(0.0, 0.0), metavar=("X", "Y"),
+                   help="centre of the offsets' square (e.g. -3.75 -3.75 with --offset-mm 1.25: the -x, -y"
+                        " corner, where a learner fails)")
+
+
+def offset_square(args: argparse.Namespace) -> tuple[float, tuple[float, float]]:
+    """The offsets' half-width and centre, m."""
+    return args.offset_mm / 1000, (args.centre_mm[0] / 1000, args.centre_mm[1] / 1000)
+
+
+def add_postures_arguments(p: argparse.ArgumentParser) -> None:
+    """``--postures FILE`` (repeatable) and ``--grasp-force-n``."""
+    p.add_argument("--postures", type=Path, action="append", default=[], metavar="FILE",
+                   help="postures JSON (handsdk postures) used instead of the shipped or designed postures it"
+                        " names, e.g. sphere_40 (repeatable)")
+    p.add_argument("--grasp-force-n", "--grasp-force", type=newtons_or_off, default=GRASP_FORCE, metavar="N",
+                   dest="grasp_force",
+                   help="the close presses each pad on to N newtons before the stage lets go, where the postures"
+                        " set no force of their own (index j1 and thumb j2 flex on only where the pads are"
+                        f" lighter). Default {GRASP_FORCE:g} for every command, so demonstrations start from"
+                        " the grasp a controller meets when it is evaluated or run (the Grasp skill's);"
+                        " 0: the start as solved, as the shipped networks' demonstrations were recorded")
+
+
+def add_encoder_error_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--encoder-error-rad", "--encoder-error", type=radians_of_error, default=0.0, metavar="RAD",
+                   dest="encoder_error",
+                   help="simulate joints whose links miss their encoders by up to this, drawn per joint at"
+                        " each placement (backlash; default 0: exact encoders)")
+
+
+def add_threads_argument(p: argparse.ArgumentParser) -> None:
+    """``--threads``: one torch CPU thread by default, because two runs side by side (as
+    ``scripts/battery.sh`` runs them) with two threads each contend on a 2-core machine."""
+    p.add_argument("--threads", type=thread_count, default=1,
+                   help="torch CPU threads (default 1, so runs in parallel do not oversubscribe the cores)")
+
+
+def apply_threads(args: argparse.Namespace) -> None:
+    import torch
+
+    torch.set_num_threads(args.threads)
+
+
+def add_trial_options(p: argparse.ArgumentParser, *, offsets: bool = True) -> None:
+    """The options of the commands that run trials in simulation (eval, collect, rollouts,
+    ceiling): the offsets' square, the postures and grasp force, the encoder error, the threads."""
+    if offsets:
+        add_offset_arguments(p)
+    add_postures_arguments(p)
+    add_encoder_error_argument(p)
+    add_threads_argument(p)
