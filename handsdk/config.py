@@ -151,7 +151,7 @@ def rig_config_of(spec: str | Path, **sim: Any) -> RigConfig:
     if str(spec).endswith(".h5"):
         from handsdk.replay import replay_rig_config
 
-        return parse_rig_config(replay_rig_config(spec))
+        return parse_rig_config(replay_rig_config(str(spec)))
     return parse_rig_config(spec)
 
 

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from handsdk.cli._options import add_controller_argument, add_object_argument, add_postures_arguments
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.skills.base import TASKS
 
 
@@ -36,10 +37,14 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from handsdk.cli.record import controller_skill
     from handsdk.config import rig_config_of
+    from handsdk.replay import ReplayHand
     from handsdk.rig import Rig
 
     with Rig.from_config(rig_config_of(args.episode)) as rig:
-        episode = rig.hand.episode
+        hand = rig.hand
+        if not isinstance(hand, ReplayHand):  # a replay rig config always serves one
+            raise ConfigurationError(f"{args.episode}: its rig has no replayed hand")
+        episode = hand.episode
         task = episode.task if episode.task in TASKS else episode.task_parameter
         skill = controller_skill(args, rig, task)
         obs = rig.observe()
@@ -48,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
             rig.hand.command(skill.step(obs))
             rig.tick()
             obs = rig.observe()
-        diff = rig.hand.compare_with_recorded()
+        diff = hand.compare_with_recorded()
     rms = float(np.sqrt(np.mean(diff.error**2))) if diff.error.size else 0.0
     print(f"{args.episode.name}: {len(episode.steps)} steps, {episode.duration:.2f} s, "
           f"controller {args.controller}; against recorded actions: {diff.steps.size} compared, "
