@@ -78,8 +78,10 @@ def compose(config: SimConfig) -> Scene:
             raise ConfigurationError(f"the {config.hand!r} hand declares tip mount {hand.tip_mounts[finger]!r} "
                                      f"for {finger!r} but builds no such site")
         spec.attach(module.build(), site=mount, prefix=prefixed(finger, ""))
+    root = spec.body(hand.root)
+    if root is None:
+        raise ConfigurationError(f"the {config.hand!r} hand declares root body {hand.root!r} but builds none")
     if config.gravity_compensation:
-        root = spec.body(hand.root)
         for body in [root, *root.find_all(mujoco.mjtObj.mjOBJ_BODY)]:
             body.gravcomp = 1.0
     GraspedObject(config.object, OBJECT_START).build(spec)
@@ -147,9 +149,9 @@ class World:
         self.data = mujoco.MjData(self.model)
         m = self.model
         hand = self.hand
-        self._qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in hand.joints])
-        self._dadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in hand.joints])
-        self._act = np.array([m.actuator(a).id for a in hand.actuators])
+        self._qadr = np.array([m.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in hand.joints])
+        self._dadr = np.array([m.jnt_dofadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in hand.joints])
+        self._act = np.array([self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in hand.actuators])
         self._act_joint = np.array(hand.actuated_joints)
         self._object_body = m.body("object").id
         self._object_geom = m.geom("object").id
@@ -157,7 +159,7 @@ class World:
         self._object_dadr = m.jnt_dofadr[m.joint("object_free").id]
         self._holder_mocap = m.body_mocapid[m.body(STAGE_HOLDER).id]
         self._weld = m.equality(STAGE_WELD).id
-        self._tip_body = {f: m.body(prefixed(f, tip.body)).id for f, tip in self.fingertips.items()}
+        self._tip_body = {f: self._id(mujoco.mjtObj.mjOBJ_BODY, prefixed(f, tip.body)) for f, tip in self.fingertips.items()}
         self._contact_fingers = tuple(f for f, tip in self.fingertips.items() if tip.contact_geoms)
         # geom id -> which fingertip (index into _contact_fingers, -1 none) and which of its
         # contact geoms (index into the module's contact_geoms).
@@ -165,11 +167,12 @@ class World:
         self._geom_kind = np.full(m.ngeom, -1)
         for i, f in enumerate(self._contact_fingers):
             for kind, part in enumerate(self.fingertips[f].contact_geoms):
-                self._geom_finger[m.geom(prefixed(f, part)).id] = i
-                self._geom_kind[m.geom(prefixed(f, part)).id] = kind
+                geom = self._id(mujoco.mjtObj.mjOBJ_GEOM, prefixed(f, part))
+                self._geom_finger[geom], self._geom_kind[geom] = i, kind
         self._tip_ids = np.array([self._tip_body[f] for f in self._contact_fingers], dtype=int)
         self.ft_fingers = tuple(f for f, tip in self.fingertips.items() if tip.force_torque)
-        self._ft_index = np.array([m.sensor_adr[m.sensor(name).id] + axis for f in self.ft_fingers
+        self._ft_row = {f: i for i, f in enumerate(self.ft_fingers)}
+        self._ft_index = np.array([m.sensor_adr[self._id(mujoco.mjtObj.mjOBJ_SENSOR, name)] + axis for f in self.ft_fingers
                                    for name in self.force_torque_sensors(f) for axis in range(3)], dtype=int)
         self.rng = np.random.default_rng(self.config.seed)
         self._taxel_groups = self._group_taxels()
@@ -188,13 +191,24 @@ class World:
         self._encoders_exact = False  # within exact_encoders()
         self.reset()
 
+    def _id(self, kind: mujoco.mjtObj, name: str) -> int:
+        """The id of a name an entity declared; ConfigurationError if its spec built none."""
+        i = int(mujoco.mj_name2id(self.model, kind, name))
+        if i < 0:
+            raise ConfigurationError(f"an entity of this world declares {kind.name.removeprefix('mjOBJ_').lower()} "
+                                     f"{name!r}, but its spec builds none")
+        return i
+
     def force_torque_sensors(self, finger: str) -> tuple[str, str]:
         """The model's names of ``finger``'s force and torque sensors; ConfigurationError if none."""
         tip = self.fingertips.get(finger)
         if tip is None or tip.force_torque is None:
-            raise ConfigurationError(f"the {finger!r} fingertip has no F/T sensor; these have: "
-                                     f"{', '.join(self.ft_fingers)}")
+            raise self._no_force_torque(finger)
         return prefixed(finger, tip.force_torque[0]), prefixed(finger, tip.force_torque[1])
+
+    def _no_force_torque(self, finger: str) -> ConfigurationError:
+        return ConfigurationError(f"the {finger!r} fingertip has no F/T sensor; these have: "
+                                  f"{', '.join(self.ft_fingers)}")
 
     def _group_taxels(self) -> list[_TaxelGroup]:
         """One :class:`TaxelModel` per distinct layout, over the fingertips that use it."""
@@ -213,7 +227,7 @@ class World:
             layout = layouts[name]
             grid = 3 * layout.grid_shape[0] * layout.grid_shape[1]
             index = np.concatenate([np.arange(adr, adr + grid) for adr in (
-                m.sensor_adr[m.sensor(prefixed(f, str(self.fingertips[f].taxels))).id] for f in fingers)])
+                m.sensor_adr[self._id(mujoco.mjtObj.mjOBJ_SENSOR, prefixed(f, str(self.fingertips[f].taxels)))] for f in fingers)])
             model = TaxelModel(layout, self.config.tactile, self.rng, n_arrays=len(fingers))
             groups.append(_TaxelGroup(layout, model, tuple(fingers), index))
         return groups
@@ -497,8 +511,10 @@ class World:
 
         The sensor reports the force the distal link exerts on the fingertip, so it carries the
         fingertip's weight and inertia as a real one does (tare it in a fixed orientation)."""
-        self.force_torque_sensors(finger)
-        reading = self._readouts().wrench[self.ft_fingers.index(finger)]
+        row = self._ft_row.get(finger)
+        if row is None:
+            raise self._no_force_torque(finger)
+        reading = self._readouts().wrench[row]
         return reading[:3].copy(), reading[3:].copy()
 
     # -- object and stage -------------------------------------------------------------------

@@ -198,3 +198,15 @@ def test_a_file_dropped_in_the_entities_package_is_found(tmp_path, monkeypatch):
     finally:
         FINGERTIPS.unregister("gecko")
         sys.modules.pop("handsdk.sim.entities.gecko_tip", None)
+
+
+def test_a_module_that_declares_what_it_does_not_build_is_refused(capsule):
+    class Forgetful(CapsuleTip):
+        contact_geoms = ("shell", "rim")
+
+    FINGERTIPS.register("test_forgetful")(Forgetful)
+    try:
+        with pytest.raises(ConfigurationError, match="geom 'index_rim', but its spec builds none"):
+            World(SimConfig(fingertips={"index": "test_forgetful"}))
+    finally:
+        FINGERTIPS.unregister("test_forgetful")
