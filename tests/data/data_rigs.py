@@ -21,7 +21,7 @@ from handsdk.interfaces import (
     Wrench,
 )
 from handsdk.interfaces.camera import DIGIT_STREAMS
-from handsdk.rig import Rig
+from handsdk.rig import RealTimeTimebase, Rig
 from handsdk.testing.fakes import FakeForceTorque, FakeHand, FakeStage, FakeTactileArray
 
 
@@ -80,8 +80,10 @@ class FakeDigit(TactileCamera):
         pass
 
 
-def fake_rig(with_stage: bool = True, with_camera: bool = False) -> Rig:
-    clock = StepClock()
+def fake_rig(with_stage: bool = True, with_camera: bool = False, wall_clock: bool = False) -> Rig:
+    """The fakes on a stepped clock (a stand-in for simulation), or with ``wall_clock`` on the
+    real-time timebase hardware rigs use (``tick`` sleeps to the next period)."""
+    clock: StepClock | RealTimeTimebase = RealTimeTimebase() if wall_clock else StepClock()
     devices = {
         ("hand", ""): FakeHand(clock=clock),
         ("tactile", "index"): PressedTactile("index", clock=clock),
