@@ -48,6 +48,8 @@ BUILTIN: dict[str, str] = {
     "force_torque.twendy_mujoco": "handsdk.sim.twendy_backends:TwendyMujocoForceTorque",
     "stage.twendy_mujoco": "handsdk.sim.twendy_backends:TwendyMujocoStage",
     "hand.twendy_bridge": "handsdk.drivers.twendy_bridge:TwendyBridgeHand",
+    "tactile.twendy_bridge": "handsdk.drivers.twendy_bridge:TwendyBridgeSkin",
+    "force_torque.twendy_bridge": "handsdk.drivers.twendy_bridge:TwendyBridgeForceTorque",
 }
 
 

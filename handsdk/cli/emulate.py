@@ -20,6 +20,7 @@ import time
 from typing import Any
 
 from handsdk.cli._emulate_tactile_stage import register_emulate
+from handsdk.cli._emulate_twendy import register_emulate_twendy
 
 logger = logging.getLogger(__name__)
 
@@ -53,6 +54,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--internal-fault", action="store_true", help="raise the internal-fault bit")
     p.set_defaults(handler=_run_allegro)
     register_emulate(devices)
+    register_emulate_twendy(devices)
 
 
 def _run_allegro(args: argparse.Namespace) -> int:

@@ -21,7 +21,7 @@ little, thumb (the Allegro's order, thumb last).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,7 +149,7 @@ class TwendyParameters(Mapping[str, float]):
     def __getitem__(self, key: str) -> float:
         return self._values[key]
 
-    def __iter__(self):  # type: ignore[no-untyped-def]
+    def __iter__(self) -> Iterator[str]:
         return iter(self._values)
 
     def __len__(self) -> int:

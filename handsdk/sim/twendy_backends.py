@@ -135,7 +135,7 @@ class TwendyMujocoStage(MujocoStage):
     over this world, which offers the same stage readouts."""
 
     backend: ClassVar[str] = "twendy_mujoco"
-    Config = TwendyStageConfig  # type: ignore[assignment]
+    Config = TwendyStageConfig
 
     @classmethod
     def from_config(cls, name: str, config: MujocoStageConfig, resources: RigResources) -> TwendyMujocoStage:

@@ -145,11 +145,9 @@ class TwendyWorld:
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         m = self.model
-        jadr = lambda name: int(m.jnt_qposadr[m.joint(name).id])  # noqa: E731
-        dadr = lambda name: int(m.jnt_dofadr[m.joint(name).id])  # noqa: E731
-        self._motor_q = np.array([jadr(n) for n in t1.MOTOR_NAMES])
-        self._motor_v = np.array([dadr(n) for n in t1.MOTOR_NAMES])
-        self._spring_q = np.array([jadr(f"{j}_spring") for j in t1.SPRING_JOINTS])
+        self._motor_q = np.array([m.jnt_qposadr[m.joint(n).id] for n in t1.MOTOR_NAMES])
+        self._motor_v = np.array([m.jnt_dofadr[m.joint(n).id] for n in t1.MOTOR_NAMES])
+        self._spring_q = np.array([m.jnt_qposadr[m.joint(f"{j}_spring").id] for j in t1.SPRING_JOINTS])
         self._act = np.array([m.actuator(f"{n}_act").id for n in t1.MOTOR_NAMES])
         self._skin = np.array([m.sensor_adr[m.sensor(f"skin{n:03d}").id] for n in range(t1.N_SKIN_SENSORS)])
         self._ft = np.concatenate([

@@ -22,7 +22,7 @@ sits on the index side. Finger bodies: z along the finger, +x palmar, flexion ab
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -64,7 +64,7 @@ def _hinge(body: mujoco.MjsBody, name: str, axis: tuple[float, float, float], lo
 
 def build_twendy_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, pos: tuple[float, float, float],
                       quat: tuple[float, float, float, float], p: TwendyParameters,
-                      patches: list[Mapping[str, Any]]) -> TwendyNames:
+                      patches: Sequence[Mapping[str, Any]]) -> TwendyNames:
     """Add the hand under ``parent``; ``patches`` are the skin layout's patches, in atlas order
     of the layout's cells (see :func:`skin_cells`)."""
     skin = {"solref": [p["skin_timeconst"], 1.0], "solimp": [0.85, 0.95, p["skin_thickness"], 0.5, 2.0],
@@ -171,7 +171,7 @@ def _add_actuators(spec: mujoco.MjSpec, p: TwendyParameters) -> None:
 
 
 # -- skin ----------------------------------------------------------------------------------------
-def skin_cells(layout_cells: np.ndarray, patches: list[Mapping[str, Any]]) -> list[tuple[int, int, int]]:
+def skin_cells(layout_cells: np.ndarray, patches: Sequence[Mapping[str, Any]]) -> list[tuple[int, int, int]]:
     """(patch index, row, col within the patch) of every layout cell, in the layout's order."""
     out = []
     for r, c in layout_cells:
@@ -232,7 +232,7 @@ def cell_pose(patch: Mapping[str, Any], row: int, col: int, p: TwendyParameters)
     return pos, np.array([np.cos(v), np.sin(v), 0.0]), size
 
 
-def _add_skin_sensors(spec: mujoco.MjSpec, patches: list[Mapping[str, Any]], p: TwendyParameters) -> tuple[str, ...]:
+def _add_skin_sensors(spec: mujoco.MjSpec, patches: Sequence[Mapping[str, Any]], p: TwendyParameters) -> tuple[str, ...]:
     cells = skin_cells(np.array(_atlas_cells(patches)), patches)
     names = []
     for n, (k, row, col) in enumerate(cells):
@@ -249,7 +249,7 @@ def _add_skin_sensors(spec: mujoco.MjSpec, patches: list[Mapping[str, Any]], p: 
     return tuple(names)
 
 
-def _atlas_cells(patches: list[Mapping[str, Any]]) -> list[tuple[int, int]]:
+def _atlas_cells(patches: Sequence[Mapping[str, Any]]) -> list[tuple[int, int]]:
     """Every patch cell in the atlas, row by row (the layout's taxel order)."""
     cells = set()
     for patch in patches:
