@@ -357,6 +357,8 @@ def _rig_attrs(rig: Rig, hand: Hand, devices: Mapping[str, Any]) -> dict[str, An
         "max_step": spec.max_step,
         "active_joints": list(spec.active_joints),
     }
+    if spec.transmission is not None:  # motors and joints differ: the coupling and springs too
+        hand_meta["transmission"] = spec.transmission.to_dict()
     attrs: dict[str, Any] = {
         "rig_name": rig.config.name,
         "rig_config": to_json(rig.config),

@@ -48,6 +48,8 @@ UNITS: dict[str, str] = {
     "positions": "rad",
     "velocities": "rad/s",
     "torques": "N*m",
+    "spring_displacements": "rad",
+    "joint_angles": "rad",
     "counts": "counts",
     "forces": "N",
     "force": "N",
@@ -73,8 +75,10 @@ def sample_fields(sample: object) -> Fields:
     """The arrays one sample contributes to its stream (``time`` excluded)."""
     if isinstance(sample, HandState):
         out: Fields = {"positions": sample.positions, "velocities": sample.velocities}
-        if sample.torques is not None:
-            out["torques"] = sample.torques
+        for optional in ("torques", "spring_displacements", "joint_angles"):
+            value = getattr(sample, optional)
+            if value is not None:
+                out[optional] = value
         return out
     if isinstance(sample, TactileFrame):
         return {"counts": sample.counts, "forces": sample.forces}

@@ -48,7 +48,7 @@ from handsdk.interfaces import (
 )
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import CameraImage
-from handsdk.interfaces.specs import CameraSpec, frozen_array
+from handsdk.interfaces.specs import CameraSpec, Transmission, frozen_array
 from handsdk.replay.source import ReplaySource
 from handsdk.replay.timebase import ReplayTimebase
 
@@ -141,6 +141,7 @@ class ReplayHand(_ReplayDevice, Hand):
             torque_limits=frozen_array(meta["torque_limits"]),
             max_step=float(meta["max_step"]),
             active_joints=tuple(meta.get("active_joints", ())),
+            transmission=Transmission.from_dict(meta["transmission"]) if "transmission" in meta else None,
         )
         super().__init__(name, spec, clock=source.timebase)
         self._source, self._stream_path = source, stream
@@ -150,9 +151,11 @@ class ReplayHand(_ReplayDevice, Hand):
     def _read(self) -> HandState:
         if self.follow_commands and self.last_sent is not None:
             q = self.last_sent.positions
-            return HandState(self.clock.now(), self.name, q, np.zeros_like(q))
+            relaxed = np.zeros(self.spec.n_springs) if self.spec.transmission is not None else None
+            return HandState(self.clock.now(), self.name, q, np.zeros_like(q), spring_displacements=relaxed)
         t, f = self._current()
-        return HandState(t, self.name, f["positions"], f["velocities"], f.get("torques"))
+        return HandState(t, self.name, f["positions"], f["velocities"], f.get("torques"),
+                         spring_displacements=f.get("spring_displacements"), joint_angles=f.get("joint_angles"))
 
     def _send(self, target: JointTarget) -> JointTarget:
         tb = self._source.timebase
