@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -90,6 +91,9 @@ class SimConfig(_Strict):
                 f"timesteps ({self.timestep} s)"
             )
         return self
+
+    def __hash__(self) -> int:  # frozen, so hashable; the fingertips dict is not, its sorted JSON is
+        return hash(json.dumps(self.model_dump(mode="json"), sort_keys=True))
 
     @property
     def substeps(self) -> int:

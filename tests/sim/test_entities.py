@@ -210,3 +210,8 @@ def test_a_module_that_declares_what_it_does_not_build_is_refused(capsule):
             World(SimConfig(fingertips={"index": "test_forgetful"}))
     finally:
         FINGERTIPS.unregister("test_forgetful")
+
+
+def test_configurations_of_the_same_parts_hash_alike():
+    assert hash(SimConfig()) == hash(SimConfig(fingertips={"thumb": "uskin", "index": "uskin"}))
+    assert SimConfig() != SimConfig(fingertips={"index": "uskin"})
