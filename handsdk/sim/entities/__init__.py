@@ -1,1 +1,5 @@
-"""The MJCF parts of the scene, each building its own fragment: hand, fingertip, F/T sensor, objects, stage."""
+"""The parts of the MuJoCo world: hands, fingertip modules, the table, objects, the stage.
+
+:mod:`~handsdk.sim.entities.base` says what a part declares and how to add one;
+:mod:`~handsdk.sim.entities.registry` maps configuration names to parts.
+"""
