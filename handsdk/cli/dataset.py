@@ -23,23 +23,32 @@ def register(subparsers: Any) -> None:
 
 
 def run_info(args: argparse.Namespace) -> int:
-    from handsdk.data import Episode, episode_paths
+    from handsdk.data import Episode, EpisodeFormatError, episode_paths
     from handsdk.data.plot import plot_episode
+    from handsdk.interfaces.errors import ConfigurationError
 
     paths = episode_paths(args.path)
     if not paths:
         print(f"no episodes in {args.path}")
         return 1
-    total = 0.0
-    for path in paths:
-        ep = Episode.open(path)
+    if not 0 <= args.episode < len(paths):
+        raise ConfigurationError(f"--episode {args.episode} is out of range: {args.path} holds "
+                                 f"{len(paths)} episode files (0 to {len(paths) - 1})")
+    total, unreadable = 0.0, 0
+    for path in paths:  # every file, a damaged one marked, not the end of the listing
+        try:
+            ep = Episode.open(path)
+        except EpisodeFormatError as err:
+            unreadable += 1
+            print(f"{path.name}: UNREADABLE: {err}")
+            continue
         total += ep.duration
         rates = ", ".join(f"{p} {s.rate_hz:.0f} Hz" for p, s in ep.streams.items())
         outcome = ep.outcome or "-"
-        print(f"{path.name}: {ep.attrs.get('status')}, {len(ep.steps)} steps, {ep.duration:.2f} s, "
-              f"task {ep.task or '-'} ({ep.task_parameter:+g}), outcome {outcome}; {rates}")
-    print(f"{len(paths)} episodes, {total:.2f} s in all")
+        print(f"{path.name}: {ep.state}, task {ep.task or '-'} ({ep.task_parameter:+g}), "
+              f"outcome {outcome}; {rates}")
+    print(f"{len(paths)} episodes ({unreadable} unreadable), {total:.2f} s in all")
     if args.plot is not None:
-        chosen = Episode.open(paths[min(args.episode, len(paths) - 1)])
+        chosen = Episode.open(paths[args.episode]).require_steps("plot")
         print(f"plot: {plot_episode(chosen, args.plot)}")
-    return 0
+    return 1 if unreadable else 0

@@ -37,9 +37,13 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from handsdk.cli.record import controller_skill
     from handsdk.config import rig_config_of
+    from handsdk.data import Episode
     from handsdk.replay import ReplayHand
     from handsdk.rig import Rig
 
+    recorded = Episode.open(args.episode).require_steps("replay")  # one line for any other file
+    if recorded.is_partial:
+        print(f"{args.episode.name}: {recorded.state}")
     with Rig.from_config(rig_config_of(args.episode)) as rig:
         hand = rig.hand
         if not isinstance(hand, ReplayHand):  # a replay rig config always serves one

@@ -179,7 +179,7 @@ class Episode:
     @property
     def state(self) -> str:
         """One line on how the recording ended and what was read of it."""
-        got = f"{len(self.steps)} steps ({self.duration:.2f} s)"
+        got = f"{len(self.steps)} steps ({self.duration:.2f} s)" if len(self.steps) else "0 steps (empty)"
         if self.status == STATUS_COMPLETE:
             return f"complete, {got}"
         if self.status == STATUS_ABORTED:

@@ -71,6 +71,23 @@ def check_step_count(n_steps: int) -> int:
     return int(n_steps)
 
 
+def check_lengths(episodes: int, steps: int | None, seconds: float | None, flush_every_s: float) -> None:
+    """Refuse, before any rig starts, a recording that would write nothing or never flush
+    (``handsdk record --episodes/--steps/--seconds/--flush-every-s``).
+
+    Raises:
+        ConfigurationError: naming the option.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ConfigurationError(f"--episodes must be at least 1, not {episodes!r}")
+    if steps is not None and steps < 1:
+        raise ConfigurationError(f"--steps must be at least 1, not {steps}")
+    if steps is None and (seconds is None or not np.isfinite(seconds) or seconds <= 0):
+        raise ConfigurationError(f"--seconds must be a positive duration, not {seconds!r}")
+    if not np.isfinite(flush_every_s) or flush_every_s <= 0:
+        raise ConfigurationError(f"--flush-every-s must be a positive duration, not {flush_every_s!r}")
+
+
 class Recorder:
     """Writes episodes of one rig into ``root`` (created if missing), one file per trial.
 

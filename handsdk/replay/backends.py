@@ -288,7 +288,7 @@ class ReplayTactileCamera(_ReplayDevice, TactileCamera):
 
 def replay_rig_config(episode_path: str, name: str | None = None) -> dict[str, Any]:
     """A rig configuration serving every stream of a recorded episode through replay backends."""
-    episode = Episode.open(episode_path)
+    episode = Episode.open(episode_path).require_steps("replay")
     cfg: dict[str, Any] = {
         "name": name or f"replay:{episode.path.name}",
         "backend": "replay",

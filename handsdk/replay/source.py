@@ -28,7 +28,7 @@ class ReplaySource:
     def shared(cls, path: str | Path, resources: RigResources) -> ReplaySource:
         """The rig's source for ``path`` (opened once), installing its timebase as the rig's."""
         key = f"replay:{Path(path).resolve()}"
-        source: ReplaySource = resources.get_or_create(key, lambda: cls(Episode.open(path)))
+        source: ReplaySource = resources.get_or_create(key, lambda: cls(Episode.open(path).require_steps("replay")))
         if resources.timebase is None:
             resources.timebase = source.timebase
         return source

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -122,3 +125,31 @@ def record_fake_episodes(root: Path, n_episodes: int = 3, n_steps: int = 60) -> 
                 )
             )
     return paths
+
+
+KILLED_CHILD = textwrap.dedent(
+    """
+    import os, sys
+    sys.path[:0] = [{here!r}, {root!r}]
+    from data_rigs import fake_rig, sine_policy
+    from handsdk.data import Recorder
+    with fake_rig(with_camera=True) as rig, Recorder(rig, sys.argv[1], progress=False) as rec:
+        with rec.episode(task="push") as ep:
+            policy = sine_policy()
+            for _ in range({steps}):
+                obs = rig.observe()
+                ep.record(obs, rig.hand.command(policy(obs)))
+                rig.tick()
+            os._exit(0)                         # dies as a SIGKILL would: no close, no finish
+    """
+)
+
+
+def record_killed_episode(root: Path, n_steps: int = 257) -> Path:
+    """The ``.partial.h5`` a recording leaves when its process dies after ``n_steps`` steps
+    (257 at 100 Hz with the default 1 s bound: two flushes and a half)."""
+    here = Path(__file__).parent
+    script = root / "killed_child.py"
+    script.write_text(KILLED_CHILD.format(here=str(here), root=str(here.parents[1]), steps=n_steps))
+    subprocess.run([sys.executable, str(script), str(root)], check=True, timeout=120)
+    return sorted(root.glob("episode_*.partial.h5"))[-1]

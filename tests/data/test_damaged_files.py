@@ -4,43 +4,20 @@ SWMR used to retry a failed checksum for hours)."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
-from data_rigs import fake_rig, sine_policy
+from data_rigs import fake_rig, record_killed_episode, sine_policy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from handsdk.data import Episode, Recorder
 from handsdk.data.errors import EpisodeCorruptError, EpisodeFormatError
 
-HERE = Path(__file__).parent
-ROOT = HERE.parents[1]
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
-
-KILLED_CHILD = textwrap.dedent(
-    """
-    import os, sys
-    sys.path[:0] = [{here!r}, {root!r}]
-    from data_rigs import fake_rig, sine_policy
-    from handsdk.data import Recorder
-    with fake_rig(with_camera=True) as rig, Recorder(rig, sys.argv[1], progress=False) as rec:
-        with rec.episode(task="push") as ep:
-            policy = sine_policy()
-            for _ in range(257):                # two flushes and a half
-                obs = rig.observe()
-                ep.record(obs, rig.hand.command(policy(obs)))
-                rig.tick()
-            os._exit(0)                         # dies as a SIGKILL would: no close, no finish
-    """
-)
-
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
@@ -51,11 +28,7 @@ def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def killed(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    root = tmp_path_factory.mktemp("killed")
-    script = root / "child.py"
-    script.write_text(KILLED_CHILD.format(here=str(HERE), root=str(ROOT)))
-    subprocess.run([sys.executable, str(script), str(root / "runs")], check=True, timeout=120)
-    return root / "runs" / "episode_000000.partial.h5"
+    return record_killed_episode(tmp_path_factory.mktemp("killed"))
 
 
 def assert_same(a: Episode, b: Episode) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,11 +13,13 @@ import pytest
 from data_rigs import fake_rig, sine_policy
 
 from handsdk.data import Episode, Recorder, episode_paths
-from handsdk.interfaces import JointTarget
+from handsdk.data.errors import RecordingError
+from handsdk.data.integrity import writer_identity, writer_is_alive
+from handsdk.interfaces import ConfigurationError, JointTarget
 
 
 @dataclass(frozen=True)
-class _Outcome:  # stands in for handsdk.evaluation.outcome.Outcome
+class _Outcome:  # stands in for handsdk.sim.tasks.outcome.Outcome
     success: bool
     final_error_m: float
 
@@ -104,3 +107,30 @@ def test_progress_is_shown_when_asked(tmp_path: Path, capsys: pytest.CaptureFixt
         rec.run_episode(sine_policy(), 12)
     err = capsys.readouterr().err
     assert "episode_000000.h5" in err and "0/12" in err and "step/s" in err
+
+
+def test_misuse_gives_typed_errors(tmp_path: Path) -> None:
+    with fake_rig() as rig:
+        with pytest.raises(ConfigurationError, match="flush_every_s must be a positive"):
+            Recorder(rig, tmp_path, flush_every_s=0)
+        with Recorder(rig, tmp_path, progress=False) as rec:
+            with pytest.raises(ConfigurationError, match="at least one step"):
+                rec.run_episode(sine_policy(), 0)
+            with rec.episode() as ep:
+                with pytest.raises(RecordingError, match="already being recorded"):
+                    rec.episode()
+                ep.record(rig.observe(), None)
+                rig.tick()
+                obs = rig.observe()
+                frame = obs.tactile["index"]
+                bad = dataclasses.replace(frame, counts=frame.counts[:3], forces=frame.forces[:3])
+                with pytest.raises(RecordingError, match="change its shape"):
+                    ep.record(dataclasses.replace(obs, tactile={**obs.tactile, "index": bad}), None)
+
+
+def test_a_writer_is_alive_only_while_its_process_runs() -> None:
+    mine = writer_identity()
+    assert writer_is_alive(mine) is True
+    assert writer_is_alive({**mine, "writer_started": mine["writer_started"] + 1}) is False  # pid reused
+    assert writer_is_alive({**mine, "writer_boot": "another boot"}) is False
+    assert writer_is_alive({**mine, "writer_host": "elsewhere"}) is None
