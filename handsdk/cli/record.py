@@ -73,15 +73,17 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.config import rig_config_of
     from handsdk.controllers import as_policy
     from handsdk.data import Recorder
+    from handsdk.data.recorder import check_lengths
     from handsdk.rig import Rig
     from handsdk.skills.base import TASKS
 
+    check_lengths(args.episodes, args.steps, args.seconds, args.flush_every)
     show = not args.quiet and sys.stderr.isatty()
     paths = []
     task = args.task if args.task in TASKS else args.task_parameter
     obj = None if args.object is None else args.object.config()
     with Rig.from_config(rig_config_of(args.rig, **({} if obj is None else {"object": obj.model_dump()}))) as rig:
-        n_steps = args.steps if args.steps is not None else round(args.seconds / rig.period)
+        n_steps = args.steps if args.steps is not None else max(1, round(args.seconds / rig.period))
         with Recorder(rig, args.out, flush_every_s=args.flush_every, progress=show) as recorder:
             for _ in tqdm(range(args.episodes), desc="episodes", unit="ep", disable=not show):
                 policy = as_policy(controller_skill(args, rig, task), task)
