@@ -36,10 +36,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from handsdk.skills.grip_reflex import GRIP_FLOOR
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.skills.base import PUSH, TASKS, TWIST, Skill
+from handsdk.skills.grip_reflex import GRIP_FLOOR
 from handsdk.stems import stem_of, weights_file
 
 if TYPE_CHECKING:
@@ -74,8 +74,8 @@ def object_label(raw: str) -> str:
 
 
 def check_name(name: str) -> str:
-    """``name`` if it is one of the vocabulary's forms (a path must exist), for parsing a command
-    line before any work starts; whether a shipped ``pretrained:NAME`` exists is checked on use.
+    """``name`` if it is one of the vocabulary's forms (a path must exist), checked before any work
+    starts; whether a shipped ``pretrained:NAME`` exists is checked on use.
 
     Raises:
         ConfigurationError: naming the known forms.
@@ -88,6 +88,8 @@ def check_name(name: str) -> str:
         return name
     if _MODULE_ATTR.fullmatch(name):
         return name
+    if "/" in name or Path(name).suffix in (".safetensors", ".json"):
+        raise ConfigurationError(f"no controller at {name} (no {weights_file(name)}, no folder)")
     raise ConfigurationError(f"unknown controller {name!r}; known: {KNOWN}")
 
 

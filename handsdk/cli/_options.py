@@ -15,29 +15,23 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.config import MAX_ENCODER_ERROR  # pydantic only: no MuJoCo at parse time
 from handsdk.skills.grasp import GRASP_FORCE
 
 if TYPE_CHECKING:
+    from pydantic import BaseModel
+
     from handsdk.evaluation.protocols import ObjectSpec
+
+M = TypeVar("M", bound="BaseModel")
 
 OBJECT_FORMS = "a name <shape>_<mm> or <shape>:<mm> (sphere, cylinder, egg, cube; 20-60 mm), e.g. sphere_40, cylinder:35"
 
 
 # ---------------------------------------------------------------------------- value types
-
-
-def controller_name(text: str) -> str:
-    """A name of the controller vocabulary (see :mod:`handsdk.controllers`)."""
-    from handsdk.controllers import check_name
-
-    try:
-        return check_name(text)
-    except ConfigurationError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def object_spec(text: str) -> ObjectSpec:
@@ -48,6 +42,14 @@ def object_spec(text: str) -> ObjectSpec:
         return ObjectSpec.parse(text)
     except ConfigurationError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def task_or_number(text: str) -> str | float:
+    """A task by name (twist, push, translate), or a task parameter."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def newtons_or_off(text: str) -> float | None:
@@ -81,13 +83,28 @@ def thread_count(text: str) -> int:
     return count
 
 
+def validated(model: type[M], **fields: Any) -> M:
+    """``model(**fields)``, a refused field turned into a one-line ConfigurationError naming it."""
+    from pydantic import ValidationError
+
+    try:
+        return model(**fields)
+    except ValidationError as err:
+        problems = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg'].removeprefix('Value error, ')}"
+                             for e in err.errors())
+        raise ConfigurationError(problems) from err
+
+
 # ------------------------------------------------------------------------------- options
 
 
-def add_controller_argument(p: argparse.ArgumentParser, default: str | None, *, repeatable: bool = False,
-                            role: str = "the controller to run", aliases: tuple[str, ...] = ()) -> None:
-    """``--controller NAME`` (``repeatable``: several; ``default`` None: required)."""
-    p.add_argument("--controller", *aliases, type=controller_name, metavar="NAME", required=default is None,
+def add_controller_argument(p: argparse.ArgumentParser, default: str | None = None, *, required: bool = False,
+                            repeatable: bool = False, role: str = "the controller to run",
+                            aliases: tuple[str, ...] = ()) -> None:
+    """``--controller NAME`` (``repeatable``: several, the default then applying to none given); the
+    command resolves it (:mod:`handsdk.controllers`) before any work, so a name it does not know
+    ends it with one line listing the known ones."""
+    p.add_argument("--controller", *aliases, metavar="NAME", required=required,
                    action="append" if repeatable else "store", default=None if repeatable else default,
                    help=f"{role}: interpolation | pretrained | pretrained:NAME | pretrained-map | hold | sine |"
                         " recorded | a saved controller's stem or file | a folder of them | module:attr"

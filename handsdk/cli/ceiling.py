@@ -3,7 +3,7 @@ bound on cloning them (:mod:`handsdk.demonstrations.ceiling`).
 
     handsdk ceiling --data demos wide --tasks twist push --trials 20 --seed 0 --offset-error-mm 0 1 2
 
-The offsets are the ones ``handsdk eval --seed S --half-width W`` draws, so the table pairs with
+The offsets are the ones ``handsdk eval --seed S --offset-mm W`` draws, so the table pairs with
 its success table. Trials whose start grasp does not hold are not counted, as in ``eval``.
 """
 
@@ -16,8 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from handsdk.cli._postures import add_postures_argument
-from handsdk.cli._world import add_encoder_error_argument
+from handsdk.cli._options import add_encoder_error_argument, add_object_argument, add_postures_arguments
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -26,12 +25,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--data", nargs="+", type=Path, required=True, help="handsdk collect folders")
     p.add_argument("--tasks", nargs="+", default=["twist", "push"],
                    help="twist, push, translate (on its own postures) or numbers in [-1, 1]")
-    p.add_argument("--object", default="sphere_40", help="<shape>_<mm>, as in handsdk eval")
-    add_postures_argument(p)
+    add_object_argument(p)
+    add_postures_arguments(p)
     p.add_argument("--trials", type=int, default=20, help="random offsets per task")
-    p.add_argument("--half-width", type=float, default=5.0, help="mm, offsets uniform in +-this")
+    p.add_argument("--offset-mm", "--half-width", type=float, default=5.0, metavar="MM",
+                   help="offsets uniform in +-this in x and y (default 5)")
     p.add_argument("--seed", type=int, default=0, help="as handsdk eval --seed: the same offsets")
-    p.add_argument("--grid", type=float, nargs="?", const=7.5, default=None, metavar="HALF_WIDTH_MM",
+    p.add_argument("--grid-mm", "--grid", type=float, nargs="?", const=7.5, default=None, metavar="HALF_WIDTH_MM",
+                   dest="grid",
                    help="instead of random offsets, every position of the 2.5 mm grid over +-this "
                         "(one trial each: interpolation is open loop, repeats would be identical)")
     p.add_argument("--offset-error-mm", type=float, nargs="+", default=[0.0],
@@ -51,13 +52,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     from handsdk.data.episode import open_episodes
     from handsdk.demonstrations.ceiling import ceiling_outcomes
-    from handsdk.evaluation.protocols import ObjectSpec, PostureCache, grid_axis, random_offsets
+    from handsdk.evaluation.protocols import PostureCache, grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.skills.base import task_parameter
     from handsdk.skills.correction_map import CorrectionMap, OffsetEstimator, save_correction_maps
 
     try:
-        obj = ObjectSpec.parse(args.object)
+        obj = args.object
         # read once: every task's map and the estimator are built from the same episodes (none:
         # hand on the folders, so the error names them)
         episodes = [ep for root in args.data for ep in open_episodes(root)] or args.data
@@ -69,8 +70,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"handsdk ceiling: {err}", file=sys.stderr)
         return 2
     if args.grid is None:
-        offsets = random_offsets(args.trials, args.half_width / 1000, args.seed)
-        where = f"seed {args.seed}, +-{args.half_width:g} mm"
+        offsets = random_offsets(args.trials, args.offset_mm / 1000, args.seed)
+        where = f"seed {args.seed}, +-{args.offset_mm:g} mm"
     else:
         axis = grid_axis(args.grid / 1000)
         offsets = np.array([(x, y, 0.0) for y in axis for x in axis])
@@ -91,13 +92,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {task}, offset error {label} mm: {cells[-1]}", file=sys.stderr)
         rows.append(f"| {label} | " + " | ".join(cells) + " |")
     counts = ", ".join(f"{t}: {len(m.places)} demonstrations" for t, m in maps.items())
-    print(f"Demonstrations' corrections at the located offset ({args.object}, {where}; {counts}; "
+    print(f"Demonstrations' corrections at the located offset ({obj.name}, {where}; {counts}; "
           "success of the grasped trials)\n")
     print("| offset error, mm | " + " | ".join(args.tasks) + " |")
     print("|---|" + "---|" * len(args.tasks))
     print("\n".join(rows))
-    if args.save is not None:
-        assert estimator is not None  # fitted whenever --save is given
+    if args.save is not None and estimator is not None:  # fitted whenever --save is given
         source = f"handsdk ceiling --data {' '.join(map(str, args.data))} --neighbours {args.neighbours}"
         paths = save_correction_maps(args.save, {task_parameter(t): m for t, m in maps.items()}, estimator, source)
         print(f"wrote {paths[0]} and {paths[1]}", file=sys.stderr)

@@ -71,12 +71,13 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from handsdk.config import rig_config_of
-    from handsdk.controllers import as_policy
+    from handsdk.controllers import as_policy, check_name
     from handsdk.data import Recorder
     from handsdk.data.recorder import check_lengths
     from handsdk.rig import Rig
     from handsdk.skills.base import TASKS
 
+    check_name(args.controller)  # before any rig or folder
     check_lengths(args.episodes, args.steps, args.seconds, args.flush_every)
     show = not args.quiet and sys.stderr.isatty()
     paths = []
