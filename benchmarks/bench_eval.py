@@ -22,7 +22,8 @@ from collections.abc import Callable
 import torch
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.protocols import ObjectSpec, Trial, run_trial
+from handsdk.evaluation.protocols import ObjectSpec, run_trial
+from handsdk.evaluation.trials import Trial
 from handsdk.models import ControllerPolicy, ModelCard, build
 from handsdk.models.ensemble import Ensemble
 from handsdk.rig import Rig

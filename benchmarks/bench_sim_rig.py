@@ -19,9 +19,9 @@ import time
 import mujoco
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.episode import grasp, world_of
 from handsdk.interfaces import JointTarget
 from handsdk.rig import Rig
+from handsdk.sim.tasks import place_and_grasp, world_of
 from handsdk.skills.postures import load_postures
 
 
@@ -29,7 +29,7 @@ def main(n: int = 5000) -> None:
     postures = load_postures("sphere_40")
     with Rig.from_config(seed_rig_config()) as rig:
         world = world_of(rig)
-        grasp(rig, postures, (0.0, 0.0, 0.0))
+        place_and_grasp(rig, postures, (0.0, 0.0, 0.0))
         model, data = world.model, copy.copy(world.data)
         substeps = world.config.substeps
         target = JointTarget(postures.start)

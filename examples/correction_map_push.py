@@ -10,8 +10,8 @@ control runs the same designed motion from anywhere.
 import sys
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.episode import run_episode
 from handsdk.rig import Rig
+from handsdk.sim.tasks import run_episode
 from handsdk.skills.correction_map import CorrectionMapSkill
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures

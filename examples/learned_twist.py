@@ -10,8 +10,8 @@
    not a skill that succeeds.
 3. If that is not possible either, it runs interpolation control and says why.
 
-The skill loop is the same on hardware: only the rig configuration and the grasp phase (the stage
-placing the object) change.
+The grasp and the skill loop are the same on hardware: only the rig configuration and the task
+(placing the object by the stage's ground truth, judging the outcome from it) change.
 """
 
 from __future__ import annotations
@@ -24,14 +24,11 @@ import torch
 
 from handsdk.cli import main as handsdk
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.defaults import GRASP_FORCE
-from handsdk.evaluation.episode import grasp, world_of
-from handsdk.evaluation.outcome import judge
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
-from handsdk.skills.base import Skill, task_parameter
-from handsdk.skills.interpolation import InterpolationSkill
-from handsdk.skills.learned import LearnedSkill, Push, Translate, Twist
+from handsdk.sim.tasks import PinchTask
+from handsdk.skills import Grasp, InterpolationSkill, LearnedSkill, Push, Skill, Translate, Twist
+from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.postures import Postures, load_postures, postures_name
 
 SKILLS: dict[str, type[Twist | Push | Translate]] = {"twist": Twist, "push": Push, "translate": Translate}
@@ -77,8 +74,10 @@ def choose_skill(work: Path, task: str, postures: Postures) -> Skill:
 def run(skill: Skill, task: str, postures: Postures, offset: tuple[float, float, float]) -> str:
     """One trial: the stage places the object, the fingers close (pressing each pad on to the
     postures' grasp force), the skill runs closed loop from the grasp so reached."""
+    pinch = PinchTask(postures, task)  # simulation: places the object, judges by ground truth
     with Rig.from_config(seed_rig_config(seed=1)) as rig:
-        skill.start_from(grasp(rig, postures, offset))
+        pinch.place(rig, offset)
+        skill.start_from(Grasp(postures).run(rig))
         obs = rig.observe()
         skill.reset(obs, task=task)
         while not skill.done:
@@ -89,7 +88,7 @@ def run(skill: Skill, task: str, postures: Postures, offset: tuple[float, float,
                 print(f"  {skill.name:>13} t={skill.info.steps * 0.01:4.1f} s  index j1 target"
                       f" {sent.positions[1]:+.3f} rad  index normal force"
                       f" {obs.tactile['index'].forces[:, 2].sum():5.2f} N")
-        outcome = judge(world_of(rig), postures, task_parameter(task), offset, skill.info.steps, skill.name)
+        outcome = pinch.judge(rig, offset, skill.info.steps, skill.name)
     return f"{outcome.reason} (skill says: {skill.info.reason.value})"
 
 

@@ -21,12 +21,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.defaults import GRASP_FORCE
-from handsdk.evaluation.episode import run_episode, world_of
-from handsdk.evaluation.outcome import Outcome
 from handsdk.interfaces import ConfigurationError, JointTarget, Observation
 from handsdk.rig import Rig
+from handsdk.sim.tasks import Outcome, run_episode, world_of
 from handsdk.skills.base import Skill
+from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures, postures_name
 
@@ -83,7 +82,7 @@ def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dic
     controllers: dict[str, SkillFactory] = {
         "interpolation": lambda rig: InterpolationSkill(postures, period=rig.period)}
     if learned:
-        from handsdk.skills.learned import Push, Translate, Twist
+        from handsdk.skills import Push, Translate, Twist
 
         kind = {"twist": Twist, "push": Push, "translate": Translate}[task]
         try:

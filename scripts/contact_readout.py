@@ -20,9 +20,9 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.episode import grasp, trial_rig_config, world_of
 from handsdk.evaluation.protocols import ObjectSpec, PostureCache
 from handsdk.rig import Rig
+from handsdk.sim.tasks import place_and_grasp, trial_rig_config, world_of
 from handsdk.skills.base import TWIST
 from handsdk.skills.correction_map import OffsetEstimator, observation_features
 
@@ -52,7 +52,7 @@ def sample(placements: int, encoder_error: float, obj: str = "sphere_40", seed: 
     with Rig.from_config(trial_rig_config(seed, spec.config(), encoder_error)) as rig:
         world = world_of(rig)
         for xy in rng.uniform(-half_width, half_width, (placements, 2)):
-            grasp(rig, postures, (*xy, 0.0))
+            place_and_grasp(rig, postures, (*xy, 0.0))
             where = [world.contact_location(f) for f in PADS]
             if world.is_dropped() or None in where:
                 missed += 1

@@ -9,7 +9,7 @@ import argparse
 import math
 from pathlib import Path
 
-from handsdk.evaluation.defaults import GRASP_FORCE
+from handsdk.skills.grasp import GRASP_FORCE
 
 
 def newtons_or_off(text: str) -> float | None:

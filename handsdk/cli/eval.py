@@ -28,7 +28,7 @@ from handsdk.cli._offsets import add_centre_argument, centre
 from handsdk.cli._postures import add_postures_argument, newtons_or_off
 from handsdk.cli._threads import add_threads_argument, apply_threads
 from handsdk.cli._world import add_encoder_error_argument
-from handsdk.evaluation.defaults import GRIP_FLOOR
+from handsdk.skills.grip_reflex import GRIP_FLOOR
 
 
 def _default_cache() -> Path:

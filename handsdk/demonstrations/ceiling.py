@@ -19,10 +19,9 @@ import dataclasses
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.episode import run_episode, trial_rig_config
-from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
 from handsdk.skills.base import task_parameter
 from handsdk.skills.correction_map import CorrectionMap, CorrectionMapSkill, OffsetEstimator
 from handsdk.skills.postures import Postures

@@ -35,10 +35,10 @@ from tqdm import tqdm
 
 from handsdk.data.recorder import Recorder
 from handsdk.demonstrations.demonstrator import AdaptiveDemonstrator, ContactServo, Demonstration
-from handsdk.evaluation.episode import run_episode, trial_rig_config
-from handsdk.evaluation.outcome import Outcome
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
 from handsdk.skills.base import Skill, task_parameter
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
@@ -123,9 +123,9 @@ def adaptive_demonstration(rig: Rig, demonstrator: AdaptiveDemonstrator, task: f
 
 
 def check_learner(demonstrator: str, learner: object | None) -> None:
-    """Raises ValueError unless a learner comes exactly with the ``learned`` demonstrator."""
+    """Raises ConfigurationError unless a learner comes exactly with the ``learned`` demonstrator."""
     if (demonstrator == "learned") != (learner is not None):
-        raise ValueError("--learner goes with the learned demonstrator, and it needs one")
+        raise ConfigurationError("--learner goes with the learned demonstrator, and it needs one")
 
 
 def _one_try(demonstrator: str, rig: Rig, postures: Postures, task: float,
@@ -151,10 +151,10 @@ def collect(out: Path, postures: Postures, task: str, obj: ObjectConfig, trials:
     Episodes go to ``out`` (one HDF5 file each, :mod:`handsdk.data`), with task, task
     parameter, object, stage offset, controller and outcome as metadata. ``learner`` is the
     ``learned`` demonstrator's controller (and only its). ``encoder_error`` (rad): the world's
-    joints miss their encoders (:func:`~handsdk.evaluation.episode.trial_rig_config`).
+    joints miss their encoders (:func:`~handsdk.sim.tasks.episode.trial_rig_config`).
     """
     if demonstrator not in DEMONSTRATORS:
-        raise ValueError(f"unknown demonstrator {demonstrator!r}; known: {', '.join(DEMONSTRATORS)}")
+        raise ConfigurationError(f"unknown demonstrator {demonstrator!r}; known: {', '.join(DEMONSTRATORS)}")
     check_learner(demonstrator, learner)
     tau = task_parameter(task)
     rng = np.random.default_rng(seed)

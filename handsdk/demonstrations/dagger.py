@@ -37,12 +37,12 @@ from handsdk.data.episode import read_metadata, update_metadata
 from handsdk.data.features import EXPERT_LABEL
 from handsdk.data.recorder import Recorder
 from handsdk.demonstrations.collect import random_offsets
-from handsdk.evaluation.episode import run_episode, trial_rig_config
-from handsdk.evaluation.outcome import ENCODER_OFFSETS
 from handsdk.interfaces import JointTarget, Observation
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.policy import ControllerPolicy
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.tasks import ENCODER_OFFSETS, run_episode, trial_rig_config
 from handsdk.skills.base import Skill, SkillInfo, task_parameter
 from handsdk.skills.correction_map import ACTIVE, CorrectionMap, place_of
 from handsdk.skills.learned import LearnedSkill
@@ -61,7 +61,7 @@ class BlendedSkill(Skill):
     def __init__(self, learner: LearnedSkill, goal_correction: np.ndarray, mix: float) -> None:
         super().__init__()
         if not 0.0 <= mix <= 1.0:
-            raise ValueError(f"mix must lie in [0, 1], not {mix}")
+            raise ConfigurationError(f"mix must lie in [0, 1], not {mix}")
         self.learner = learner
         self.goal_correction = np.asarray(goal_correction, dtype=float)
         self.mix = mix

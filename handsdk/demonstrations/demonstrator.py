@@ -47,15 +47,15 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.episode import StepCallback, run_episode, world_of
-from handsdk.evaluation.outcome import Outcome
 from handsdk.hands import allegro
 from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
 from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
+from handsdk.sim.tasks import Outcome, StepCallback, run_episode, world_of
 from handsdk.sim.world import World
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
+from handsdk.skills.postures.design import PostureDesignError
 
 logger = logging.getLogger(__name__)
 
@@ -172,7 +172,7 @@ class AdaptiveDemonstrator:
     def _probe_sensitivity(self, rig: Rig, task: float) -> np.ndarray:
         base = self.error(self._try(rig, task, np.zeros(GOAL_JOINTS.size), (0, 0, 0)), task)
         if base is None:
-            raise RuntimeError(f"the centred trial of task {task} drops the object")
+            raise PostureDesignError(f"the centred trial of task {task} drops the object")
         jac = np.zeros((base.size, GOAL_JOINTS.size))
         for k in range(GOAL_JOINTS.size):
             step = np.zeros(GOAL_JOINTS.size)

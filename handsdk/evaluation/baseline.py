@@ -18,9 +18,9 @@ import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from handsdk.evaluation.outcome import ENCODER_ERROR, Outcome
-from handsdk.evaluation.protocols import BASELINE, TaskSpec, Trial, task_label
+from handsdk.evaluation.trials import BASELINE, TaskSpec, Trial, task_label
 from handsdk.interfaces.errors import ConfigurationError
+from handsdk.sim.tasks import ENCODER_ERROR, Outcome
 
 OUTCOMES = "outcomes.jsonl"  # what handsdk eval writes under --out, one episode per line
 

@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import math
 
+from handsdk.interfaces.errors import ConfigurationError
+
 Z_95 = 1.959963984540054  # the standard normal's 97.5% quantile: a two-sided 95% interval
 
 
@@ -34,12 +36,12 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     No trials say nothing: (0, 1).
 
     Raises:
-        ValueError: a negative count, more successes than trials, or ``z`` not positive.
+        ConfigurationError: a negative count, more successes than trials, or ``z`` not positive.
     """
     if trials < 0 or successes < 0 or successes > trials:
-        raise ValueError(f"need 0 <= successes <= trials, got {successes} of {trials}")
+        raise ConfigurationError(f"need 0 <= successes <= trials, got {successes} of {trials}")
     if not z > 0:
-        raise ValueError(f"z must be positive, got {z}")
+        raise ConfigurationError(f"z must be positive, got {z}")
     if trials == 0:
         return 0.0, 1.0
     rate, z2 = successes / trials, z * z
@@ -62,10 +64,10 @@ def sign_test_p(only_a: int, only_b: int) -> float:
     B alone. 1.0 when there are none.
 
     Raises:
-        ValueError: a negative count.
+        ConfigurationError: a negative count.
     """
     if only_a < 0 or only_b < 0:
-        raise ValueError(f"need counts >= 0, got {only_a} and {only_b}")
+        raise ConfigurationError(f"need counts >= 0, got {only_a} and {only_b}")
     n, k = only_a + only_b, min(only_a, only_b)
     tail: int = sum(math.comb(n, i) for i in range(k + 1))
     return min(1.0, 2 * tail / (1 << n))  # int / int: fine for any n, where float(2**n) overflows past 1023

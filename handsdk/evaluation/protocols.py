@@ -13,8 +13,8 @@ untrained       the success protocol on objects a controller was      seed 001 S
 objects         not trained on (``EvalConfig.objects``)               Table IV
 =============== ===================================================== ==========================
 
-Every trial is one :func:`~handsdk.evaluation.episode.run_episode` on a fresh MuJoCo rig (seeded
-per trial), judged from ground truth (:mod:`handsdk.evaluation.outcome`). The offsets of the
+Every trial is one :func:`~handsdk.sim.tasks.episode.run_episode` on a fresh MuJoCo rig (seeded
+per trial), judged from ground truth (:class:`~handsdk.sim.tasks.pinch.PinchTask`). The offsets of the
 success and sweep protocols are drawn once from ``seed``, so every controller, task and object
 sees the same initial positions and the comparison is paired. Postures for objects other than
 the shipped ones are designed once (:func:`handsdk.skills.postures.design.design`) and cached
@@ -27,6 +27,7 @@ import dataclasses
 import logging
 import math
 import re
+import typing
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -36,17 +37,19 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from handsdk.evaluation.defaults import GRASP_FORCE, GRIP_FLOOR
-from handsdk.evaluation.episode import run_episode, trial_rig_config
-from handsdk.evaluation.outcome import Outcome
+from handsdk.evaluation.baseline import reuse_baseline
+from handsdk.evaluation.trials import BASELINE, TaskSpec, Trial, task_label
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.progress import progress
 from handsdk.rig import Rig
 from handsdk.sim.config import MAX_ENCODER_ERROR, ObjectConfig
+from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
 from handsdk.skills.base import PUSH, TASKS, TWIST, Skill, task_parameter
-from handsdk.skills.grip_reflex import GripReflex
+from handsdk.skills.grasp import GRASP_FORCE
+from handsdk.skills.grip_reflex import GRIP_FLOOR, GripReflex
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures, postures_name
+from handsdk.skills.postures.design import DESIGN_VERSION, PostureDesignError, design
 from handsdk.stems import stem_of
 
 logger = logging.getLogger(__name__)
@@ -55,15 +58,6 @@ SWEEP = (-1.0, -0.5, 0.0, 0.5, 1.0)  # seed 002 Table III
 GRID_STEP = 0.0025  # m, seed 002 Sec. V-A: "modified in steps of 2.5 mm"
 GRID_REPEATS = 3  # seed 002 Fig. 6: "three out of three times"
 MIN_TRIALS = 10  # seed 001 and 002 Table II: 10 trials per cell
-TASK_NAMES = {TWIST: "twist", PUSH: "push"}
-
-# A task of the success and grid protocols: a task parameter on the twist-push axis, or
-# "translate" (seed 001's motion, on the object's translate postures).
-TaskSpec = float | str
-
-
-def task_label(task: TaskSpec) -> str:
-    return task if isinstance(task, str) else TASK_NAMES.get(task, f"{task:+.1f}")
 
 
 # ---------------------------------------------------------------------------------- objects
@@ -94,8 +88,16 @@ class ObjectSpec:
         """``"sphere_40"`` or ``"sphere:40"`` (mm) -> the object; checked against ObjectConfig."""
         match = re.fullmatch(r"([a-z]+)[_:](\d+(?:\.\d+)?)", text.strip().lower())
         if match is None:
-            raise ConfigurationError(f"object {text!r}: expected <shape>_<diameter mm>, e.g. sphere_40")
+            raise ConfigurationError(f"object {text!r}: expected <shape>_<mm> or <shape>:<mm>, e.g. sphere_40")
         spec = cls(match.group(1), float(match.group(2)) / 1000)
+        fields = ObjectConfig.model_fields
+        shapes = typing.get_args(fields["shape"].annotation)
+        low, high = (1000 * next(m.ge for m in fields["size"].metadata if hasattr(m, "ge")),
+                     1000 * next(m.le for m in fields["size"].metadata if hasattr(m, "le")))
+        if spec.shape not in shapes:
+            raise ConfigurationError(f"object {text!r}: no shape {spec.shape!r}; known: {', '.join(shapes)}")
+        if not low <= spec.size * 1000 <= high:
+            raise ConfigurationError(f"object {text!r}: {spec.size * 1000:g} mm is outside {low:g}-{high:g} mm")
         try:
             spec.config()
         except ValueError as err:
@@ -122,7 +124,7 @@ class PostureCache:
         e.g. ``sphere_40``) instead of the shipped or designed ones: a start grasp designed
         otherwise (``handsdk postures --start-flex``), say. ``grasp_force``: N each postures
         served presses each pad to before the stage lets go where it sets no force of its own
-        (``Postures.pressing_to``; default :data:`~handsdk.evaluation.defaults.GRASP_FORCE`;
+        (``Postures.pressing_to``; default :data:`~handsdk.skills.grasp.GRASP_FORCE`;
         None: those close to the start as solved).
 
         Raises:
@@ -146,7 +148,7 @@ class PostureCache:
         """The postures ``task`` runs on for ``obj`` (:func:`postures_name`).
 
         Raises:
-            RuntimeError: the design's centred reference trial dropped the object.
+            PostureDesignError: the design's centred reference trial dropped the object.
         """
         name = postures_name(obj.name, task)
         self._unused.discard(name)
@@ -167,8 +169,6 @@ class PostureCache:
             return load_postures(name)
         except ConfigurationError:
             pass
-        from handsdk.skills.postures.design import DESIGN_VERSION, design
-
         path = None if self.folder is None else self.folder / f"{name}.v{DESIGN_VERSION}.json"
         if path is not None and path.exists():
             return load_postures(str(path))
@@ -208,9 +208,6 @@ class EvalController:
         if not self.trained_tasks or task_label(task) in self.trained_tasks:
             return True
         return self.reads_task and task != "translate" and "translate" not in self.trained_tasks
-
-
-BASELINE = "interpolation"  # interpolation control's label, and its name in resolve_controllers
 
 
 def interpolation_controller() -> EvalController:
@@ -428,18 +425,6 @@ def grid_axis(half_width: float, step: float = GRID_STEP) -> npt.NDArray[np.floa
 # ----------------------------------------------------------------------------------- trials
 
 
-@dataclass(frozen=True)
-class Trial:
-    """One planned episode."""
-
-    protocol: str  # "success", "grid" or "sweep"
-    controller: str
-    task: TaskSpec
-    object: str
-    offset: tuple[float, float, float]
-    seed: int
-
-
 @dataclass
 class Results:
     """Everything an evaluation produced; :mod:`handsdk.evaluation.report` turns it into files."""
@@ -557,7 +542,7 @@ def evaluate(
             postures_key = postures_name(name, task)
             try:
                 designed[postures_key] = cache.get(obj, task)
-            except RuntimeError as err:
+            except PostureDesignError as err:
                 designed[postures_key] = None
                 results.skipped.append(f"{postures_key}: no postures ({err})")
                 logger.warning("%s: no postures, its trials are skipped (%s)", postures_key, err)
@@ -569,10 +554,9 @@ def evaluate(
         if p is not None and unrunnable[object_name, task]:
             results.skipped.append(f"{object_name} {task_label(task)}: {unrunnable[object_name, task]}")
     runnable = [t for t in trials if unrunnable[t.object, t.task] is None]
+    usable = {name: p for name, p in designed.items() if p is not None}  # every runnable trial's
     if baseline is not None:
-        from handsdk.evaluation.baseline import reuse_baseline  # it imports this module
-
-        digests = {(o, task): designed[postures_name(o, task)].digest()  # type: ignore[union-attr]
+        digests = {(o, task): usable[postures_name(o, task)].digest()
                    for o, task in unrunnable if unrunnable[o, task] is None}  # once per postures, not per trial
         reused = reuse_baseline([t for t in runnable if t.controller == BASELINE], baseline, digests,
                                 config.encoder_error)
@@ -582,8 +566,7 @@ def evaluate(
     try:
         skills: dict[tuple[str, str], Skill] = {}
         for trial in runnable:
-            p = designed[postures_name(trial.object, trial.task)]
-            assert p is not None
+            p = usable[postures_name(trial.object, trial.task)]
             key = (trial.controller, p.name)
             if key not in skills:
                 skills[key] = by_label[trial.controller].make_skill(p)

@@ -22,10 +22,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.evaluation.intervals import interval_text, wilson_interval
-from handsdk.evaluation.outcome import Outcome
-from handsdk.evaluation.protocols import BASELINE, Results, grid_axis, task_label
+from handsdk.evaluation.protocols import Results, grid_axis
+from handsdk.evaluation.trials import BASELINE, task_label
+from handsdk.sim.tasks import Outcome
+from handsdk.skills.grip_reflex import GRIP_FLOOR
 
 # Seed 002 Sec. V-A: positions with 3/3 successes, CNN-LSTM (architecture III).
 SEED002_GRID_33 = {"twist": 23, "push": 39}

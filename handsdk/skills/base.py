@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import JointTarget, Observation
 
 TWIST = -1.0
@@ -36,14 +37,17 @@ def task_parameter(task: str | float | None, default: float = TWIST) -> float:
         try:
             return TASKS[task]
         except KeyError as err:
-            raise ValueError(f"unknown task {task!r}; known: {', '.join(TASKS)} or a number in [-1, 1]") from err
+            raise ConfigurationError(f"unknown task {task!r}; known: {', '.join(TASKS)} or a number in [-1, 1]") from err
     value = float(task)
     if not -1.0 <= value <= 1.0:
-        raise ValueError(f"task parameter {value} outside [-1, 1] (twist -1, push +1)")
+        raise ConfigurationError(f"task parameter {value} outside [-1, 1] (twist -1, push +1)")
     return value
 
 
 class DoneReason(enum.Enum):
+    """Why a skill is done: ``GOAL_REACHED`` when its motion completed, ``TIMEOUT`` when a
+    time limit of its own stopped it first; ``RUNNING`` while it is not done."""
+
     RUNNING = "running"
     GOAL_REACHED = "goal reached"
     TIMEOUT = "timeout"
@@ -58,12 +62,15 @@ class SkillInfo:
         progress: 0..1, how far along its motion the skill believes it is.
         task: the task parameter in use.
         reason: why the skill is done (``RUNNING`` while not).
+        target_spread: rad, how far the targets moved over the last moments of the motion, on
+            the joint that moved most (the learned skills say, once done; None: not measured).
     """
 
     steps: int = 0
     progress: float = 0.0
     task: float = TWIST
     reason: DoneReason = DoneReason.RUNNING
+    target_spread: float | None = None
 
 
 class Skill(ABC):

@@ -77,9 +77,9 @@ class CorrectionMap:
 
     def __post_init__(self) -> None:
         if len(self.places) == 0 or self.places.shape != (len(self.corrections), 3):
-            raise ValueError("a correction map needs (N, 3) places and (N, 8) corrections, N >= 1")
+            raise ConfigurationError("a correction map needs (N, 3) places and (N, 8) corrections, N >= 1")
         if self.neighbours < 1:
-            raise ValueError("neighbours must be at least 1")
+            raise ConfigurationError("neighbours must be at least 1")
 
     @classmethod
     def from_episodes(cls, sources: Sources, task: str, neighbours: int = 4) -> CorrectionMap:

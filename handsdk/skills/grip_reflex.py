@@ -27,10 +27,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.hands import allegro
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import Observation
+
+# N below which either pad's summed normal force makes the reflex squeeze on, under the learned
+# skills whose networks read the taxels (on by default in evaluations and the demo).
+GRIP_FLOOR = 0.1
 
 FINGERTIPS = ("index", "thumb")  # the tactile arrays' (and F/T sensors') names: index, then thumb
 

@@ -28,8 +28,9 @@ corrections were zero.
 Like :class:`~handsdk.skills.interpolation.InterpolationSkill` it
 drives the hand for ``duration`` s (by default the postures' duration, the length of the
 demonstrated motion: seed 002's trials are its 400 steps) and then holds its last target for
-``hold`` s. It is done then, with reason ``GOAL_REACHED`` when its targets had settled over the
-last ``hold`` s of the motion and ``TIMEOUT`` when they were still moving.
+``hold`` s. It is done then, with reason ``GOAL_REACHED``: its motion is complete (it knows no
+goal to measure itself against; the task judges where the object ended). ``info.target_spread``
+says how far its targets still moved over the last ``hold`` s of the motion.
 
 This module imports only interfaces, hands, control-free models and skills; never sim/.
 
@@ -68,7 +69,6 @@ logger = logging.getLogger(__name__)
 DEFAULT_OBJECT = "sphere_40"  # the postures a skill runs on unless given others
 
 ACTIVE_JOINTS = allegro.INDEX + allegro.THUMB  # the 8 joints the seeds' networks read and predict
-SETTLE_TOLERANCE = 0.01  # rad; targets moving less than this over ``hold`` count as settled
 # s over which a correction controller's targets fade in from the designed motion. The
 # demonstrations' corrections start from zero (the motion starts at the grasp), but a network
 # run from a zero LSTM state predicts 0.01-0.03 rad at once: enough to drop a weak start grasp
@@ -218,12 +218,12 @@ class LearnedSkill(Skill):
                 predicted = nominal + (elapsed / self.soft_start) * (predicted - nominal)
             self._last = self.park.copy()
             self._last[self._active] = predicted + self._squeeze
-        reason = DoneReason.RUNNING
+        reason, spread = DoneReason.RUNNING, self._info.target_spread
         if elapsed >= self.total_duration - 1e-9:
-            spread = float(np.max(np.ptp(np.stack(self._recent), axis=0)))
-            reason = DoneReason.GOAL_REACHED if spread <= SETTLE_TOLERANCE else DoneReason.TIMEOUT
+            reason, spread = DoneReason.GOAL_REACHED, float(np.max(np.ptp(np.stack(self._recent), axis=0)))
         self._info = dataclasses.replace(
-            self._info, steps=self._steps, progress=min(1.0, elapsed / self.total_duration), reason=reason
+            self._info, steps=self._steps, progress=min(1.0, elapsed / self.total_duration), reason=reason,
+            target_spread=spread,
         )
         target = self._last.copy() if self.grip_reflex is None else self.grip_reflex(obs, self._last)
         return JointTarget(target, timestamp=obs.time)

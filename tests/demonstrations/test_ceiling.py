@@ -14,11 +14,11 @@ from handsdk.config import seed_rig_config
 from handsdk.data.episode import open_episodes
 from handsdk.demonstrations.ceiling import ceiling_outcomes
 from handsdk.demonstrations.collect import collect
-from handsdk.evaluation.episode import run_episode
 from handsdk.evaluation.protocols import EvalConfig, evaluate, resolve_controllers
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.tasks import run_episode
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.correction_map import (
     CorrectionMap,

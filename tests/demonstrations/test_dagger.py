@@ -19,12 +19,12 @@ from handsdk.data.datasets import SequenceDataset, TransitionDataset
 from handsdk.data.episode import Episode, episode_paths, open_episodes, read_metadata, update_metadata
 from handsdk.data.features import GRASP_LOST_MARGIN, StepArrays, step_arrays
 from handsdk.demonstrations.dagger import BlendedSkill, RelabelReport, relabel_rollouts
-from handsdk.evaluation.episode import grasp
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models.card import read_card, save_controller, shipped_path
 from handsdk.models.normalisation import Normalisation
 from handsdk.models.policy import ControllerPolicy
 from handsdk.rig import Rig
+from handsdk.sim.tasks import place_and_grasp
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.correction_map import ACTIVE, CorrectionMap, load_correction_maps, shipped_map
 from handsdk.skills.learned import LearnedSkill
@@ -83,18 +83,20 @@ def test_fine_tuning_keeps_the_controllers_network_and_normalisation(rollouts: P
     assert any(not np.allclose(before[k].numpy(), after[k].numpy(), atol=1e-6) for k in before)
 
 
-def test_an_anchored_fine_tune_records_its_anchor_and_needs_an_initial_network(rollouts: Path, tmp_path: Path) -> None:
+def test_an_anchored_fine_tune_records_its_anchor_and_needs_an_initial_network(rollouts: Path, tmp_path: Path,
+                                                                               capsys: pytest.CaptureFixture[str]) -> None:
     args = ["train", "--data", str(rollouts), "--epochs", "1", "--max-steps", "60", "--val-fraction", "0", "--quiet"]
     init = ["--init", "pretrained:twist_push"]
     assert main(args + init + ["--anchor", "0.5", "--out", str(tmp_path / "a")]) == 0
     assert read_card(tmp_path / "a" / "seed002-III").training["anchor"] == 0.5
-    with pytest.raises(SystemExit, match="give --init"):
-        main(args + ["--joint-target", "correction", "--anchor", "0.5", "--out", str(tmp_path / "b")])
-    with pytest.raises(SystemExit, match=">= 0"):
-        main(args + init + ["--anchor", "-1", "--out", str(tmp_path / "c")])
+    assert main(args + ["--joint-target", "correction", "--anchor", "0.5", "--out", str(tmp_path / "b")]) == 2
+    assert "give --init" in capsys.readouterr().err
+    assert main(args + init + ["--anchor", "-1", "--out", str(tmp_path / "c")]) == 2
+    assert "anchor: Input should be greater than or equal to 0" in capsys.readouterr().err
 
 
-def test_distilled_rollouts_learn_the_initial_networks_own_joints(rollouts: Path, tmp_path: Path) -> None:
+def test_distilled_rollouts_learn_the_initial_networks_own_joints(rollouts: Path, tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
     # a step too small to move the weights, a loss on the joints alone: the validation loss (no
     # dropout) is how far the held-out trial's targets lie from what the initial network predicts
     args = ["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--epochs", "1", "--max-steps", "60",
@@ -106,15 +108,16 @@ def test_distilled_rollouts_learn_the_initial_networks_own_joints(rollouts: Path
     assert f"joint targets under {rollouts / 'twist'} from the initial network" in own.data.notes
     assert own.data.n_val == 1 and own.metrics.val_loss is not None and labels.metrics.val_loss is not None
     assert own.metrics.val_loss < 1e-9 < 1e-4 < labels.metrics.val_loss  # its own joints cost nothing
-    with pytest.raises(SystemExit, match="not among --data"):
-        main(args + ["--out", str(tmp_path / "x"), "--distil", str(tmp_path)])
+    assert main(args + ["--out", str(tmp_path / "x"), "--distil", str(tmp_path)]) == 2
+    assert "not among --data" in capsys.readouterr().err
     no_init = ["train", "--data", str(rollouts), "--joint-target", "correction", "--distil", str(rollouts),
                "--out", str(tmp_path / "y"), "--quiet"]
-    with pytest.raises(SystemExit, match="needs --init"):
-        main(no_init)
+    assert main(no_init) == 2
+    assert "needs --init" in capsys.readouterr().err
 
 
-def test_distilled_rollouts_learn_a_named_teachers_joints(rollouts: Path, tmp_path: Path) -> None:
+def test_distilled_rollouts_learn_a_named_teachers_joints(rollouts: Path, tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
     # a teacher that predicts other joints than the initial network: the held-out trial's
     # targets are its predictions, so the (unmoved) student's validation loss is no longer zero
     shipped = ControllerPolicy.pretrained("twist_push")
@@ -129,24 +132,25 @@ def test_distilled_rollouts_learn_a_named_teachers_joints(rollouts: Path, tmp_pa
     taught = read_card(tmp_path / "taught" / "seed002-III")
     assert f"from {tmp_path / 'teacher'} (distilled)" in taught.data.notes
     assert taught.metrics.val_loss is not None and taught.metrics.val_loss > 1e-6
-    with pytest.raises(SystemExit, match="name them with --distil"):
-        main(args[:-3] + ["--quiet", "--teacher", str(tmp_path / "teacher"), "--out", str(tmp_path / "x")])
+    assert main(args[:-3] + ["--quiet", "--teacher", str(tmp_path / "teacher"), "--out", str(tmp_path / "x")]) == 2
+    assert "name them with --distil" in capsys.readouterr().err
     other = shipped.card.model_copy(update={"normalisation": Normalisation()})
     save_controller(tmp_path / "stranger", shipped.model, other)
-    with pytest.raises(SystemExit, match="differ in their normalisation"):
-        main(args + ["--teacher", str(tmp_path / "stranger"), "--out", str(tmp_path / "y")])
+    assert main(args + ["--teacher", str(tmp_path / "stranger"), "--out", str(tmp_path / "y")]) == 2
+    assert "differ in their normalisation" in capsys.readouterr().err
 
 
-def test_fine_tuning_refuses_new_network_arguments(rollouts: Path, tmp_path: Path) -> None:
-    with pytest.raises(SystemExit, match="--model-arg"):
-        main(["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--model-arg", "dropout=0.1",
-              "--out", str(tmp_path)])
+def test_fine_tuning_refuses_new_network_arguments(rollouts: Path, tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["train", "--data", str(rollouts), "--init", "pretrained:twist_push", "--model-arg", "dropout=0.1",
+                 "--out", str(tmp_path)]) == 2
+    assert "--model-arg" in capsys.readouterr().err
 
 
 def test_a_full_blend_commands_the_expert_and_none_the_learner() -> None:
     label = np.linspace(-0.1, 0.1, 8)
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
-        grasp(rig, POSTURES, (0.002, -0.001, 0.0))
+        place_and_grasp(rig, POSTURES, (0.002, -0.001, 0.0))
         obs = rig.observe()
         for mix in (0.0, 1.0):
             # two policies: skills made from one share its LSTM state

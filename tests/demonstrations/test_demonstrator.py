@@ -19,10 +19,9 @@ from handsdk.demonstrations.demonstrator import (
     ServoReference,
     contact_error,
 )
-from handsdk.evaluation.episode import run_episode, trial_rig_config
-from handsdk.evaluation.outcome import Outcome
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
@@ -217,7 +216,7 @@ def test_collect_keeps_the_postures_it_designed_for_correction_training(tmp_path
     from handsdk.training.episodes import episode_tasks
 
     out = tmp_path / "collect"
-    assert main(["collect", "--out", str(out), "--tasks", "push", "translate", "--trials", "1", "--size", "0.045",
+    assert main(["collect", "--out", str(out), "--tasks", "push", "translate", "--trials", "1", "--object", "sphere_45",
                  "--demonstrator", "interpolation", "--quiet"]) == 0
     assert (out / "postures" / "sphere_45.json").exists()
     assert (out / "postures" / "sphere_45_translate.json").exists()
@@ -259,9 +258,11 @@ def test_collect_command_exits_2_on_a_learner_it_cannot_use(tmp_path: Path, args
                                                             capsys: pytest.CaptureFixture[str]) -> None:
     from handsdk.cli import main
 
-    with pytest.raises(SystemExit) as exit_info:
-        main(["collect", "--out", str(tmp_path / "x"), "--quiet", *args])
-    assert exit_info.value.code == 2
+    try:
+        code = main(["collect", "--out", str(tmp_path / "x"), "--quiet", *args])
+    except SystemExit as exit_info:  # an option refused while parsing
+        code = exit_info.code  # type: ignore[assignment]
+    assert code == 2
     assert "handsdk collect:" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
@@ -284,7 +285,7 @@ def test_collect_refuses_a_task_the_objects_postures_lack(tmp_path: Path, capsys
 
     # the cube does not roll: its designed postures have a push goal and no twist goal
     assert main(["collect", "--out", str(tmp_path / "x"), "--tasks", "push", "twist", "--trials", "1",
-                 "--shape", "cube", "--quiet"]) == 2
+                 "--object", "cube_40", "--quiet"]) == 2
     assert "have goals at task parameters [1.0] only, not 'twist'" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()  # nothing collected, no postures kept
 

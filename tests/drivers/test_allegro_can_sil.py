@@ -11,9 +11,9 @@ from allegro_can_helpers import fresh_channel
 
 from handsdk.config import seed_rig_config
 from handsdk.drivers.allegro_can import AllegroCanHand
-from handsdk.evaluation.episode import run_episode
 from handsdk.rig import Rig
 from handsdk.sim.emulators.allegro_can import software_in_the_loop
+from handsdk.sim.tasks import run_episode
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
 from handsdk.testing.hand import check_hand

@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 from handsdk.cli import main
 from handsdk.evaluation import protocols
 from handsdk.evaluation.baseline import load_baseline
-from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.protocols import EvalConfig, EvalController, evaluate
 from handsdk.evaluation.report import hard_summary, outcome_record, write_report
 from handsdk.interfaces.errors import ConfigurationError
+from handsdk.sim.tasks import Outcome
 from handsdk.skills.base import PUSH
 from handsdk.skills.interpolation import InterpolationSkill
 

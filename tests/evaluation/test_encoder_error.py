@@ -9,11 +9,10 @@ import pytest
 
 from handsdk.cli import main
 from handsdk.evaluation import protocols
-from handsdk.evaluation.episode import trial_rig_config
-from handsdk.evaluation.outcome import ENCODER_ERROR
 from handsdk.evaluation.protocols import EvalConfig, evaluate
 from handsdk.evaluation.report import render_markdown, success_summary
 from handsdk.sim.config import ObjectConfig, SimConfig
+from handsdk.sim.tasks import ENCODER_ERROR, trial_rig_config
 from handsdk.skills.base import PUSH
 
 

@@ -13,8 +13,6 @@ import torch
 from handsdk.cli import main
 from handsdk.data.features import REACHED_START
 from handsdk.evaluation import protocols
-from handsdk.evaluation.defaults import GRIP_FLOOR
-from handsdk.evaluation.outcome import Outcome
 from handsdk.evaluation.protocols import (
     EvalConfig,
     ObjectSpec,
@@ -30,7 +28,10 @@ from handsdk.evaluation.report import draw_grid, grid_summary, success_summary, 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.models import ModelCard, build, save_controller
 from handsdk.models.card import DataSummary
+from handsdk.sim.tasks import Outcome
 from handsdk.skills.base import PUSH, TWIST
+from handsdk.skills.grip_reflex import GRIP_FLOOR
+from handsdk.skills.postures.design import PostureDesignError
 
 torch.set_num_threads(1)
 TINY = {"conv_channels": (2, 2), "tactile_fc": (4, 4), "hidden": (4, 4), "lstm_size": 4}
@@ -133,7 +134,7 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
         calls.append(obj)
         return real(obj, **kwargs)
 
-    monkeypatch.setattr(posture_design, "design", counted)
+    monkeypatch.setattr(protocols, "design", counted)
     first = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
     cached = tmp_path / f"sphere_30.v{posture_design.DESIGN_VERSION}.json"
     assert cached.exists() and len(calls) == 1
@@ -151,7 +152,7 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
 
 def test_a_posture_cache_presses_every_postures_that_sets_no_force_of_its_own(tmp_path: Path) -> None:
     from handsdk.cli._postures import newtons_or_off
-    from handsdk.evaluation.defaults import GRASP_FORCE
+    from handsdk.skills.grasp import GRASP_FORCE
     from handsdk.skills.postures import load_postures
 
     sphere = ObjectSpec("sphere", 0.04)
@@ -190,7 +191,7 @@ def test_protocols_run_end_to_end_and_write_their_files(tmp_path: Path, monkeypa
 
     def no_cube(self, obj, task=TWIST):  # type: ignore[no-untyped-def]
         if obj.shape == "cube":
-            raise RuntimeError("the centred reference trial of task -1.0 dropped the object")
+            raise PostureDesignError("the centred reference trial of task -1.0 dropped the object")
         return real_get(self, obj, task)
 
     monkeypatch.setattr(PostureCache, "get", no_cube)
@@ -281,10 +282,10 @@ def test_keep_squeeze_is_passed_to_learned_skills(tmp_path: Path) -> None:
 
 def test_offsets_without_a_start_grasp_are_reported_not_counted(tmp_path: Path) -> None:
     from handsdk.config import seed_rig_config
-    from handsdk.evaluation.episode import run_episode
     from handsdk.evaluation.protocols import Results, interpolation_controller
     from handsdk.evaluation.report import NO_GRASP
     from handsdk.rig import Rig
+    from handsdk.sim.tasks import run_episode
     from handsdk.skills.interpolation import InterpolationSkill
     from handsdk.skills.postures import load_postures
 

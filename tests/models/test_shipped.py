@@ -6,9 +6,9 @@ import pytest
 import torch
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.episode import run_episode
 from handsdk.models.card import read_card, shipped_controllers, shipped_path
 from handsdk.rig import Rig
+from handsdk.sim.tasks import run_episode
 from handsdk.skills.learned import Push, Twist
 from handsdk.skills.postures import load_postures
 

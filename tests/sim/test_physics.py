@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.episode import grasp, run_episode, world_of
 from handsdk.interfaces import JointTarget
 from handsdk.rig import Rig
+from handsdk.sim.tasks import place_and_grasp, run_episode, world_of
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
 
@@ -31,7 +31,7 @@ def test_centred_motion_succeeds(rig, task):
 
 def test_opening_the_fingers_drops_the_object(rig):
     world = world_of(rig)
-    grasp(rig, POSTURES, (0.0, 0.0, 0.0))
+    place_and_grasp(rig, POSTURES, (0.0, 0.0, 0.0))
     assert not world.is_dropped()
     for _ in range(100):
         rig.hand.command(JointTarget(POSTURES.pregrasp))

@@ -56,8 +56,8 @@ def test_translate_postures_share_the_start_and_hold_one_goal():
 
 def test_interpolated_translate_moves_the_object_sideways():
     from handsdk.config import seed_rig_config
-    from handsdk.evaluation.episode import run_episode, world_of
     from handsdk.rig import Rig
+    from handsdk.sim.tasks import run_episode, world_of
 
     postures = load_postures("sphere_40_translate")
     with Rig.from_config(seed_rig_config()) as rig:

@@ -8,13 +8,13 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from handsdk.evaluation.defaults import GRIP_FLOOR
 from handsdk.interfaces import HandState, Observation
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import TactileFrame, Wrench
 from handsdk.models import ControllerPolicy, ModelCard, build, save_controller
 from handsdk.models.card import DataSummary
 from handsdk.skills.base import DoneReason
+from handsdk.skills.grip_reflex import GRIP_FLOOR
 from handsdk.skills.learned import ACTIVE_JOINTS, LearnedSkill, Push, Translate, Twist
 from handsdk.skills.postures import load_postures
 
@@ -117,16 +117,19 @@ def _tiny_net_and_card():  # type: ignore[no-untyped-def]
     return net, ModelCard.for_model("seed002-III", net)
 
 
-@pytest.mark.parametrize(("speed", "reason"), [(0.0, DoneReason.GOAL_REACHED), (0.01, DoneReason.TIMEOUT)])
-def test_done_after_duration_with_a_typed_reason(speed: float, reason: DoneReason) -> None:
+@pytest.mark.parametrize("speed", [0.0, 0.01])
+def test_a_completed_motion_reached_its_goal_and_says_how_far_its_targets_still_moved(speed: float) -> None:
     skill = LearnedSkill(_ConstantPolicy(speed), duration=0.2, hold=0.05)
     obs = observation()
     skill.reset(obs)
     steps = 0
     while not skill.done:
+        assert skill.info.reason is DoneReason.RUNNING and skill.info.target_spread is None
         skill.step(obs)
         steps += 1
-    assert steps == 25 and skill.info.reason is reason and skill.info.progress == 1.0
+    assert steps == 25 and skill.info.reason is DoneReason.GOAL_REACHED and skill.info.progress == 1.0
+    # the last 0.05 s of the motion: 6 predictions, 5 steps of ``speed`` apart
+    assert skill.info.target_spread == pytest.approx(5 * speed)
 
 
 def test_the_last_target_is_held_after_the_motion() -> None:

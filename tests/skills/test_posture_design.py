@@ -13,12 +13,12 @@ import pytest
 from handsdk.cli import main
 from handsdk.config import seed_rig_config
 from handsdk.data.features import REACHED_START
-from handsdk.evaluation.episode import run_episode, world_of
 from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
 from handsdk.hands.allegro import CLOSING_JOINTS
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import HandState, Observation
 from handsdk.rig import Rig
+from handsdk.sim.tasks import run_episode, world_of
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures
@@ -52,7 +52,7 @@ def test_the_centred_twist_rolls_the_cylinder_about_its_axis() -> None:
 
 def test_an_object_the_twist_drops_keeps_its_push_alone(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # a cube does not roll: the twist's centred reference trial drops it, the push holds it
-    assert main(["postures", "--shape", "cube", "--out", str(tmp_path / "cube_40.json")]) == 0
+    assert main(["postures", "--object", "cube_40", "--out", str(tmp_path / "cube_40.json")]) == 0
     assert "no goal at task -1: its centred reference trial dropped the object" in capsys.readouterr().err
     cube = load_postures(str(tmp_path / "cube_40.json"))
     assert set(cube.goals) == {PUSH} == set(cube.final_contacts) and "no goal at task -1" in cube.source
@@ -66,11 +66,11 @@ def test_an_object_the_twist_drops_keeps_its_push_alone(tmp_path: Path, capsys: 
 
 def test_an_object_every_task_drops_is_a_clear_error(monkeypatch: pytest.MonkeyPatch,
                                                       capsys: pytest.CaptureFixture[str]) -> None:
-    import handsdk.evaluation.episode as episode
+    from handsdk.skills.postures import design
 
-    real = episode.run_episode
-    monkeypatch.setattr(episode, "run_episode", lambda *a, **kw: dataclasses.replace(real(*a, **kw), dropped=True))
-    assert main(["postures", "--shape", "sphere"]) == 2
+    real = design.run_episode
+    monkeypatch.setattr(design, "run_episode", lambda *a, **kw: dataclasses.replace(real(*a, **kw), dropped=True))
+    assert main(["postures", "--object", "sphere_40"]) == 2
     assert "the centred reference trial of every task (-1.0, 1.0) dropped the object" in capsys.readouterr().err
 
 
@@ -82,10 +82,10 @@ def test_an_evaluation_skips_the_task_an_object_has_no_goal_for() -> None:
 
 
 def _held_after_grasp(postures: Postures, offset: tuple[float, float, float]) -> bool:
-    from handsdk.evaluation.episode import grasp
+    from handsdk.sim.tasks import place_and_grasp
 
     with Rig.from_config(seed_rig_config(object={"shape": "sphere", "size": 0.04})) as rig:
-        grasp(rig, postures, offset)
+        place_and_grasp(rig, postures, offset)
         world = world_of(rig)
         return not world.is_dropped() and None not in (world.contact_location("index"),
                                                        world.contact_location("thumb"))

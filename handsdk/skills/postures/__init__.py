@@ -47,7 +47,7 @@ class Postures:
         duration: s, the interpolation's length.
         grasp_force: N of taxel normal force each pad is pressed to before the stage lets go:
             the close flexes index j1 and thumb j2 on past ``start`` until it reads that much (a
-            contact-guarded close, ``handsdk.evaluation.episode.grasp``); None: ``start`` as it is.
+            contact-guarded close, :class:`handsdk.skills.grasp.Grasp`); None: ``start`` as it is.
     """
 
     name: str
@@ -96,7 +96,7 @@ class Postures:
     def pressing_to(self, force: float | None) -> Postures:
         """These postures with ``grasp_force = force`` if they set none (``force`` None, or
         postures with a force of their own: unchanged). What the evaluations close with
-        (``handsdk.evaluation.defaults.GRASP_FORCE``)."""
+        (:data:`handsdk.skills.grasp.GRASP_FORCE`)."""
         if force is None or self.grasp_force is not None:
             return self
         return dataclasses.replace(self, grasp_force=force)

@@ -17,11 +17,19 @@ import numpy as np
 
 from handsdk.config import seed_rig_config
 from handsdk.hands import allegro
+from handsdk.interfaces.errors import HandsdkError
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig, SimConfig
 from handsdk.sim.grasp_postures import PadContact, PinchGoal, PinchSolver
+from handsdk.sim.tasks import run_episode
 from handsdk.skills.base import PUSH, TRANSLATE, TWIST
+from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, postures_name
+
+
+class PostureDesignError(HandsdkError, RuntimeError):
+    """No postures can be designed for an object: every task's centred reference trial drops it."""
+
 
 # Bumped whenever designs change, so cached designs of an older version are not reused.
 DESIGN_VERSION = 3  # 3: the cylinder lies along x
@@ -116,11 +124,8 @@ def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:
     has no twist; its push stays), and the postures' ``source`` says so.
 
     Raises:
-        RuntimeError: every task's reference trial dropped the object.
+        PostureDesignError: every task's reference trial dropped the object.
     """
-    from handsdk.evaluation.episode import run_episode, world_of
-    from handsdk.skills.interpolation import InterpolationSkill
-
     finals, dropped = {}, []
     with Rig.from_config(seed_rig_config(object=obj.model_dump())) as rig:
         for tau in postures.goals:
@@ -128,10 +133,9 @@ def measure_final_contacts(postures: Postures, obj: ObjectConfig) -> Postures:
             if outcome.dropped:
                 dropped.append(tau)
                 continue
-            world = world_of(rig)
-            finals[tau] = np.array([world.contact_location("index"), world.contact_location("thumb")])
+            finals[tau] = np.array(outcome.final_contacts)
     if not finals:
-        raise RuntimeError(f"the centred reference trial of every task ({', '.join(map(str, dropped))})"
+        raise PostureDesignError(f"the centred reference trial of every task ({', '.join(map(str, dropped))})"
                            " dropped the object")
     source = postures.source + (f"; {no_goal_note(dropped)}" if dropped else "")
     return replace(postures, goals={t: g for t, g in postures.goals.items() if t in finals},
