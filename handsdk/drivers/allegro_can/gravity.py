@@ -1,10 +1,10 @@
 """Gravity torques of the Allegro hand for a given palm orientation, from the MuJoCo model.
 
 BHand's GRAVITY_COMP mode (reference/allegro.md §2.4) feeds the link weights forward; we do the
-same with the project's own model (:func:`handsdk.sim.entities.allegro_hand.build_hand`), built once
+same with the hand's own model (:func:`handsdk.hands.allegro_model.build_hand`), built once
 into a ``mujoco.MjSpec`` with the palm at the configured orientation, and ``mujoco.mj_rne`` at zero
 velocity and acceleration. Output in normalised duty via ``DUTY_TO_NEWTON_METRE`` (§1.5 note in
-:mod:`handsdk.hands.allegro`). Imports mujoco and the hand entity only.
+:mod:`handsdk.hands.allegro`). Imports mujoco and the hand's facts only, nothing of the simulation.
 
 >>> model = GravityModel()
 >>> model.duty(np.zeros(16)).shape
@@ -17,8 +17,8 @@ import mujoco
 import numpy as np
 
 from handsdk.hands import allegro
+from handsdk.hands.allegro_model import build_hand
 from handsdk.interfaces.samples import FloatArray
-from handsdk.sim.entities.allegro_hand import build_hand
 
 
 class GravityModel:
