@@ -47,7 +47,7 @@ if TYPE_CHECKING:
     from handsdk.skills.grip_reflex import GripReflex
     from handsdk.skills.postures import Postures
 
-BASELINE = "interpolation"
+BASELINE = "interpolation"  # interpolation control's name, and its label in the tables
 PRETRAINED = "pretrained"
 PRETRAINED_PREFIX = "pretrained:"  # models.policy.PRETRAINED_PREFIX, spelled out: no torch import
 PRETRAINED_MAP = "pretrained-map"
@@ -60,10 +60,13 @@ POSTURE_FREE = (HOLD, SINE, RECORDED)
 _MODULE_ATTR = re.compile(r"[A-Za-z_][\w.]*:[A-Za-z_]\w*")
 
 TASK_NAMES = {TWIST: "twist", PUSH: "push"}
-TaskSpec = float | str  # a task parameter on the twist-push axis, or "translate"
+# A task of the success and grid protocols: a task parameter on the twist-push axis, or
+# "translate" (seed 001's motion, on the object's translate postures).
+TaskSpec = float | str
 
 
 def task_label(task: TaskSpec) -> str:
+    """``-1.0`` -> ``"twist"``, ``1.0`` -> ``"push"``, ``0.5`` -> ``"+0.5"``, a name as it is."""
     return task if isinstance(task, str) else TASK_NAMES.get(task, f"{task:+.1f}")
 
 

@@ -28,8 +28,7 @@ import logging
 import math
 import re
 import typing
-from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,6 +36,17 @@ import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from handsdk.controllers import (  # noqa: F401  (the names evaluations and their tests use)
+    Controller,
+    SkillOptions,
+    correction_map_controller,
+    interpolation_controller,
+    learned_controller,
+    object_label,
+    pretrained_controllers,
+    resolve_all,
+    saved_controller,
+)
 from handsdk.evaluation.baseline import reuse_baseline
 from handsdk.evaluation.trials import BASELINE, TaskSpec, Trial, task_label
 from handsdk.interfaces.errors import ConfigurationError
@@ -44,13 +54,10 @@ from handsdk.progress import progress
 from handsdk.rig import Rig
 from handsdk.sim.config import MAX_ENCODER_ERROR, ObjectConfig
 from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
-from handsdk.skills.base import PUSH, TASKS, TWIST, Skill, task_parameter
+from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
 from handsdk.skills.grasp import GRASP_FORCE
-from handsdk.skills.grip_reflex import GRIP_FLOOR, GripReflex
-from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures, load_postures, postures_name
 from handsdk.skills.postures.design import DESIGN_VERSION, PostureDesignError, design
-from handsdk.stems import stem_of
 
 logger = logging.getLogger(__name__)
 
@@ -103,12 +110,6 @@ class ObjectSpec:
         except ValueError as err:
             raise ConfigurationError(f"object {text!r}: {err}") from err
         return spec
-
-
-def object_label(raw: str) -> str:
-    """A card's ``"sphere 40 mm x30"`` -> ``"sphere_40"``."""
-    parts = raw.split()
-    return f"{parts[0]}_{parts[1]}" if len(parts) >= 3 and parts[2] == "mm" else parts[0] if parts else raw
 
 
 class PostureCache:
@@ -181,186 +182,10 @@ class PostureCache:
 
 
 # ------------------------------------------------------------------------------ controllers
+# Named by the controller vocabulary of every command, resolved in one place (handsdk.controllers).
 
-
-@dataclass(frozen=True)
-class EvalController:
-    """A controller under evaluation.
-
-    Attributes:
-        label: its name in the tables (``interpolation``, an architecture, a file stem).
-        make_skill: a fresh skill for an object's postures.
-        reads_task: whether it takes any task parameter (interpolation and task-conditioned
-            networks); otherwise it runs only ``trained_tasks``.
-        trained_tasks: task names in its training data (empty: unknown or any).
-        trained_objects: object names in its training data (empty: unknown or none).
-    """
-
-    label: str
-    make_skill: Callable[[Postures], Skill]
-    reads_task: bool = True
-    trained_tasks: tuple[str, ...] = ()
-    trained_objects: tuple[str, ...] = ()
-
-    def runs(self, task: TaskSpec) -> bool:
-        """Translate is its own motion: only controllers trained on it (or on nothing named,
-        like interpolation) run it; a task-reading network runs any task parameter."""
-        if not self.trained_tasks or task_label(task) in self.trained_tasks:
-            return True
-        return self.reads_task and task != "translate" and "translate" not in self.trained_tasks
-
-
-def interpolation_controller() -> EvalController:
-    return EvalController(BASELINE, lambda postures: InterpolationSkill(postures))
-
-
-@dataclass(frozen=True)
-class SkillOptions:
-    """:class:`~handsdk.skills.learned.LearnedSkill`'s options beyond the seeds, as evaluated;
-    a controller's label names those that depart from the defaults (``+squeeze``, ``soft start 0 s``,
-    ``no grip reflex``, ``grip reflex 0.2 N``)."""
-
-    keep_squeeze: bool = False
-    soft_start: float | None = None  # s; None: the skill's default
-    # N: a grip reflex with this floor (skills.grip_reflex) under the networks that read the
-    # taxels (a tactile reflex would lend the others the sense they are compared without); None: none
-    grip_floor: float | None = GRIP_FLOOR
-
-    def __post_init__(self) -> None:
-        self.grip_reflex()  # a floor that is not a finite N > 0 stops here, before any episode
-
-    def suffix(self, reads_taxels: bool = True) -> str:
-        """What a controller's label gets for these options (``reads_taxels``: its network's)."""
-        return (" +squeeze" if self.keep_squeeze else "") + (
-            "" if self.soft_start is None else f" soft start {self.soft_start:g} s") + (
-            "" if not reads_taxels or self.grip_floor == GRIP_FLOOR else
-            " no grip reflex" if self.grip_floor is None else f" grip reflex {self.grip_floor:g} N")
-
-    def grip_reflex(self, reads_taxels: bool = True) -> GripReflex | None:
-        """A fresh reflex for one skill (it keeps state over a motion), or None: none set, or a
-        network that does not read the taxels."""
-        return None if self.grip_floor is None or not reads_taxels else GripReflex(floor=self.grip_floor)
-
-
-def learned_controller(path: str | Path | None = None, label: str | None = None,
-                       options: SkillOptions = SkillOptions(), shipped: str | None = None) -> EvalController:
-    """A saved controller (``path``: a stem or either file), or one shipped in the package
-    (``shipped``: its name, e.g. ``"twist_push"``; labelled ``pretrained <name> (<arch>)``),
-    run with ``options``.
-
-    Raises:
-        ConfigurationError: nothing loadable there, or no such shipped weights.
-    """
-    from handsdk.models.policy import ControllerPolicy
-    from handsdk.skills.learned import LearnedSkill
-
-    if shipped is not None:
-        policy = ControllerPolicy.pretrained(shipped)
-        label = label or f"pretrained {shipped} ({policy.card.architecture})"
-    elif path is not None:
-        policy = ControllerPolicy.from_file(path)
-        label = label or stem_of(path).name
-    else:
-        raise ConfigurationError("learned_controller needs a path or a shipped name")
-    card = policy.card
-    name = label = label + options.suffix(policy.reads_taxels)
-    return EvalController(
-        label=label,
-        make_skill=lambda postures: LearnedSkill(policy, postures, name=name, keep_squeeze=options.keep_squeeze,
-                                                 soft_start=options.soft_start,
-                                                 grip_reflex=options.grip_reflex(policy.reads_taxels)),
-        reads_task="task" in card.inputs.keys,
-        trained_tasks=tuple(t.split()[0] for t in card.data.tasks),
-        trained_objects=tuple(object_label(o) for o in card.data.objects),
-    )
-
-
-def correction_map_controller(stem: str | Path, label: str | None = None) -> EvalController:
-    """A correction-map clone saved by ``handsdk ceiling --save``; it runs the tasks it has
-    demonstrations of.
-
-    Raises:
-        ConfigurationError: nothing loadable there.
-    """
-    from handsdk.skills.correction_map import CorrectionMapSkill, load_correction_maps
-
-    maps, estimator, _ = load_correction_maps(stem)
-    return EvalController(
-        label=label or stem_of(stem).name,
-        make_skill=lambda postures: CorrectionMapSkill(postures, maps, estimator),
-        reads_task=False,
-        # by name where the map has one: translate's parameter 0 is not the twist-push midpoint
-        trained_tasks=tuple(m.task if m.task in TASKS else task_label(t) for t, m in sorted(maps.items())),
-        trained_objects=tuple(sorted({o for m in maps.values() for o in m.objects})),
-    )
-
-
-def saved_controller(path: str | Path, options: SkillOptions = SkillOptions()) -> EvalController:
-    """A saved controller of either kind: a correction map (by its card) or a network."""
-    from handsdk.skills.correction_map import read_map_card
-
-    if read_map_card(stem_of(path)) is not None:
-        return correction_map_controller(path)
-    return learned_controller(path, options=options)
-
-
-def pretrained_controllers(options: SkillOptions = SkillOptions()) -> list[EvalController]:
-    """Every controller shipped in the package (``twist_push``, and ``translate`` when it ships).
-
-    Raises:
-        ConfigurationError: none ships; the message says how to train one.
-    """
-    from handsdk.models.card import shipped_controllers
-    from handsdk.skills.learned import Twist
-
-    names = shipped_controllers()
-    if not names:
-        Twist.pretrained()  # raises the "how to train them" error
-    return [learned_controller(shipped=n, options=options) for n in names]
-
-
-def resolve_controllers(specs: Iterable[str], options: SkillOptions = SkillOptions()) -> list[EvalController]:
-    """``"interpolation"``, ``"pretrained"`` (every shipped network), ``"pretrained:NAME"`` (the
-    shipped network ``NAME``), ``"pretrained-map"`` (the shipped correction map), a controller
-    file or stem (a network, or a correction map saved by ``handsdk ceiling --save``), or a folder
-    holding several (``handsdk train --out`` folders; each ``*.safetensors`` directly inside
-    counts).
-
-    Raises:
-        ConfigurationError: a path with no controller.
-    """
-    out: list[EvalController] = []
-    for spec in specs:
-        if spec == BASELINE:
-            out.append(interpolation_controller())
-        elif spec == "pretrained":
-            out.extend(pretrained_controllers(options))
-        elif spec.startswith("pretrained:"):  # models.policy.PRETRAINED_PREFIX, spelled out: no torch import
-            out.append(learned_controller(shipped=spec.removeprefix("pretrained:"), options=options))
-        elif spec == "pretrained-map":
-            from handsdk.skills.correction_map import SHIPPED, shipped_map
-
-            out.append(correction_map_controller(shipped_map(), label=f"pretrained {SHIPPED} correction map"))
-        elif Path(spec).is_dir():
-            stems = sorted(stem_of(p) for p in Path(spec).glob("*.safetensors"))
-            if not stems:
-                raise ConfigurationError(f"no *.safetensors controller in folder {spec}")
-            out.extend(saved_controller(s, options) for s in stems)
-        else:
-            out.append(saved_controller(spec, options))
-    return _numbered(out)
-
-
-def _numbered(controllers: list[EvalController]) -> list[EvalController]:
-    """Labels that repeat (two ``seed001-V`` stems from different folders) get ``#1``, ``#2``
-    in order; the others, the interpolation baseline's among them, stay as they are."""
-    counts = Counter(c.label for c in controllers)
-    seen: Counter[str] = Counter()
-    out = []
-    for c in controllers:
-        seen[c.label] += 1
-        out.append(c if counts[c.label] == 1 else dataclasses.replace(c, label=f"{c.label} #{seen[c.label]}"))
-    return out
+EvalController = Controller
+resolve_controllers = resolve_all
 
 
 # ---------------------------------------------------------------------------- configuration

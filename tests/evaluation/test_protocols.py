@@ -151,7 +151,7 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
 
 
 def test_a_posture_cache_presses_every_postures_that_sets_no_force_of_its_own(tmp_path: Path) -> None:
-    from handsdk.cli._postures import newtons_or_off
+    from handsdk.cli._options import newtons_or_off
     from handsdk.skills.grasp import GRASP_FORCE
     from handsdk.skills.postures import load_postures
 

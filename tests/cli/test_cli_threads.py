@@ -4,12 +4,12 @@ import pytest
 import torch
 
 from handsdk.cli import build_parser
-from handsdk.cli._threads import apply_threads
+from handsdk.cli._options import apply_threads
 
 REQUIRED = {
     "eval": [],
     "collect": ["--out", "x"],
-    "rollouts": ["--learner", "pretrained:twist_push", "--out", "x"],
+    "rollouts": ["--controller", "pretrained:twist_push", "--out", "x"],
 }
 
 
