@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -98,22 +98,32 @@ def demo_controllers(task: str, postures: Postures, learned: bool = True) -> dic
     return controllers
 
 
+def named_controllers(names: Sequence[str], postures: Postures) -> dict[str, SkillFactory]:
+    """The controllers ``names`` stand for in the vocabulary of every command
+    (:func:`handsdk.controllers.resolve_all`), by their labels."""
+    from handsdk.controllers import resolve_all
+
+    return {c.label: (lambda rig, c=c: c.make_skill(postures)) for c in resolve_all(names)}  # type: ignore[misc]
+
+
 def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
              offsets: list[tuple[float, float]] = DEMO_OFFSETS, seed: int = 0,
-             learned: bool = True) -> list[list[Outcome]]:
-    """Run every controller from every offset; returns one row of outcomes per offset."""
+             learned: bool = True, controllers: Sequence[str] = ()) -> list[list[Outcome]]:
+    """Run every controller from every offset; returns one row of outcomes per offset.
+    ``controllers``: names of the controller vocabulary to run instead of the default ones
+    (interpolation, and with ``learned`` the shipped network and correction map)."""
     from handsdk.sim.render import Filmstrip, write_png
 
     out.mkdir(parents=True, exist_ok=True)
     # closed as the evaluations close: each pad pressed to GRASP_FORCE before the stage lets go
     postures = load_postures(postures_name(object_name, task)).pressing_to(GRASP_FORCE)
-    controllers = demo_controllers(task, postures, learned)
+    factories = named_controllers(controllers, postures) if controllers else demo_controllers(task, postures, learned)
     rows: list[list[Outcome]] = []
     strips: list[np.ndarray] = []
     start = time.perf_counter()
-    print(f"handsdk demo: {task} of {object_name} in MuJoCo by {', '.join(controllers)};"
+    print(f"handsdk demo: {task} of {object_name} in MuJoCo by {', '.join(factories)};"
           f" {len(offsets)} stage offsets")
-    head = table_head(list(controllers))
+    head = table_head(list(factories))
     print(head)
     with Rig.from_config(seed_rig_config(seed=seed)) as rig:
         world = world_of(rig)
@@ -126,13 +136,13 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
         filmed_failure = False
         try:
             for k, (x, y) in enumerate(offsets):
-                row = [run_episode(rig, make(rig), postures, task, (x, y, 0.0)) for make in controllers.values()]
+                row = [run_episode(rig, make(rig), postures, task, (x, y, 0.0)) for make in factories.values()]
                 rows.append(row)
                 print(table_row(row), flush=True)
                 # Film the centred grasp, and every controller from the first offset interpolation fails.
                 if film is not None and (k == 0 or (not filmed_failure and not row[0].success)):
                     filmed_failure = k > 0
-                    for (label, make), outcome in zip(controllers.items(), row):
+                    for (label, make), outcome in zip(factories.items(), row):
                         if k == 0 and label != "interpolation":
                             continue
                         strips.append(_film(rig, film, make(rig), postures, task, (x, y), label, outcome))
@@ -144,9 +154,9 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
         write_png(str(picture), strips)
     (out / "outcomes.md").write_text(head + "\n" + "\n".join(table_row(r) for r in rows) + "\n")
     (out / "outcomes.json").write_text(json.dumps(
-        {label: [asdict(r[i]) for r in rows] for i, label in enumerate(controllers)}, indent=1))
+        {label: [asdict(r[i]) for r in rows] for i, label in enumerate(factories)}, indent=1))
     summary = ", ".join(f"{label} {sum(r[i].success for r in rows)}/{len(rows)}"
-                        for i, label in enumerate(controllers))
+                        for i, label in enumerate(factories))
     print(f"succeeded: {summary}; picture: {picture}; tables: {out / 'outcomes.md'} "
           f"({time.perf_counter() - start:.1f} s)")
     return rows
