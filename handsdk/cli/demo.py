@@ -7,6 +7,8 @@ import argparse
 import os
 from pathlib import Path
 
+from handsdk.cli._options import add_controller_argument
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="run the twist in simulation, interpolation and learned; table + filmstrip")
@@ -14,12 +16,22 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--task", default="twist", choices=["twist", "push", "translate"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-learned", action="store_true", help="interpolation control only")
+    add_controller_argument(p, repeatable=True, role="a controller to run instead of the default ones"
+                            " (interpolation, the shipped network, the shipped correction map)")
+    p.add_argument("--hand", default="allegro", choices=["allegro", "twendy-one"],
+                   help="twendy-one: seed 000's regrasp by interpolation, with the skin drawn")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless by default
+    if args.hand == "twendy-one":
+        from handsdk.demo_twendy import run_twendy_demo
+
+        run_twendy_demo(args.out, seed=args.seed)
+        return 0
     from handsdk.demo import run_demo
 
-    run_demo(args.out, task=args.task, seed=args.seed, learned=not args.no_learned)
+    run_demo(args.out, task=args.task, seed=args.seed, learned=not args.no_learned,
+             controllers=tuple(args.controller or ()))
     return 0
