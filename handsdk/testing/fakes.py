@@ -27,6 +27,20 @@ from handsdk.interfaces.specs import frozen_array
 from handsdk.layouts import load_layout
 
 
+class ManualClock:
+    """A clock that moves only when ticked (``step`` s a tick): deterministic time for tests."""
+
+    def __init__(self, step: float = 0.01) -> None:
+        self.t = 0.0
+        self.step = step
+
+    def now(self) -> float:
+        return self.t
+
+    def tick(self) -> None:
+        self.t += self.step
+
+
 class FakeHand(Hand):
     """A hand whose joints jump to each target."""
 

@@ -10,10 +10,11 @@ a move runs (``rig.tick``); without it moves wait with the stage's own ``wait_id
 
 >>> from handsdk.testing.fakes import FakeStage
 >>> len(check_stage(FakeStage))
-10
+12
 
-The checks home the stage and make moves of ``step`` (2 mm by default) inside its soft limits:
-clear the stage's travel before running them on hardware.
+The checks home the stage and make moves of ``step`` (2 mm by default) inside its soft limits,
+stopping some of them halfway with ``stop()`` and with ``close()``: clear the stage's travel before
+running them on hardware.
 """
 
 from __future__ import annotations
@@ -208,6 +209,97 @@ def check_returned_states_never_change(make: Factory, advance: Advance | None = 
             raise _fail("check_returned_states_never_change", stage, broken)
 
 
+def _pause(stage: Stage, seconds: float, advance: Advance | None, max_ticks: int = 20000) -> None:
+    """Let ``seconds`` of the stage's time pass: by ticking ``advance`` when given, else sleeping."""
+    if advance is None:
+        time.sleep(seconds)
+        return
+    start = stage.clock.now()
+    for _ in range(max_ticks):
+        if stage.clock.now() - start >= seconds:
+            return
+        advance()
+
+
+def _start_move(check: str, stage: Stage, advance: Advance | None) -> tuple[FloatArray, FloatArray, bool]:
+    """Home, then start a ``STEP`` move without waiting: (origin, target, still moving). A stage
+    that is not moving any more must already be at the target (it arrives at once)."""
+    origin = _homed(check, stage, advance)
+    target = _target_near(stage, origin)
+    try:
+        stage.move_to(target, wait=False)
+        if advance is not None:
+            advance()
+        state = stage.read()
+    except Exception as err:
+        raise _fail(check, stage, f"move_to({target.tolist()}, wait=False) raised "
+                    f"{type(err).__name__}: {err}") from err
+    if state.is_idle and not np.allclose(state.position, target, atol=stage.spec.resolution * 1.01):
+        raise _fail(check, stage, f"is idle at {state.position.tolist()} right after a move to "
+                    f"{target.tolist()} began")
+    return origin, target, not state.is_idle
+
+
+def _travel_time(stage: Stage, origin: FloatArray, target: FloatArray) -> float:
+    """s the whole move takes at the stage's speed, with a margin."""
+    return 1.5 * float(np.linalg.norm(target - origin)) / stage.spec.max_speed + 0.1
+
+
+def check_stop_halts_a_move(make: Factory, advance: Advance | None = None) -> None:
+    """``stop()`` during a move leaves the stage idle short of the target, between start and target,
+    and there it stays; the stage moves normally afterwards."""
+    name = "check_stop_halts_a_move"
+    with make() as stage:
+        origin, target, moving = _start_move(name, stage, advance)
+        try:
+            stage.stop(wait=advance is None)
+        except Exception as err:
+            raise _fail(name, stage, f"stop() raised {type(err).__name__}: {err}") from err
+        _settle(name, stage, advance)
+        stopped = stage.position()
+        tolerance = stage.spec.resolution * 1.01
+        if moving:
+            if np.allclose(stopped, target, atol=tolerance):
+                raise _fail(name, stage, f"went on to the target {target.tolist()} after stop()")
+            low, high = np.minimum(origin, target) - tolerance, np.maximum(origin, target) + tolerance
+            if np.any(stopped < low) or np.any(stopped > high):
+                raise _fail(name, stage, f"stopped at {stopped.tolist()}, off the way from "
+                            f"{origin.tolist()} to {target.tolist()}")
+        _pause(stage, _travel_time(stage, origin, target), advance)
+        state = stage.read()
+        if not state.is_idle or not np.allclose(state.position, stopped, atol=tolerance):
+            raise _fail(name, stage, f"moved on after stop(): {stopped.tolist()} -> "
+                        f"{state.position.tolist()} (idle={state.is_idle})")
+        _move(name, stage, origin, advance)
+        if not np.allclose(stage.position(), origin, atol=tolerance):
+            raise _fail(name, stage, f"did not move back to {origin.tolist()} after stop()")
+
+
+def check_close_stops_a_move(make: Factory, advance: Advance | None = None) -> None:
+    """``close()`` during a move stops the stage: reconnected after the move would have ended, it is
+    idle and short of the target."""
+    name = "check_close_stops_a_move"
+    stage = make()
+    try:
+        stage.connect()
+        origin, target, moving = _start_move(name, stage, advance)
+        try:
+            stage.close()
+        except Exception as err:
+            raise _fail(name, stage, f"close() during a move raised {type(err).__name__}: {err}") from err
+        if not moving:
+            return  # it arrived at once: nothing left to stop
+        _pause(stage, _travel_time(stage, origin, target), advance)
+        stage.connect()
+        state = stage.read()
+        if not state.is_idle:
+            raise _fail(name, stage, f"is still moving (at {state.position.tolist()}) after close()")
+        if np.allclose(state.position, target, atol=stage.spec.resolution * 1.01):
+            raise _fail(name, stage, f"went on to the target {target.tolist()} after close()")
+    finally:
+        stage.close()
+
+
 def check_read_before_connect_raises(make: Factory, advance: Advance | None = None) -> None:
     """``read()`` on an unconnected stage raises ``NotConnectedError``."""
     require_read_before_connect_raises("check_read_before_connect_raises", make, lambda s: s.read())
@@ -229,6 +321,8 @@ CHECKS = (
     check_state_is_stamped,
     check_returned_states_never_change,
     check_close_twice_and_context_manager,
+    check_stop_halts_a_move,
+    check_close_stops_a_move,
 )
 
 

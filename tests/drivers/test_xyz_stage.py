@@ -11,7 +11,7 @@ from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
 from handsdk.drivers.xyz_stage.driver import XyzSerialStage
 from handsdk.interfaces import DeviceFaultError, DeviceNotFoundError, DeviceTimeoutError, SafetyLimitError
 from handsdk.sim.emulators.xyz_stage import GrblEmulator, ZaberEmulator
-from handsdk.testing.stage import check_stage
+from handsdk.testing.stage import CHECKS, check_stage
 
 
 @pytest.fixture
@@ -129,7 +129,7 @@ def test_soft_limits_refuse_before_sending(zaber_emulator):
 
 
 def test_zaber_conformance_kit(zaber_emulator):
-    assert len(check_stage(lambda: zaber_stage(zaber_emulator))) == 10
+    assert len(check_stage(lambda: zaber_stage(zaber_emulator))) == len(CHECKS)
 
 
 # -- GRBL ------------------------------------------------------------------------------------
@@ -223,7 +223,7 @@ def test_not_grbl_is_not_found():
 
 
 def test_grbl_conformance_kit(grbl_emulator):
-    assert len(check_stage(lambda: grbl_stage(grbl_emulator))) == 10
+    assert len(check_stage(lambda: grbl_stage(grbl_emulator))) == len(CHECKS)
 
 
 def test_registered_and_built_from_config(zaber_emulator):

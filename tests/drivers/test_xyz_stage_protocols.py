@@ -124,3 +124,84 @@ def test_grbl_error_for_any_text(text):
         grbl.error_for(text, "stage")
     except ProtocolError:
         pass
+
+
+# -- hostile input: every parser answers or raises ProtocolError, never anything else ---------
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=80))
+def test_zaber_command_parser_any_text(text):
+    try:
+        zaber.ZaberCommand.parse(text)
+    except ProtocolError:
+        pass
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.one_of(st.text(max_size=40), st.integers(-10**400, 10**400).map(str),
+                 st.sampled_from(["²", "١٢", "-", "--5", "9" * 5000, "1e9", " 12"])))
+def test_zaber_reply_value_is_a_bounded_int_or_a_protocol_error(data):
+    reply = zaber.ZaberReply("reply", 1, 1, 1, data=data)
+    try:
+        value = reply.value
+    except ProtocolError:
+        return
+    assert isinstance(value, int) and abs(value) < 10**19
+    assert np.isfinite(value * 0.49609375e-6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.one_of(st.text(max_size=40),
+                 st.sampled_from(["error:²", "ALARM:٣", "error:" + "9" * 5000, "ALARM:-1", "error: 5"])))
+def test_grbl_error_for_hostile_codes(text):
+    try:
+        error = grbl.error_for(text, "stage")
+    except ProtocolError:
+        return
+    assert error is None or 0 <= error.code <= 999
+
+
+class ScriptedLines:
+    """A LinePort stand-in: lines the 'controller' sends, given up front; what the host writes."""
+
+    def __init__(self, replies: list[str]) -> None:
+        self.replies = list(replies)
+        self.written: list[str] = []
+
+    def write_line(self, text: str) -> None:
+        self.written.append(text)
+
+    def write_bytes(self, data: bytes) -> None:
+        self.written.append(data.decode("latin-1"))
+
+    def read_line(self, timeout: float) -> str | None:
+        if timeout <= 0:
+            return None  # a line arrives only while the host waits for one
+        return self.replies.pop(0) if self.replies else None
+
+
+_NOT_A_REPLY = st.text(max_size=30).filter(
+    lambda t: t.strip() == t and t != "ok" and not t.startswith(("error:", "ALARM:", "[GC:", "Grbl "))
+    and t != grbl.RESET_TO_CONTINUE)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_NOT_A_REPLY, max_size=8), st.booleans())
+def test_grbl_line_succeeds_only_on_its_own_ok(noise, answered):
+    """Whatever else Grbl sends, a line succeeds only when an ok comes for it, and otherwise
+    times out (typed); noise never breaks the client."""
+    from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
+    from handsdk.drivers.xyz_stage.grbl_client import GrblClient
+    from handsdk.interfaces import DeviceTimeoutError
+
+    lines = ScriptedLines(noise + (["ok"] if answered else []))
+    client = GrblClient(lines, XyzSerialStageConfig(protocol="grbl", port="x", reply_timeout=0.05,  # type: ignore[arg-type]
+                                                     grbl_hold_timeout=0.05, grbl_boot_timeout=0.05), "stage")
+    if answered:
+        client.send_line("G21 G90")
+    else:
+        with pytest.raises(DeviceTimeoutError):
+            client.send_line("G21 G90")
+        lines.replies = ["[GC:G0 G54 G17 G21 G90 G94 M5 M9 T0 F0 S0]", "ok", "error:33"]
+        with pytest.raises(grbl.GrblError):  # resynchronised first: error:33 answers this line
+            client.send_line("G90 G1 X1")
+        assert lines.written[-2:] == ["$G", "G90 G1 X1"]

@@ -10,7 +10,7 @@ import pytest
 from handsdk.interfaces import StageSpec, StageState
 from handsdk.interfaces.specs import frozen_array
 from handsdk.testing.fakes import FakeStage
-from handsdk.testing.stage import ConformanceError, check_stage
+from handsdk.testing.stage import CHECKS, ConformanceError, check_stage
 
 
 class _Broken(FakeStage):
@@ -63,9 +63,9 @@ def test_each_check_catches_its_fake(cls, check):
 
 
 def test_good_fake_passes_with_and_without_advance():
-    assert len(check_stage(FakeStage)) == 10
+    assert len(check_stage(FakeStage)) == len(CHECKS)
     ticks = []
-    assert len(check_stage(FakeStage, advance=lambda: ticks.append(1))) == 10
+    assert len(check_stage(FakeStage, advance=lambda: ticks.append(1))) == len(CHECKS)
 
 
 def test_sim_stage_passes():

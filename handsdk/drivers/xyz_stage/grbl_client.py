@@ -253,6 +253,8 @@ class GrblClient:
                 report = self._report()
             except DeviceTimeoutError:  # no status report: treated as locked
                 self._needs_reset = True
+            except grbl.GrblAlarmError:  # an alarm just came; kept in self.alarm / _needs_reset
+                pass
             else:
                 if report.state not in ("Idle", "Alarm"):
                     self._halt()

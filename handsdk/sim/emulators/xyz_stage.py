@@ -104,6 +104,7 @@ class _LineEmulator:
         self.lines_received = 0
         self._drop_replies = 0
         self._duplicate_replies = 0
+        self._duplicate_after = 0.0
         self._reply_delays: collections.deque[float] = collections.deque()
         self._outbox: collections.deque[tuple[float, bytes]] = collections.deque()
         self._lock = threading.Lock()
@@ -126,10 +127,11 @@ class _LineEmulator:
         with self._lock:
             self._reply_delays.extend([seconds] * n)
 
-    def duplicate_replies(self, n: int = 1) -> None:
-        """Send each of the next ``n`` replies twice."""
+    def duplicate_replies(self, n: int = 1, after: float = 0.0) -> None:
+        """Send each of the next ``n`` replies twice, the copy ``after`` s after the original."""
         with self._lock:
             self._duplicate_replies += n
+            self._duplicate_after = after
 
     def send_garbage(self, text: str = "\x07#$%garbage") -> None:
         """An unsolicited line of ``text`` (latin-1), as line noise or a confused device sends."""
@@ -170,15 +172,13 @@ class _LineEmulator:
             if self._drop_replies:
                 self._drop_replies -= 1
                 return
-            copies = 1
-            if self._duplicate_replies:
-                self._duplicate_replies -= 1
-                copies = 2
             release = now + (self._reply_delays.popleft() if self._reply_delays else 0.0)
             if self._outbox:
                 release = max(release, self._outbox[-1][0])
-            for _ in range(copies):
-                self._outbox.append((release, data))
+            self._outbox.append((release, data))
+            if self._duplicate_replies:
+                self._duplicate_replies -= 1
+                self._outbox.append((release + self._duplicate_after, data))
         self._flush_outbox(now)
 
     def _flush_outbox(self, now: float) -> None:
@@ -417,13 +417,13 @@ class GrblEmulator(_LineEmulator):
         self._busy_until = 0.0
         self._homing_until: float | None = None
         self._homing_failure: int | None = None
-        self._next_error: int | None = None
+        self._next_error: tuple[int, str | None] | None = None
         self.boot()
 
     # -- faults -----------------------------------------------------------------------------
-    def inject_error(self, code: int) -> None:
-        """Answer the next line with ``error:code``."""
-        self._next_error = code
+    def inject_error(self, code: int, match: str | None = None) -> None:
+        """Answer the next line (the next one containing ``match``, when given) with ``error:code``."""
+        self._next_error = (code, match)
 
     def trigger_alarm(self, code: int = 1) -> None:
         """An alarm now (1: hard limit): motion stops, ``ALARM:code``, state Alarm; a hard or soft
@@ -558,8 +558,8 @@ class GrblEmulator(_LineEmulator):
         self._reply(b"ok\r\n")
 
     def _on_line(self, line: str, now: float) -> None:
-        if self._next_error is not None:
-            code, self._next_error = self._next_error, None
+        if self._next_error is not None and (self._next_error[1] or "") in line:
+            code, self._next_error = self._next_error[0], None
             self._reply(f"error:{code}\r\n".encode())
             return
         if line.startswith("$"):
