@@ -270,14 +270,18 @@ class ReplayTactileCamera(_ReplayDevice, TactileCamera):
             raise ConfigurationError(f"camera stream {path!r} has no camera metadata")
         modes = tuple(StreamMode(m["name"], m["width"], m["height"], m["fps"]) for m in meta["stream_modes"])
         spec = CameraSpec(modes, led_max=int(meta["led_max"]), default_mode=str(meta["stream_mode"]))
-        super().__init__(name, spec, clock=source.timebase)
+        mode = spec.mode(spec.default_mode)
+        vendor = tuple(recorded.fields["image"].shape[1:3]) == (mode.width, mode.height)  # stored upright
+        super().__init__(name, spec, clock=source.timebase, orientation="vendor" if vendor else "raw")
         self._source, self._stream_path = source, path
         self._led = tuple(meta.get("led_intensity", self._led))
         self.commands: list[tuple[int, str, object]] = []
 
     def _read(self) -> CameraImage:
-        t, f = self._current()
-        return CameraImage(t, self.name, f["image"], self.spec.default_mode)
+        stream = self._source.stream(self._stream_path, self.label)
+        row = self._source.row(stream)  # each recorded frame once: its row is its number
+        t, f = self._source.fields(stream)
+        return CameraImage(t, self.name, f["image"], self.spec.default_mode, frame_number=row)
 
     def _set_stream_mode(self, mode: StreamMode) -> None:
         self.commands.append((self._source.timebase.step, "set_stream_mode", mode.name))

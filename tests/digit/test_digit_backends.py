@@ -1,0 +1,140 @@
+"""The camera conformance kit on the MuJoCo backend and both replay backends; the sim camera's
+frames follow sim time and show the gel's contacts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from handsdk.backends import RigResources, backend_class
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.replay.video import VideoReplayConfig, VideoTactileCamera
+from handsdk.sim.camera_backend import MujocoTactileCamera
+from handsdk.sim.digit_bench import DigitBench
+from handsdk.sim.emulators.digit_stream import synthetic_frames
+from handsdk.tactile.digit_contact import DigitContactEstimator
+from handsdk.testing.camera import check_camera
+
+
+@pytest.fixture(scope="module")
+def bench() -> DigitBench:
+    return DigitBench("stick")
+
+
+def test_the_kit_passes_on_the_mujoco_camera(bench: DigitBench) -> None:
+    names = check_camera(lambda: MujocoTactileCamera.on_bench(bench), advance=lambda: bench.tick(1 / 60))
+    assert len(names) == 8
+
+
+def test_the_sim_camera_numbers_frames_on_sim_time_and_sees_the_press(bench: DigitBench) -> None:
+    bench.press(force=0.0)
+    with MujocoTactileCamera.on_bench(bench, stream_mode="QVGA_30") as camera:
+        first = camera.read()
+        assert camera.read().frame_number == first.frame_number  # no time passed: the same frame
+        bench.tick(1 / 30)
+        assert camera.read().frame_number == first.frame_number + 1
+        estimator = DigitContactEstimator(np.array(camera.reference.image), bench.optics.geometry)
+        bench.press(0.001, 0.0, 0.2, 2.0)
+        contact = estimator.estimate(np.array(camera.read().image))
+        assert contact.grasped and abs(contact.angle - 0.2) < 0.02
+        camera.set_stream_mode("VGA_30")
+        assert camera.read().image.shape == (640, 480, 3) == camera.reference.image.shape
+        camera.set_led_intensity((0, 0, 0))
+        bench.press(force=0.0)
+        assert camera.read().image.mean() < 60  # LEDs off: only the ambient light
+    with MujocoTactileCamera.on_bench(bench, orientation="raw") as raw:
+        assert raw.read().image.shape == (240, 320, 3)
+
+
+def test_a_digit_on_the_thumb_of_the_composed_world_sees_the_object() -> None:
+    from handsdk.config import seed_rig_config
+    from handsdk.rig import Rig
+
+    config = seed_rig_config()
+    config["sim"] = {"fingertips": {"index": "uskin", "thumb": "digit"}}
+    for role in ("tactile", "force_torque"):
+        config[role].pop("thumb")
+    config["camera"] = {"thumb": {"backend": "mujoco"}}
+    with Rig.from_config(config) as rig:
+        camera = rig.cameras["thumb"]
+        assert isinstance(camera, MujocoTactileCamera)
+        assert camera.read().image.shape == (320, 240, 3)
+        rig.tick()
+        assert camera.read().frame_number >= 0
+    config["sim"] = {}
+    with pytest.raises(ConfigurationError, match="not a Digit"):
+        Rig.from_config(config)
+
+
+def _video(tmp_path: Path, fps: float = 30.0) -> str:
+    path = str(tmp_path / "digit.avi")
+    writer = cv2.VideoWriter(path, cv2.VideoWriter.fourcc(*"MJPG"), fps, (240, 320))
+    for frame in synthetic_frames(12):
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    writer.release()
+    return path
+
+
+def test_the_kit_passes_on_a_replayed_video(tmp_path: Path) -> None:
+    path = _video(tmp_path)
+    resources = RigResources(config=None)
+    config = VideoReplayConfig(path=path, loop=True)
+
+    def make() -> VideoTactileCamera:
+        camera = VideoTactileCamera.from_config("thumb", config, resources)
+        return camera
+
+    camera = make()
+    assert camera.stream_mode.name == "QVGA_30" and camera.orientation == "vendor"
+    check_camera(lambda: VideoTactileCamera(camera.name, path, loop=True, clock=camera.timebase),
+                 advance=lambda: camera.timebase.tick(1 / 30))
+
+
+def test_a_video_is_served_frame_by_frame_on_its_own_time(tmp_path: Path) -> None:
+    camera = VideoTactileCamera("thumb", _video(tmp_path))
+    with camera:
+        numbers, stamps = [], []
+        for _ in range(15):
+            image = camera.read()
+            numbers.append(image.frame_number)
+            stamps.append(image.timestamp)
+            camera.timebase.tick(1 / 30)
+        assert numbers == list(range(12)) + [11, 11, 11]  # it stays on the last frame
+        assert stamps[:12] == pytest.approx(np.arange(12) / 30)
+        with pytest.raises(ConfigurationError):
+            camera.set_stream_mode("VGA_30")
+        camera.set_led_intensity((1, 1, 1))
+        assert camera.commands[-1][1] == "set_led_intensity"
+
+
+def test_the_backends_are_registered() -> None:
+    assert backend_class("camera", "mujoco") is MujocoTactileCamera
+    assert backend_class("camera", "video") is VideoTactileCamera
+    assert backend_class("camera", "digit").__name__ == "DigitCamera"
+
+
+def test_the_kit_passes_on_a_recorded_episodes_camera(tmp_path: Path) -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "data"))
+    from data_rigs import fake_rig
+
+    from handsdk.data import Recorder
+    from handsdk.interfaces.hand import hold_target
+    from handsdk.replay.backends import ReplayConfig, ReplayTactileCamera
+
+    with fake_rig(with_camera=True) as rig, Recorder(rig, tmp_path, progress=False) as recorder:
+        path = recorder.run_episode(lambda obs: hold_target(obs.hand), 100)
+    config = ReplayConfig(episode=str(path), stream="camera/digit")
+    latest: list[RigResources] = []
+
+    def make() -> ReplayTactileCamera:  # each check replays from the start
+        latest.append(RigResources(config=None))
+        return ReplayTactileCamera.from_config("digit", config, latest[-1])
+
+    replayed = make()
+    assert replayed.orientation == "raw" and replayed.stream_mode.fps == 30
+    check_camera(make, advance=lambda: latest[-1].timebase.tick(0.01))  # type: ignore[union-attr]
