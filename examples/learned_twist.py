@@ -4,8 +4,9 @@
 
 1. If the package ships weights for the task, ``Twist.pretrained()`` (``Push``, ``Translate``)
    runs them.
-2. Otherwise it collects a few demonstrations (``handsdk collect``), trains a tiny controller for
-   a few epochs (``handsdk train``: a CNN-LSTM for twist and push, seed 001's CNN for translate)
+2. Otherwise it collects a few demonstrations (``handsdk.demonstrations.run.collect``, what
+   ``handsdk collect`` runs), trains a tiny controller for a few epochs
+   (``handsdk.training.run.train``: a CNN-LSTM for twist and push, seed 001's CNN for translate)
    and runs that; a network trained for seconds on a handful of trials shows the loop working,
    not a skill that succeeds.
 3. If that is not possible either, it runs interpolation control and says why.
@@ -22,19 +23,20 @@ from pathlib import Path
 
 import torch
 
-from handsdk.cli import main as handsdk
 from handsdk.config import seed_rig_config
+from handsdk.demonstrations.run import CollectRun, collect
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.tasks import PinchTask
 from handsdk.skills import Grasp, InterpolationSkill, LearnedSkill, Push, Skill, Translate, Twist
 from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.postures import Postures, load_postures, postures_name
+from handsdk.training.run import TrainRun, train
 
 SKILLS: dict[str, type[Twist | Push | Translate]] = {"twist": Twist, "push": Push, "translate": Translate}
 # small networks that train in seconds
-TINY = {"seed002-III": ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]", "lstm_size=32"],
-        "seed001-I": ["conv_channels=[4,8]", "tactile_fc=[32,20]", "hidden=[32,32]"]}
+TINY = {"seed002-III": {"conv_channels": [4, 8], "tactile_fc": [32, 20], "hidden": [32, 32], "lstm_size": 32},
+        "seed001-I": {"conv_channels": [4, 8], "tactile_fc": [32, 20], "hidden": [32, 32]}}
 
 
 def tiny_skill(work: Path, task: str, postures: Postures) -> LearnedSkill:
@@ -44,16 +46,11 @@ def tiny_skill(work: Path, task: str, postures: Postures) -> LearnedSkill:
     episodes, trained = work / "episodes", work / "train"
     tasks = ["translate"] if task == "translate" else ["twist", "push"]
     print(f"collecting demonstrations into {episodes} ...")
-    if handsdk(["collect", "--out", str(episodes), "--tasks", *tasks, "--trials", "4", "--quiet"]) != 0:
-        raise ConfigurationError("handsdk collect failed")
+    collect(CollectRun(out=episodes, tasks=tuple(tasks), trials=4, quiet=True))
     arch = cls.architecture_hint
     print(f"training a tiny {arch} into {trained} ...")
-    argv = ["train", "--data", *(str(episodes / t) for t in tasks), "--arch", arch, "--epochs", "3",
-            "--val-fraction", "0.25", "--out", str(trained), "--quiet", "--threads", "1"]
-    for arg in TINY[arch]:
-        argv += ["--model-arg", arg]
-    if handsdk(argv) != 0:
-        raise ConfigurationError("handsdk train failed")
+    train(TrainRun(data=tuple(episodes / t for t in tasks), arch=arch, training={"epochs": 3}, val_fraction=0.25,
+                   model_args=TINY[arch], out=trained, quiet=True))
     return cls.from_checkpoint(trained / arch, postures)
 
 

@@ -6,7 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 # how tasks are spelled, and interpolation control's name: the controller vocabulary's
-from handsdk.controllers import BASELINE, TASK_NAMES, TaskSpec, task_label  # noqa: F401
+from handsdk.controllers import BASELINE, TASK_NAMES, TaskSpec, task_label
+
+__all__ = ["BASELINE", "TASK_NAMES", "TaskSpec", "Trial", "task_label"]
 
 
 @dataclass(frozen=True)
