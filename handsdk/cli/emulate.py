@@ -19,6 +19,7 @@ import logging
 import time
 from typing import Any
 
+from handsdk.cli._emulate_digit import register_emulate_digit
 from handsdk.cli._emulate_tactile_stage import register_emulate
 from handsdk.cli._emulate_twendy import register_emulate_twendy
 
@@ -55,6 +56,7 @@ def register(subparsers: Any) -> None:
     p.set_defaults(handler=_run_allegro)
     register_emulate(devices)
     register_emulate_twendy(devices)
+    register_emulate_digit(devices)
 
 
 def _run_allegro(args: argparse.Namespace) -> int:

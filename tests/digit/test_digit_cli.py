@@ -1,0 +1,43 @@
+"""``handsdk devices`` lists Digits from sysfs; ``handsdk emulate digit`` serves a stream."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from handsdk.cli import main
+from handsdk.drivers.digit import DigitCamera, DigitConfig
+
+
+def test_devices_lists_a_digit_by_serial_and_firmware(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    from test_digit_driver import _sysfs
+
+    import handsdk.cli.devices as devices
+
+    monkeypatch.setattr(devices, "list_ports", lambda: [])
+    assert main(["devices", "--no-probe", "--sysfs", str(_sysfs(tmp_path))]) == 0
+    assert "/dev/video2  [DIGIT serial D20396, firmware 2.00]" in capsys.readouterr().out
+    assert main(["devices", "--no-probe", "--sysfs", str(tmp_path / "none")]) == 0
+    assert "no serial ports or Digit cameras found" in capsys.readouterr().out
+
+
+def test_emulate_digit_serves_what_the_driver_reads(capsys: pytest.CaptureFixture[str]) -> None:
+    done: list[int] = []
+    runner = threading.Thread(target=lambda: done.append(main(
+        ["emulate", "digit", "--source", "synthetic", "--frames", "10", "--port", "0", "--duration-s", "4"])))
+    runner.start()
+    url = ""
+    deadline = time.monotonic() + 20
+    while not url and time.monotonic() < deadline:
+        out = capsys.readouterr().out
+        url = next((w.rstrip(";") for w in out.split() if w.startswith("http://")), "")
+        time.sleep(0.1)
+    assert url
+    with DigitCamera("thumb", DigitConfig(source=url)) as camera:
+        assert camera.wait_for_frame().image.shape == (320, 240, 3)
+    runner.join()
+    assert done == [0]
