@@ -13,6 +13,7 @@ import pytest
 import serial
 
 from handsdk.backends import build_device
+from handsdk.cli import main
 from handsdk.config import parse_rig_config
 from handsdk.drivers.xyz_stage import grbl, zaber
 from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
@@ -313,7 +314,7 @@ def test_conformance_kit_with_stops(emulated):
 
 
 # -- a rig file sets axes, microsteps and limits (item 10) -----------------------------------
-def test_three_axis_zaber_controller_from_a_rig_file_passes_the_kit(tmp_path):
+def test_three_axis_zaber_controller_from_a_rig_file_passes_the_kit(tmp_path, capsys):
     microsteps = (0.49609375e-6, 0.1e-6, 0.047625e-6)
     emulator = ZaberEmulator(speed=SPEED, one_controller=True, microstep=microsteps)
     emulator.start()
@@ -328,11 +329,9 @@ def test_three_axis_zaber_controller_from_a_rig_file_passes_the_kit(tmp_path):
         assert config.zaber_axes == ((1, 1), (1, 2), (1, 3)) and config.microsteps == microsteps
         assert config.upper == (0.03, 0.02, 0.01)
 
-        def make() -> XyzSerialStage:
-            return build_device("stage", "stage", config)  # type: ignore[return-value]
-
-        assert len(check_stage(make)) == len(CHECKS)
-        with make() as stage:
+        assert main(["check", "stage", "--rig", str(rig), "--allow-motion"]) == 0  # the whole kit
+        assert f"ok  {CHECKS[-1].__name__}" in capsys.readouterr().out
+        with build_device("stage", "stage", config) as stage:
             homed(stage)
             stage.move_to([0.003, 0.002, 0.001])
             steps = emulator.axes.position(1e18) / emulator.microsteps
