@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -108,8 +109,9 @@ def run_regrasp_trial(rig: Rig, postures: RegraspPostures, offset: npt.ArrayLike
     return RegraspOutcome(held and turn >= MIN_TURN, held, turn_start, turn, (off[0], off[1], off[2]), springs)
 
 
-def regrasp_rig(obj: ObjectConfig, seed: int = 0) -> Rig:
-    return Rig.from_config(twendy_rig_config(seed=seed, object=obj.model_dump()))
+def regrasp_rig(obj: ObjectConfig, seed: int = 0, **sim: Any) -> Rig:
+    """A TWENDY-ONE MuJoCo rig (hand, skin, index and thumb F/T, stage) holding ``obj``."""
+    return Rig.from_config(twendy_rig_config(seed=seed, object=obj.model_dump(), **sim))
 
 
 def interpolation(postures: RegraspPostures) -> Skill:

@@ -46,7 +46,9 @@ class TwendySimConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     seed: int = Field(0, description="seeds every random effect")
-    timestep: float = Field(0.001, gt=0, le=0.005, description="s, physics step")
+    timestep: float = Field(0.002, gt=0, le=0.005, description="s, physics step: 2 ms keeps the "
+                            "skin's and the coupling's 4 ms contact time constants at two steps, as "
+                            "MuJoCo needs, at half the cost of 1 ms")
     control_period: float = Field(t1.SAMPLE_PERIOD, gt=0, description="s; seed 004 samples every 10 ms")
     model: dict[str, float] = Field(default_factory=dict, description="overrides of the hand's "
                                     "numbers by name (handsdk.hands.twendy_one.FACTS)")
