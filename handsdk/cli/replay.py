@@ -37,10 +37,12 @@ def register(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from handsdk.cli.record import controller_skill
     from handsdk.config import rig_config_of
+    from handsdk.controllers import check_name
     from handsdk.data import Episode
     from handsdk.replay import ReplayHand
     from handsdk.rig import Rig
 
+    check_name(args.controller)  # before the episode is opened
     recorded = Episode.open(args.episode).require_steps("replay")  # one line for any other file
     if recorded.is_partial:
         print(f"{args.episode.name}: {recorded.state}")
