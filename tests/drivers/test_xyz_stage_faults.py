@@ -377,3 +377,14 @@ def test_homing_that_does_not_home_raises():
         stage.activate()
         with pytest.raises(StageMoveError, match="not homed"):
             stage.home()
+
+
+def test_grbl_unlock_after_a_soft_limit_alarm_resets_then_unlocks(grbl_emulator):
+    with grbl_stage(grbl_emulator, upper=(0.09, 0.09, 0.09)) as stage:
+        homed(stage)
+        with pytest.raises(grbl.GrblAlarmError, match="soft limit"):
+            stage.move_to([0.08, 0.0, 0.0])
+        stage.client.unlock()  # type: ignore[union-attr]
+        assert grbl_emulator.soft_resets == 1 and not stage.read().is_homed
+        stage.move_to([0.001, 0.0, 0.0])
+        assert stage.position()[0] == pytest.approx(0.001, abs=1e-5)

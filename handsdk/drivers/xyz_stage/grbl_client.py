@@ -8,8 +8,9 @@ ends every earlier answer. If even that fails, the client halts and soft-resets 
 line is a barrier nothing can cross. No reply is ever taken as the answer to the wrong line.
 
 Alarms follow gnea/grbl ``doc/markdown/interface.md`` [S17] (see :mod:`.grbl`): after a hard or
-soft limit Grbl takes nothing but a soft reset, so :meth:`GrblClient.home` resets, then homes; a
-homing cycle that fails (ALARM:6-9) needs a person and raises :class:`~.grbl.GrblHomingError`.
+soft limit Grbl takes nothing but a soft reset, so :meth:`GrblClient.home` resets, then homes
+(:meth:`GrblClient.unlock` resets, then unlocks); a homing cycle that fails (ALARM:6-9) needs a
+person and raises :class:`~.grbl.GrblHomingError`.
 :meth:`GrblClient.stop` is a feed hold, then (once at rest, position kept) a soft reset that drops
 the queued moves.
 """
@@ -240,9 +241,8 @@ class GrblClient:
         self._homed = False
         self._report()  # learns whether Grbl booted in Alarm (homing enabled: it does)
         if self.alarm is not None and self.config.grbl_unlock:
-            self.send_line("$X")
-            self.alarm = None
-        if self.alarm is None:
+            self.unlock()
+        elif self.alarm is None:
             self.send_line("G21 G90")  # mm, absolute; refused (error:9) while in Alarm
 
     def home(self) -> None:
@@ -271,6 +271,16 @@ class GrblClient:
             raise
         self.alarm = None
         self._homed = True
+        self.send_line("G21 G90")
+
+    def unlock(self) -> None:
+        """Leave Alarm without homing (``$X``), soft-resetting first after a limit alarm; the
+        position is then not known (not homed). Only where the position is known some other way."""
+        self._catch_up()
+        if self._needs_reset:
+            self.soft_reset(keeps_position=False)
+        self.send_line("$X")
+        self.alarm = None
         self.send_line("G21 G90")
 
     def move_to(self, position: FloatArray) -> None:

@@ -339,8 +339,10 @@ class ZaberEmulator(_LineEmulator):
 
     def _move(self, index: int, mode: str, value: str, now: float) -> tuple[bool, str]:
         try:
-            steps = int(value)
+            steps = int(value) if len(value) <= 19 else None  # a device's values are 64-bit at most
         except ValueError:
+            steps = None
+        if steps is None:
             return False, "BADDATA"
         if index in self._rejected_axes:
             return False, self._rejected_axes[index]
