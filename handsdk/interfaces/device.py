@@ -146,9 +146,12 @@ class Device(ABC):
             raise NotActiveError(f"{self.label} is not active; call activate() first")
 
     def _set_fault(self, reason: str) -> None:
+        """Fault the device; the first cause is kept (later ones are usually its consequences)."""
         if self._fault is None:
             logger.warning("%s fault: %s", self.label, reason)
-        self._fault = reason
+            self._fault = reason
+        else:
+            logger.debug("%s fault while faulted (%s): %s", self.label, self._fault, reason)
 
     # -- hooks for backends -----------------------------------------------------------------
     def _connect(self) -> None:

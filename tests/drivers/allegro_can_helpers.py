@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import threading
 import time
 from collections.abc import Callable
 
@@ -39,22 +40,55 @@ def wait_until(predicate: Callable[[], bool], timeout: float = 3.0) -> bool:
     return predicate()
 
 
+class ManualClock:
+    """A hand clock that moves only when the test says: watchdogs judged on it are deterministic."""
+
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+
 class FlakyBus(can.BusABC):
-    """A virtual bus whose sends raise ``can.CanError`` while ``failing`` is set."""
+    """A virtual bus with faults on demand: sends raise ``can.CanError`` while ``failing`` is set;
+    :meth:`hold` stalls the reader (its next receive blocks until :meth:`release`, while frames
+    queue in the bus, as on a host that did not schedule the driver's thread); ``on_send`` sees
+    every frame sent, before it goes out."""
 
     def __init__(self, channel: str) -> None:
         self.inner = can.Bus(interface="virtual", channel=channel)
         self.failing = False
+        self.on_send: Callable[[can.Message], None] | None = None
+        self.holding = threading.Event()  # set while a receive is held
+        self._hold = False
+        self._released = threading.Event()
         super().__init__(channel=channel)
 
+    def hold(self) -> None:
+        """Stall the next receive until :meth:`release` (wait for ``holding`` to know it began)."""
+        self._released.clear()
+        self._hold = True
+
+    def release(self) -> None:
+        self._hold = False
+        self._released.set()
+
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if self.on_send is not None:
+            self.on_send(msg)
         if self.failing:
             raise can.CanError("injected: transmit buffer full")
         self.inner.send(msg, timeout)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        if self._hold:
+            self.holding.set()
+            self._released.wait()
+            self.holding.clear()
         return self.inner.recv(timeout), False
 
     def shutdown(self) -> None:
+        self.release()
         self.inner.shutdown()
         super().shutdown()

@@ -228,7 +228,7 @@ def test_silence_faults_and_zeroes_torques(pair) -> None:
     assert wait_until(lambda: emulator.pwm[1] > 0)
     emulator.faults.silent = True
     assert wait_until(lambda: hand.fault is not None)
-    assert "no position frames" in hand.fault
+    assert "silent hand" in hand.fault
     assert wait_until(lambda: not emulator.is_servo_on and not emulator.pwm.any())
     with pytest.raises(DeviceFaultError):
         hand.command(JointTarget(HOME_Q))

@@ -60,12 +60,20 @@ class AllegroCanConfig(DeviceConfig):
         "default is the model's mounting (§3 palm quat 0 1 0 1)")
     velocity_cutoff_hz: float = Field(30.0, gt=0, description="Hz, low-pass on the velocity "
                                       "estimate; ROS2 LOWPASS_FILTER_CUTOFF_FREQ (§2.1)")
-    max_step: float = Field(0.05, gt=0, description="rad, largest target change per command")
+    max_step: float = Field(0.05, gt=0, description="rad, largest target change in one command "
+                            "(after a pause; back to back, max_speed limits it)")
+    max_speed: float = Field(5.0, gt=0, description="rad/s, fastest a target may move (the safety "
+                             "layer's rate limit); 5 rad/s is below the 7 rad/s URDF velocity "
+                             "limit (reference/allegro.md §2.2)")
     command_timeout_s: float = Field(0.5, gt=0, description="s without a new command before the "
                                      "loop reports it is holding the last target")
-    missed_cycles_fault: int = Field(20, ge=2, description="position periods without a complete "
-                                     "set of frames before torques go to zero and the hand faults "
-                                     "(20 x 3 ms = 60 ms: above a loaded host's scheduling gaps)")
+    missed_cycles_fault: int = Field(20, ge=2, description="position periods of listening without "
+                                     "a complete set of frames before torques go to zero and the "
+                                     "hand faults as silent (20 x 3 ms = 60 ms); time the thread "
+                                     "was held up by the host does not count")
+    stall_fault_s: float = Field(0.2, gt=0, description="s the control thread may fall behind the "
+                                 "stream (a host stall: frames queue, torques are not updated) "
+                                 "before the hand faults; a loaded 2-core host held it 60-86 ms")
     connect_timeout_s: float = Field(0.5, gt=0, description="s to wait for HAND_INFO and SERIAL")
     foreign_listen_s: float = Field(0.05, ge=0, description="s to listen at connect for torque "
                                     "frames from another host to this hand id")

@@ -73,6 +73,9 @@ class Diagnostics:
         protocol_errors: frames with a known id but a wrong DLC.
         unknown_frames: frames with an id the protocol does not define.
         duplicate_frames: a finger's position frame twice within one cycle.
+        host_stalls: steps in which the control thread found two or more cycles queued (it had
+            been held up; only the newest was controlled).
+        longest_stall_s: the longest such hold-up, s on the hand's clock.
         bus_errors: python-can errors on send or receive.
         info: the newest HAND_INFO reply.
         serial: the serial number read at connect.
@@ -87,6 +90,8 @@ class Diagnostics:
     protocol_errors: int = 0
     unknown_frames: int = 0
     duplicate_frames: int = 0
+    host_stalls: int = 0
+    longest_stall_s: float = 0.0
     bus_errors: int = 0
     info: protocol.HandInfo | None = None
     serial: str = ""
@@ -125,7 +130,8 @@ class AllegroCanHand(Hand):
         spec = HandSpec(name=f"allegro_v4_{cfg.side}", joint_names=base.joint_names,
                         lower=base.lower, upper=base.upper,
                         torque_limits=base.torque_limits * cfg.torque_scale,
-                        max_step=base.max_step, active_joints=base.active_joints)
+                        max_step=base.max_step, active_joints=base.active_joints,
+                        max_speed=cfg.max_speed)
         super().__init__(name, spec, clock)
         self.config = cfg
         self._external_bus = bus
@@ -261,10 +267,18 @@ class AllegroCanHand(Hand):
             self._last_command = self.clock.now()
             self._restart_estimator = True  # a reset posture must not read as a velocity
             self.diagnostics.is_holding = False
-        self._transmit(protocol.servo_on(self.config.hand_id))
-        with self._lock:
+            # On before SYSTEM_ON goes out: a fault from here on sends SYSTEM_OFF.
             self._torque_on = True
             self.diagnostics.is_torque_on = True
+        try:
+            self._transmit(protocol.servo_on(self.config.hand_id))
+        except BaseException:
+            self._torque_off()
+            raise
+        if self._fault is not None:  # faulted meanwhile: its SYSTEM_OFF may have gone out first
+            self._torque_off()
+            raise DeviceFaultError(f"{self.label} faulted while activating ({self._fault}); "
+                                   f"clear_fault() first")
 
     def _deactivate(self) -> None:
         self._torque_off()
@@ -402,7 +416,23 @@ class AllegroCanHand(Hand):
 
 
 class _Loop:
-    """One receive-decode-control step of the thread; state that only the thread touches."""
+    """One receive-decode-control step of the thread; state that only the thread touches.
+
+    Each step waits up to one period for a frame, then takes every frame already queued, so a
+    thread that was held up (a host stall: the frames queue in the bus) catches up in one step.
+    Of the cycles completed in a step all update the velocity estimate, stamped by their receive
+    times, but only the newest is controlled: torques from stale positions are never sent.
+
+    Two watchdogs tell the two ways torques stop being updated apart:
+
+    * a silent hand: ``missed_cycles_fault`` periods of *listening* with no complete cycle (time
+      spent waiting on the bus with nothing complete arriving; a stalled thread is not listening,
+      so a stall is never taken for silence);
+    * a host stall: the thread fell behind the stream (two or more cycles queued) for longer than
+      ``stall_fault_s`` while torques were on: the hand ran that long on old torques.
+
+    Both zero the torques, send SYSTEM_OFF and say which it was.
+    """
 
     def __init__(self, hand: AllegroCanHand) -> None:
         cfg = hand.config
@@ -414,7 +444,8 @@ class _Loop:
         # Watchdogs run on the hand's clock (monotonic on hardware, simulated time in the loop),
         # so a paused simulation is not mistaken for a silent hand.
         now = hand.clock.now()
-        self.last_complete = now
+        self.silence = 0.0  # s of listening since the last complete cycle
+        self.last_control = now
         self.next_poll = now + cfg.info_poll_s
         self.silent_fault = False
         self.cpu0 = time.thread_time()
@@ -428,53 +459,93 @@ class _Loop:
     def step(self) -> None:
         hand, cfg = self.hand, self.hand.config
         bus = hand._require_bus()
-        rx = _can.receive_until(bus, time.monotonic() + self.period)
+        listening_since = hand.clock.now()
+        first = _can.receive_until(bus, time.monotonic() + self.period)
+        batch = [first, *_can.receive_queued(bus)] if first is not None else []
         now = hand.clock.now()
-        if rx is not None:
+        cycles: list[tuple[FloatArray, float]] = []  # (counts, receive timestamp) per completed cycle
+        for rx in batch:
             finger = self.pose_ids.get(rx.arbitration_id)
             if finger is not None and not rx.is_remote:
-                self.on_positions(finger, rx.data, now)
+                counts = self.on_positions(finger, rx.data)
+                if counts is not None:
+                    cycles.append((counts, rx.timestamp))
             else:
                 self.on_other(rx)
-        if now - self.last_complete > cfg.missed_cycles_fault * self.period and not self.silent_fault:
-            self.silent_fault = True
-            hand._fault_now(f"no position frames for {cfg.missed_cycles_fault} cycles "
-                            f"({cfg.missed_cycles_fault * cfg.position_period_ms} ms)")
+        if cycles:
+            self.on_cycles(cycles, len(batch), now)
+        else:
+            self.silence += max(0.0, now - listening_since)
+            limit = cfg.missed_cycles_fault * self.period
+            if self.silence > limit and not self.silent_fault:
+                self.silent_fault = True
+                hand._fault_now(f"silent hand: no complete position cycle for {1000 * self.silence:.0f} ms "
+                                f"of listening (limit {cfg.missed_cycles_fault} cycles, {1000 * limit:.0f} ms); "
+                                f"is the hand powered and its cable in?")
         if now >= self.next_poll:
             self.next_poll = now + cfg.info_poll_s
             hand._transmit(protocol.request("HAND_INFO", 0, cfg.hand_id))
 
-    def on_positions(self, finger: int, data: bytes, now: float) -> None:
+    def on_positions(self, finger: int, data: bytes) -> FloatArray | None:
+        """Take one finger's frame; the cycle's 16 counts when it completes one, else None."""
         hand = self.hand
         try:
             counts = protocol.decode_positions(data)
         except ProtocolError as err:
             hand.diagnostics.protocol_errors += 1
             hand._warn_limited("dlc", "%s: dropped a frame: %s", hand.label, err)
-            return
+            return None
         bit = 1 << finger
         if self.mask & bit:
             hand.diagnostics.duplicate_frames += 1
         self.counts[4 * finger:4 * finger + 4] = counts
         self.mask |= bit
-        if self.mask == 0xF:
-            self.mask = 0
-            self.complete(now)
+        if self.mask != 0xF:
+            return None
+        self.mask = 0
+        return self.counts.copy()
 
-    def complete(self, now: float) -> None:
-        hand, cfg = self.hand, self.hand.config
-        self.last_complete = now
+    def on_cycles(self, cycles: list[tuple[FloatArray, float]], n_frames: int, now: float) -> None:
+        """The cycles completed in one step, oldest first: estimate, judge a stall, control."""
+        hand = self.hand
+        self.silence = 0.0
         self.silent_fault = False
-        q = self.counts * protocol.RAD_PER_COUNT
+        with hand._lock:
+            if hand._restart_estimator:
+                hand._restart_estimator = False
+                self.velocity.reset()
+        newest = cycles[-1][1]
+        q = qdot = self.counts
+        for counts, received in cycles:  # older cycles back-dated by their receive times
+            q = counts * protocol.RAD_PER_COUNT
+            qdot = self.velocity.update(q, now - (newest - received))
+        behind, self.last_control = now - self.last_control, now
+        if len(cycles) > 1:
+            self.on_stall(behind, n_frames)
+        self.control(q, qdot, now, len(cycles))
+
+    def on_stall(self, behind: float, n_frames: int) -> None:
+        """The thread fell behind the stream by ``behind`` s (``n_frames`` frames were queued)."""
+        hand, cfg = self.hand, self.hand.config
+        d = hand.diagnostics
+        d.host_stalls += 1
+        d.longest_stall_s = max(d.longest_stall_s, behind)
+        if behind > cfg.stall_fault_s and hand._torque_on and hand._fault is None:
+            hand._fault_now(f"host stall: the control thread did not run for {1000 * behind:.0f} ms "
+                            f"(limit stall_fault_s={cfg.stall_fault_s} s) while the hand kept streaming "
+                            f"({n_frames} frames were queued), so it ran on old torques; is the host "
+                            f"overloaded?")
+        else:
+            hand._warn_limited("stall", "%s: the control thread fell %.0f ms behind (%d frames queued); "
+                               "caught up", hand.label, 1000 * behind, n_frames)
+
+    def control(self, q: FloatArray, qdot: FloatArray, now: float, n_cycles: int) -> None:
+        """PD (plus gravity) on the newest state, the four SET_TORQUE frames, the new state."""
+        hand, cfg = self.hand, self.hand.config
         with hand._lock:
             torque_on = hand._torque_on and hand._fault is None
             target = hand._target
             stale = now - hand._last_command > cfg.command_timeout_s
-            if hand._restart_estimator:
-                hand._restart_estimator = False
-                self.velocity.reset()
-        qdot = self.velocity.update(q, now)
-        stamp = now
         pwm = np.zeros(16, dtype=np.int16)
         if torque_on:
             if stale and not hand.diagnostics.is_holding:
@@ -486,13 +557,15 @@ class _Loop:
             pwm = np.clip(np.rint(duty * protocol.PWM_PER_DUTY), -hand._pwm_limit, hand._pwm_limit).astype(np.int16)
             hand._transmit_torques(self.torque_ids, protocol.hand_torque_payloads(pwm.tolist()))
         torques = protocol.pwm_to_duty(pwm) * allegro.DUTY_TO_NEWTON_METRE
-        state = HandState(stamp, hand.name, q, qdot, torques)
+        state = HandState(now, hand.name, q, qdot, torques)
         with hand._cycle:
             hand._latest = state
             d = hand.diagnostics
             d.is_holding = torque_on and stale
-            hand._cycle_times[d.cycles % hand._cycle_times.size] = time.perf_counter()
-            d.cycles += 1
+            stamp = time.perf_counter()
+            for _ in range(n_cycles):
+                hand._cycle_times[d.cycles % hand._cycle_times.size] = stamp
+                d.cycles += 1
             d.cpu_seconds = time.thread_time() - self.cpu0
             d.wall_seconds = time.perf_counter() - self.wall0
             hand._cycle.notify_all()
