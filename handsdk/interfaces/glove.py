@@ -68,9 +68,10 @@ class GloveSpec:
         return np.clip(np.rint((np.asarray(angles) - self.offset) / self.gain), RAW_MIN, RAW_MAX)
 
 
-def cyberglove_22(gain: float = 0.0103, offset: float = -1.0) -> GloveSpec:
-    """A 22-sensor CyberGlove with one nominal calibration for every sensor: -1.0 to +1.6 rad over
-    the byte's range, so abductions read both ways (an estimate; a user's ``.cal`` replaces it)."""
+def cyberglove_22(gain: float = 4.0 / 254, offset: float = -2.0) -> GloveSpec:
+    """A 22-sensor CyberGlove with one nominal calibration for every sensor: -2 to +2 rad over the
+    byte's range (0.9 degrees a count), so abductions read both ways and a sum of two sensors can
+    reach every TWENDY-ONE motor posture (an estimate; a user's ``.cal`` replaces it)."""
     n = len(CYBERGLOVE_22)
     return GloveSpec("cyberglove_22", CYBERGLOVE_22, _frozen(np.full(n, gain)), _frozen(np.full(n, offset)))
 

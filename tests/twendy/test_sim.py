@@ -90,3 +90,12 @@ def test_every_number_no_source_gives_is_an_estimate_with_its_reasoning():
     for name, fact in t1.FACTS.items():
         assert bool(fact.source) != bool(fact.estimate), name
     assert "hand_length" not in t1.estimates() and "dip_stiffness" in t1.estimates()
+
+
+def test_the_hardware_page_lists_every_estimate():
+    from pathlib import Path
+
+    page = (Path(__file__).parents[2] / "docs" / "hardware" / "twendy-one.md").read_text()
+    missing = [name for name in t1.estimates() if f"`{name}`" not in page and
+               f"`{name.rsplit('_', 1)[0]}_lower`" not in page]
+    assert not missing
