@@ -22,7 +22,7 @@ from collections.abc import Callable
 import torch
 
 from handsdk.config import seed_rig_config
-from handsdk.evaluation.protocols import ObjectSpec, run_trial
+from handsdk.evaluation.protocols import run_trial
 from handsdk.evaluation.trials import Trial
 from handsdk.models import ControllerPolicy, ModelCard, build
 from handsdk.models.ensemble import Ensemble
@@ -30,6 +30,7 @@ from handsdk.rig import Rig
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.learned import LearnedSkill
 from handsdk.skills.postures import load_postures
+from handsdk.skills.postures.cache import ObjectSpec
 
 
 def best_per_call(fns: list[Callable[[], None]], calls: int, blocks: int) -> list[float]:

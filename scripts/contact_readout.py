@@ -20,11 +20,11 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.evaluation.protocols import ObjectSpec, PostureCache
 from handsdk.rig import Rig
 from handsdk.sim.tasks import place_and_grasp, trial_rig_config, world_of
 from handsdk.skills.base import TWIST
 from handsdk.skills.correction_map import OffsetEstimator, observation_features
+from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 
 PADS = ("index", "thumb")
 TARGETS = ("index height, mm", "thumb height, mm", "index angle, deg", "thumb angle, deg")

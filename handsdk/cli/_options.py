@@ -24,7 +24,7 @@ from handsdk.skills.grasp import GRASP_FORCE
 if TYPE_CHECKING:
     from pydantic import BaseModel
 
-    from handsdk.evaluation.protocols import ObjectSpec
+    from handsdk.skills.postures.cache import ObjectSpec
 
 M = TypeVar("M", bound="BaseModel")
 
@@ -36,7 +36,7 @@ OBJECT_FORMS = "a name <shape>_<mm> or <shape>:<mm> (sphere, cylinder, egg, cube
 
 def object_spec(text: str) -> ObjectSpec:
     """An object by name or shape and size in mm (:meth:`ObjectSpec.parse`)."""
-    from handsdk.evaluation.protocols import ObjectSpec
+    from handsdk.skills.postures.cache import ObjectSpec
 
     try:
         return ObjectSpec.parse(text)

@@ -52,10 +52,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     from handsdk.data.episode import open_episodes
     from handsdk.demonstrations.ceiling import ceiling_outcomes
-    from handsdk.evaluation.protocols import PostureCache, grid_axis, random_offsets
+    from handsdk.evaluation.protocols import grid_axis, random_offsets
     from handsdk.interfaces.errors import ConfigurationError
     from handsdk.skills.base import task_parameter
     from handsdk.skills.correction_map import CorrectionMap, OffsetEstimator, save_correction_maps
+    from handsdk.skills.postures.cache import PostureCache
 
     try:
         obj = args.object

@@ -58,7 +58,7 @@ def register(subparsers: Any) -> None:
 def controller_skill(args: argparse.Namespace, rig: Any, task: str | float) -> Skill:
     """The ``--controller`` skill, on the ``--object``'s postures for ``task`` where it needs them."""
     from handsdk.controllers import needs_postures, resolve
-    from handsdk.evaluation.protocols import ObjectSpec, PostureCache
+    from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 
     postures = None
     if needs_postures(args.controller):

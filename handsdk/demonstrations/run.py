@@ -48,7 +48,7 @@ class _TrialsRun(BaseModel):
     @field_validator("object")
     @classmethod
     def _known_object(cls, name: str) -> str:
-        from handsdk.evaluation.protocols import ObjectSpec
+        from handsdk.skills.postures.cache import ObjectSpec
 
         return ObjectSpec.parse(name).name
 
@@ -83,7 +83,7 @@ class RolloutsRun(_TrialsRun):
 
 def _postures(run: _TrialsRun) -> dict[Task, Postures]:
     """Every task's postures (files, shipped, else designed), checked to have its goal."""
-    from handsdk.evaluation.protocols import ObjectSpec, PostureCache
+    from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 
     cache = PostureCache(files=run.postures, grasp_force=run.grasp_force)
     obj = ObjectSpec.parse(run.object)
@@ -109,7 +109,7 @@ def collect(run: CollectRun) -> list[CollectionReport]:
     """
     from handsdk.controllers import policy
     from handsdk.demonstrations.collect import collect as collect_task
-    from handsdk.evaluation.protocols import ObjectSpec
+    from handsdk.skills.postures.cache import ObjectSpec
 
     if (run.demonstrator == "learned") != (run.controller is not None):
         raise ConfigurationError("a controller (--controller: the network) goes with the learned demonstrator"
@@ -136,9 +136,9 @@ def rollouts(run: RolloutsRun) -> list[RolloutReport]:
     """
     from handsdk.controllers import PRETRAINED_MAP, policy
     from handsdk.demonstrations.dagger import collect_rollouts
-    from handsdk.evaluation.protocols import ObjectSpec
     from handsdk.skills.base import task_parameter
     from handsdk.skills.correction_map import load_correction_maps, shipped_map
+    from handsdk.skills.postures.cache import ObjectSpec
 
     learner = policy(run.controller)
     maps, _, _ = load_correction_maps(shipped_map() if run.expert == PRETRAINED_MAP else run.expert)

@@ -19,12 +19,13 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from handsdk.controllers import BASELINE, SkillOptions, resolve_all
-from handsdk.evaluation.protocols import EvalConfig, PostureCache, Results
+from handsdk.evaluation.protocols import EvalConfig, Results
 from handsdk.evaluation.protocols import evaluate as run_protocols
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.tasks import Outcome
 from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.grip_reflex import GRIP_FLOOR
+from handsdk.skills.postures.cache import PostureCache
 
 
 def default_postures_cache() -> Path:

@@ -15,8 +15,6 @@ from handsdk.data.features import REACHED_START
 from handsdk.evaluation import protocols
 from handsdk.evaluation.protocols import (
     EvalConfig,
-    ObjectSpec,
-    PostureCache,
     SkillOptions,
     evaluate,
     grid_axis,
@@ -31,6 +29,7 @@ from handsdk.models.card import DataSummary
 from handsdk.sim.tasks import Outcome
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.grip_reflex import GRIP_FLOOR
+from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 from handsdk.skills.postures.design import PostureDesignError
 
 torch.set_num_threads(1)
@@ -123,6 +122,7 @@ def test_controllers_from_names_files_and_folders(tmp_path: Path, monkeypatch: p
 
 
 def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from handsdk.skills.postures import cache
     from handsdk.skills.postures import design as posture_design
 
     assert PostureCache().get(ObjectSpec("sphere", 0.04)).name == "sphere_40"  # shipped
@@ -134,7 +134,7 @@ def test_posture_cache_designs_once_and_reuses_the_file(tmp_path: Path, monkeypa
         calls.append(obj)
         return real(obj, **kwargs)
 
-    monkeypatch.setattr(protocols, "design", counted)
+    monkeypatch.setattr(cache, "design", counted)
     first = PostureCache(tmp_path).get(ObjectSpec("sphere", 0.03))
     cached = tmp_path / f"sphere_30.v{posture_design.DESIGN_VERSION}.json"
     assert cached.exists() and len(calls) == 1

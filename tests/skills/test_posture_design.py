@@ -147,7 +147,7 @@ def test_the_shipped_sphere_postures_are_the_design() -> None:
 
 def test_a_postures_file_replaces_the_postures_it_names(tmp_path: Path,
                                                         capsys: pytest.CaptureFixture[str]) -> None:
-    from handsdk.evaluation.protocols import ObjectSpec, PostureCache
+    from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 
     firm = load_postures("sphere_40")
     firm = dataclasses.replace(firm, start=firm.start + 0.01)
