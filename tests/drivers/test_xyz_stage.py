@@ -1,4 +1,5 @@
-"""XyzSerialStage against the Zaber and GRBL pty emulators: moves, errors, faults, the kit."""
+"""XyzSerialStage against the Zaber and GRBL pty emulators: moves, errors, faults (the kit and
+issue 38's faults: test_xyz_stage_faults.py)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,6 @@ from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
 from handsdk.drivers.xyz_stage.driver import XyzSerialStage
 from handsdk.interfaces import DeviceFaultError, DeviceNotFoundError, DeviceTimeoutError, SafetyLimitError
 from handsdk.sim.emulators.xyz_stage import GrblEmulator, ZaberEmulator
-from handsdk.testing.stage import CHECKS, check_stage
 
 
 @pytest.fixture
@@ -128,10 +128,6 @@ def test_soft_limits_refuse_before_sending(zaber_emulator):
         assert zaber_emulator.lines_received == received
 
 
-def test_zaber_conformance_kit(zaber_emulator):
-    assert len(check_stage(lambda: zaber_stage(zaber_emulator))) == len(CHECKS)
-
-
 # -- GRBL ------------------------------------------------------------------------------------
 def test_grbl_boots_in_alarm_until_homed(grbl_emulator):
     with grbl_stage(grbl_emulator) as stage:
@@ -220,10 +216,6 @@ def test_not_grbl_is_not_found():
             grbl_stage(emulator).connect()  # type: ignore[arg-type]
     finally:
         emulator.close()
-
-
-def test_grbl_conformance_kit(grbl_emulator):
-    assert len(check_stage(lambda: grbl_stage(grbl_emulator))) == len(CHECKS)
 
 
 def test_registered_and_built_from_config(zaber_emulator):

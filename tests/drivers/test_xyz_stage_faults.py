@@ -24,7 +24,7 @@ from handsdk.sim.emulators.xyz_stage import GrblEmulator, ZaberEmulator
 from handsdk.testing.fakes import FakeStage
 from handsdk.testing.stage import CHECKS, check_stage
 
-SPEED = 0.02  # m/s, slow enough that a 2 mm move is still running when the kit stops it
+SPEED = 0.01  # m/s, slow enough that a 2 mm move is still running when the kit stops it
 
 
 def running(emulator: GrblEmulator | ZaberEmulator) -> Iterator[GrblEmulator | ZaberEmulator]:
