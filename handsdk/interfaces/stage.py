@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.interfaces.device import Clock, Device, State
-from handsdk.interfaces.errors import DeviceFaultError, DeviceTimeoutError, HandsdkError, SafetyLimitError
+from handsdk.interfaces.errors import DeviceFaultError, DeviceTimeoutError, SafetyLimitError
 from handsdk.interfaces.samples import FloatArray, StageState, stamped
 from handsdk.interfaces.specs import StageSpec
 
@@ -100,11 +100,11 @@ class Stage(Device):
     def close(self) -> None:
         """Stop the stage, then close it; the transport is released even if stopping fails, and
         that failure is raised afterwards (the stage may still be moving)."""
-        stop_failure: HandsdkError | None = None
+        stop_failure: Exception | None = None
         if self.state is not State.CLOSED:
             try:
                 self._stop()
-            except HandsdkError as err:
+            except Exception as err:  # whatever it was, the transport is still released below
                 logger.error("%s: stopping on close failed: %s", self.label, err)
                 stop_failure = err
         super().close()

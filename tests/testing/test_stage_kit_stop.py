@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
-from handsdk.interfaces import Device, StageState
+from handsdk.interfaces import Device, DeviceTimeoutError, StageState, State
 from handsdk.testing.fakes import FakeStage, ManualClock
 from handsdk.testing.stage import (
     CHECKS,
@@ -102,3 +102,16 @@ def test_stop_is_allowed_before_activate_and_close_stops():
             clock.tick()
         stage.connect()
         assert stage.read().is_idle and stage.position()[0] < 0.01
+
+
+class CannotStop(FakeStage):
+    def _stop(self) -> None:
+        raise DeviceTimeoutError("the port is gone")
+
+
+def test_close_releases_the_stage_even_when_stopping_fails_and_says_so():
+    stage = CannotStop().connect()
+    with pytest.raises(DeviceTimeoutError, match="port is gone"):
+        stage.close()
+    assert stage.state is State.CLOSED
+    stage.close()  # closing again is quiet
