@@ -165,11 +165,14 @@ class GelShader:
         background = self._ambient + flat * self._gain if self.background is None else \
             self.background.astype(np.float32)
         self._contact_gain = self._gain * np.float32(o.contrast)
-        self._base = background - flat * self._contact_gain  # + irradiance x gain = the frame
+        base = background - flat * self._contact_gain  # + irradiance x gain = the frame
+        self._base_planes = [np.ascontiguousarray(base[:, :, c]) for c in range(3)]
         self.static = self._sensor(background, noise=False)
 
-    def _irradiance(self, indentation: Map) -> Map:
-        """(rows, cols, 3) irradiance of the membrane indented by ``indentation`` (m)."""
+    def _irradiance(self, indentation: Map, gain: npt.NDArray[np.float32] | None = None,
+                    base: list[Map] | None = None) -> Map:
+        """(rows, cols, 3) irradiance of the membrane indented by ``indentation`` (m); with
+        ``gain`` and ``base``, ``base + gain x irradiance`` per channel (in place, no copies)."""
         o = self.optics
         p = o.metres_per_pixel
         h = indentation
@@ -177,14 +180,23 @@ class GelShader:
             h = _f32(cv2.GaussianBlur(indentation, (0, 0), self._sigma_px))
         # membrane at z = -h (pushed towards the camera); its normal towards the camera is
         # -(dh/dx, dh/dy, 1) / g; irradiance = falloff * max(0, n . l).
-        hx = cv2.Sobel(h, cv2.CV_32F, 1, 0, ksize=1, scale=1.0 / (2.0 * p))
-        hy = cv2.Sobel(h, cv2.CV_32F, 0, 1, ksize=1, scale=1.0 / (2.0 * p))
-        inv_g = 1.0 / np.sqrt(1.0 + hx * hx + hy * hy)
+        hx = _f32(cv2.Sobel(h, cv2.CV_32F, 1, 0, ksize=1, scale=1.0 / (2.0 * p)))
+        hy = _f32(cv2.Sobel(h, cv2.CV_32F, 0, 1, ksize=1, scale=1.0 / (2.0 * p)))
+        inv_g = hx * hx
+        inv_g += hy * hy
+        inv_g += 1.0
+        np.sqrt(inv_g, out=inv_g)
+        np.reciprocal(inv_g, out=inv_g)
         channels = []
-        for light in self._lights:
-            e = light.az - hx * light.ax - hy * light.ay
+        for c, light in enumerate(self._lights):
+            e = hx * light.ax
+            e += hy * light.ay
+            np.subtract(light.az, e, out=e)
             np.maximum(e, 0.0, out=e)
             e *= inv_g
+            if gain is not None and base is not None:
+                e *= gain[c]
+                e += base[c]
             channels.append(e)
         return _f32(cv2.merge(channels))
 
@@ -214,7 +226,7 @@ class GelShader:
             raise ConfigurationError(f"indentation map {indentation.shape} is not ({o.rows}, {o.cols})")
         if not indentation.any():
             return self.no_contact()
-        return self._sensor(self._base + self._irradiance(indentation) * self._contact_gain)
+        return self._sensor(self._irradiance(indentation, self._contact_gain, self._base_planes))
 
     def no_contact(self) -> Image:
         """The untouched gel: the background and fresh noise."""

@@ -136,8 +136,7 @@ class DigitContactEstimator:
             self._rim = np.asarray(cv2.subtract(self._window, eroded), dtype=np.uint8)
         self._stretch = min(h, w) / 4.0  # px either side of the centre along a cut contact
         self._diff = np.empty_like(reference)
-        # uint8 channel sum > 3 * threshold is the channel mean > threshold.
-        self._sum_threshold = 3.0 * threshold
+        self._third = np.full((1, 3), 1.0 / 3.0, np.float32)
 
     def _smooth(self, image: Image) -> Image:
         return image if self._ksize[0] == 1 else np.asarray(cv2.blur(image, self._ksize), dtype=np.uint8)
@@ -149,9 +148,8 @@ class DigitContactEstimator:
                                      f"{self.shape} uint8")
         diff = cv2.absdiff(self._smooth(image), self._reference, dst=self._diff)
         strength = float(sum(cv2.mean(diff)[:3]) / 3.0)
-        total = cv2.transform(diff, np.ones((1, 3), np.float32))  # (H, W) float32 channel sum
-        _, mask = cv2.threshold(total, self._sum_threshold, 255, cv2.THRESH_BINARY)
-        mask = mask.astype(np.uint8)
+        total = cv2.transform(diff, self._third)  # (H, W) uint8: the channel mean, rounded
+        mask: Image = np.asarray(cv2.threshold(total, self.threshold, 255, cv2.THRESH_BINARY)[1], dtype=np.uint8)
         if self._window is not None:
             mask = np.asarray(cv2.bitwise_and(mask, self._window), dtype=np.uint8)
         m = cv2.moments(mask, binaryImage=True)
@@ -174,13 +172,19 @@ class DigitContactEstimator:
 
     def _line_centre(self, mask: Image, angle: float) -> tuple[float, float]:
         """Centre (px from the window centre) of a contact the window cuts: the point of its
-        axis nearest the window centre, the axis placed by the region's mean offset across it
-        within a stretch of equal length on every line along it (so the disc's longer chords
-        near its centre do not pull the axis towards the centre)."""
-        rows, cols = np.nonzero(mask)
-        x, y = cols - self._centre[0], rows - self._centre[1]
+        axis nearest the window centre, the axis placed by the region's centroid within a
+        stretch of equal length on every line along it (so the disc's longer chords near its
+        centre do not pull the axis towards the centre)."""
         ux, uy = math.cos(angle), math.sin(angle)
-        along, across = x * ux + y * uy, y * ux - x * uy
-        stretch = np.abs(along) <= self._stretch
-        offset = float(across[stretch].mean()) if stretch.any() else float(across.mean())
+        cx, cy = self._centre
+        far = float(sum(mask.shape))
+        corners = [(cx + a * ux - b * uy, cy + a * uy + b * ux)
+                   for a, b in ((-self._stretch, -far), (self._stretch, -far), (self._stretch, far),
+                                (-self._stretch, far))]
+        stretch = np.zeros_like(mask)
+        cv2.fillConvexPoly(stretch, np.round(np.array(corners) * 16).astype(np.int32), 255, shift=4)
+        m = cv2.moments(cv2.bitwise_and(mask, stretch), binaryImage=True)
+        if m["m00"] == 0:
+            m = cv2.moments(mask, binaryImage=True)
+        offset = (m["m01"] / m["m00"] - cy) * ux - (m["m10"] / m["m00"] - cx) * uy  # across the axis
         return -offset * uy, offset * ux
