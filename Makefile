@@ -12,9 +12,11 @@ export MUJOCO_GL ?= egl
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	# The CPU build of torch, named exactly; a bare `torch` would pull a multi-GB CUDA build.
+	# The CPU build of torch, named exactly; a bare `torch` would pull a multi-GB CUDA build. Then
+	# handsdk with every extra (learn, gym, viz, scale: pyproject.toml) and the test tools. A robot
+	# PC needs only `pip install handsdk` (no torch).
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q -e '.[all,test]'
 	touch $(STAMP)
 
 demo: $(STAMP)

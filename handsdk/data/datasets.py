@@ -22,14 +22,19 @@ from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
-import torch
-from torch.utils.data import Dataset
 
 from handsdk.data.episode import Episode
 from handsdk.data.features import StepArrays, step_arrays
 from handsdk.data.normalize import Normalizer
 from handsdk.data.preprocess import Preprocessing, select_steps
+from handsdk.extras import missing_extra
 from handsdk.interfaces.errors import ConfigurationError
+
+try:
+    import torch
+    from torch.utils.data import Dataset
+except ModuleNotFoundError as err:
+    raise missing_extra("torch", "training datasets") from err
 
 Sample = dict[str, torch.Tensor]
 KEYS = ("joints", "wrench", "tactile", "task")

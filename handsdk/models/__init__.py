@@ -10,6 +10,13 @@
 Skills import from here; nothing here imports skills, sims, drivers or replay.
 """
 
+from handsdk.extras import missing_extra
+
+try:
+    import torch  # noqa: F401  (every module here needs it: say which extra installs it)
+except ModuleNotFoundError as err:
+    raise missing_extra("torch", "the learned controllers") from err
+
 from handsdk.models.card import ModelCard, load_controller, read_card, save_controller
 from handsdk.models.normalisation import Normalisation
 from handsdk.models.policy import ControllerPolicy

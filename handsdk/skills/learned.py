@@ -53,8 +53,8 @@ from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
-import torch
 
+from handsdk.extras import missing_extra
 from handsdk.hands import allegro
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.samples import JointTarget, Observation
@@ -63,6 +63,11 @@ from handsdk.models.policy import ControllerPolicy
 from handsdk.skills.base import PUSH, TRANSLATE, TWIST, DoneReason, Skill, SkillInfo, task_parameter
 from handsdk.skills.grip_reflex import FINGERTIPS, GripReflex  # FINGERTIPS: in the networks' input order
 from handsdk.skills.postures import Postures, load_postures, postures_name
+
+try:
+    import torch
+except ModuleNotFoundError as err:
+    raise missing_extra("torch", "the learned skills") from err
 
 logger = logging.getLogger(__name__)
 
