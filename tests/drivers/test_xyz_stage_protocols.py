@@ -205,3 +205,21 @@ def test_grbl_line_succeeds_only_on_its_own_ok(noise, answered):
         with pytest.raises(grbl.GrblError):  # resynchronised first: error:33 answers this line
             client.send_line("G90 G1 X1")
         assert lines.written[-2:] == ["$G", "G90 G1 X1"]
+
+
+def test_grbl_resync_without_parser_state_support_counts_answers():
+    """A Grbl-like controller that refuses $G (error:3): the late ok, then $G's error, account for
+    every line, so the next line is matched without a reset."""
+    from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
+    from handsdk.drivers.xyz_stage.grbl_client import GrblClient
+    from handsdk.interfaces import DeviceTimeoutError
+
+    lines = ScriptedLines([])
+    client = GrblClient(lines, XyzSerialStageConfig(protocol="grbl", port="x", reply_timeout=0.05),  # type: ignore[arg-type]
+                        "stage")
+    with pytest.raises(DeviceTimeoutError):
+        client.send_line("G90 G1 X1")
+    lines.replies = ["ok", "error:3", "error:33"]  # the late ok, $G refused, this line's answer
+    with pytest.raises(grbl.GrblError) as info:
+        client.send_line("G90 G1 X2")
+    assert info.value.code == 33 and lines.written[-2:] == ["$G", "G90 G1 X2"]

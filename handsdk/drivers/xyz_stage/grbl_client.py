@@ -149,6 +149,7 @@ class GrblClient:
                        self._unanswered, ", an unexpected reply" if self._stray else "")
         self.lines.write_line(grbl.PARSER_STATE)
         self._unanswered += 1
+        self._stray = False  # it has done its job: the reply it was is drained
         seen_state = False
         deadline = time.monotonic() + self.config.reply_timeout * (self._unanswered + 1)
         while (remaining := deadline - time.monotonic()) > 0:
@@ -158,11 +159,13 @@ class GrblClient:
             kind = self._take(line)
             if kind == "banner":
                 return
-            if kind == "gc":
-                seen_state = True
-            elif seen_state and (kind == "ok" or isinstance(kind, grbl.GrblError)):
-                self._unanswered, self._stray = 0, False
+            answered = kind == "ok" or isinstance(kind, grbl.GrblError)
+            # the ok after [GC: ends every earlier answer; without $G support (error:3, no [GC:)
+            # the count alone says every line, $G included, got its one answer
+            if answered and (seen_state or self._unanswered == 0):
+                self._unanswered = 0
                 return
+            seen_state |= kind == "gc"
         logger.error("%s: Grbl did not answer in order; halting and resetting it", self.where)
         self._halt()
         raise DeviceTimeoutError(f"{self.where}: Grbl's replies could not be matched to lines, so "
@@ -196,6 +199,7 @@ class GrblClient:
             keeps_position: Grbl was at rest (idle, ``Hold:0`` or locked), so homing still holds.
         """
         homed = self._homed and keeps_position
+        was_locked = self.alarm is not None or self._needs_reset
         self.lines.write_bytes(grbl.SOFT_RESET)
         if self._wait_banner(self.config.grbl_boot_timeout) is None:
             raise DeviceTimeoutError(f"{self.where}: no Grbl welcome line within "
@@ -203,6 +207,9 @@ class GrblClient:
         self._homed = homed
         self.alarm = None
         self._report()  # learns whether Grbl came back in Alarm
+        if self.alarm is not None and self.alarm.code == 0 and keeps_position and not was_locked:
+            self.send_line("$X")  # a controller that locks on every reset: the position was kept
+            self.alarm = None
         if self.alarm is None:
             self.send_line("G21 G90")  # a reset restores the parser's defaults
 
@@ -223,7 +230,7 @@ class GrblClient:
                 break
             if report.state in ("Idle", "Alarm") and self._unanswered == 0 and not self._stray:
                 return  # nothing moving, nothing queued
-            if report.state in ("Idle", "Alarm") or (report.state == "Hold" and report.substate == 0):
+            if report.state in ("Idle", "Alarm") or (report.state == "Hold" and report.substate != 1):
                 at_rest = True
                 break
         self.soft_reset(keeps_position=at_rest)

@@ -77,9 +77,9 @@ class ZaberClient:
         try:
             low = self.request(device, axis, "get limit.min").value
             high = self.request(device, axis, "get limit.max").value
-        except zaber.ZaberRejectedError as err:
-            logger.info("%s: device %d axis %d has no travel limits (%s)", self.where, device, axis,
-                        err.reason)
+        except (zaber.ZaberRejectedError, DeviceTimeoutError) as err:
+            logger.warning("%s: device %d axis %d gives no travel limits (%s); only the soft "
+                           "limits apply", self.where, device, axis, err)
             return None
         return low, high
 
