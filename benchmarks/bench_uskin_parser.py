@@ -1,9 +1,10 @@
 """uSkin serial parser throughput, as a ratio to the data rate of 4 fingertip boards at 1 kHz.
 
 The stream: 4 boards' worth of 24-taxel frames (153 bytes each), interleaved, fed in 4096-byte
-chunks (a USB-serial read), on one core. Baseline: the data rate the parser must keep up with,
-4 boards x 1000 frames/s = 4000 frames/s. Also: the same stream with 1 % of the frames corrupted
-and random bytes between frames, and 1e6 random bytes (no frame may come out).
+chunks (a USB-serial read of a backlog), and fed one frame per call (what the live reader gets
+from a port that delivers frames as they come), on one core. Baseline: the data rate the parser
+must keep up with, 4 boards x 1000 frames/s = 4000 frames/s. Also: the same stream with 1 % of
+the frames corrupted and random bytes between frames, and 1e6 random bytes (no frame may come out).
 
     .venv/bin/python benchmarks/bench_uskin_parser.py [--frames 40000] [--chunk 4096] [--repeat 7]
 
@@ -36,8 +37,12 @@ def make_stream(n_frames: int, corrupt: float, seed: int = 0) -> bytes:
     return b"".join(parts)
 
 
-def throughput(data: bytes, chunk: int, repeat: int) -> tuple[float, int, UskinParser]:
-    """Best of ``repeat`` runs: accepted frames per CPU second of this process."""
+def chunks(data: bytes, size: int) -> list[bytes]:
+    return [data[offset : offset + size] for offset in range(0, len(data), size)]
+
+
+def throughput(pieces: list[bytes], repeat: int) -> tuple[float, int, UskinParser]:
+    """Best of ``repeat`` runs of feeding ``pieces`` in turn: accepted frames per CPU second."""
     best = 0.0
     frames = 0
     parser = UskinParser()
@@ -45,8 +50,8 @@ def throughput(data: bytes, chunk: int, repeat: int) -> tuple[float, int, UskinP
         parser = UskinParser()
         start = time.process_time()
         frames = 0
-        for offset in range(0, len(data), chunk):
-            frames += len(parser.feed(data[offset : offset + chunk]))
+        for piece in pieces:
+            frames += len(parser.feed(piece))
         elapsed = time.process_time() - start
         best = max(best, frames / elapsed)
     return best, frames, parser
@@ -60,12 +65,15 @@ def main() -> None:
     args = parser.parse_args()
 
     clean = make_stream(args.frames, 0.0)
-    fps, n, _ = throughput(clean, args.chunk, args.repeat)
+    fps, n, _ = throughput(chunks(clean, args.chunk), args.repeat)
     print(f"uskin parser (clean) vs 4 boards x 1 kHz: {fps / 1e3:.1f}k vs {NEEDED_FPS / 1e3:.1f}k frames/s, "
           f"ratio {fps / NEEDED_FPS:.0f} (N={n}, chunk {args.chunk} B)")
+    fps, n, _ = throughput(chunks(clean, 153), args.repeat)
+    print(f"uskin parser (clean, frame by frame as the live reader feeds it) vs 4 boards x 1 kHz: "
+          f"{fps / 1e3:.1f}k vs {NEEDED_FPS / 1e3:.1f}k frames/s, ratio {fps / NEEDED_FPS:.0f} (N={n})")
 
     dirty = make_stream(args.frames, 0.01, seed=1)
-    fps, n, p = throughput(dirty, args.chunk, args.repeat)
+    fps, n, p = throughput(chunks(dirty, args.chunk), args.repeat)
     print(f"uskin parser (1% corrupted + noise) vs 4 boards x 1 kHz: {fps / 1e3:.1f}k vs "
           f"{NEEDED_FPS / 1e3:.1f}k frames/s, ratio {fps / NEEDED_FPS:.0f} (N={n}, rejected {p.stats.rejected}, "
           f"gaps {p.stats.gaps})")

@@ -145,3 +145,40 @@ def test_a_million_random_bytes_give_no_frame():
     frames = [f for start in range(0, len(data), 4096) for f in parser.feed(data[start : start + 4096])]
     assert frames == []
     assert parser.stats.garbage_bytes + parser.stats.rejected > 0
+
+
+def test_the_documented_example_frame_is_what_encoder_and_parser_agree_on():
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).parents[2] / "docs" / "protocols" / "uskin-serial.md").read_text()
+    line = re.search(r"^AA 55 [0-9A-F ]+$", doc, re.MULTILINE)
+    assert line is not None
+    example = bytes.fromhex(line.group(0))
+    assert example[-2:] == b"\x8a\x96"
+    assert encode_frame(1, 2, 0x0A0B, [[0x0102, 0x0304, 0x0506]]) == example
+    (frame,) = UskinParser().feed(example)
+    assert frame.counts.tolist() == [[0x0102, 0x0304, 0x0506]]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 3), st.integers(1, 64), st.sampled_from(["ok", "flip", "cut", "noise"])),
+                min_size=1, max_size=12))
+def test_frame_by_frame_feeding_agrees_with_one_bulk_feed(pieces):
+    # the one-frame-per-feed fast path and the general path accept the same frames, count the same
+    rng = np.random.default_rng(len(pieces))
+    parts = []
+    for sequence, (sensor, n, kind) in enumerate(pieces):
+        frame = bytearray(encode_frame(1, sensor, sequence, rng.integers(0, 65536, (n, 3))))
+        if kind == "flip":
+            frame[7] ^= 0x01
+        elif kind == "cut":
+            frame = frame[: len(frame) // 2]
+        elif kind == "noise":
+            frame = bytearray(rng.bytes(5)) + frame
+        parts.append(bytes(frame))
+    one_by_one, bulk = UskinParser(), UskinParser()
+    split = [(f.sensor, f.sequence, f.counts.tolist()) for part in parts for f in one_by_one.feed(part)]
+    whole = [(f.sensor, f.sequence, f.counts.tolist()) for f in bulk.feed(b"".join(parts))]
+    assert split == whole
+    assert one_by_one.stats.frames == bulk.stats.frames and one_by_one.stats.gaps == bulk.stats.gaps

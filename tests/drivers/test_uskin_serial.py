@@ -163,3 +163,32 @@ def test_reconnecting_the_same_array_waits_for_fresh_frames(board):
     board.stop()
     with pytest.raises(DeviceNotFoundError):
         tip.connect()  # the board is silent now: an old frame must not pass for a live one
+
+
+def test_a_layout_that_does_not_fit_the_frames_is_refused_at_connect():
+    # issue 38 item 13: 16-taxel frames against the 24-taxel default layout
+    emulator = UskinBoardEmulator({0: rest_counts(n_taxels=16)}, rate_hz=500)
+    emulator.start()
+    try:
+        tip = UskinSerialTactileArray("index", _config(emulator))
+        with pytest.raises(ConfigurationError, match="sends 16 taxels, but layout 'seed_fingertip_24' has 24"):
+            tip.connect()
+        assert tip.state.value == "closed"
+        with UskinSerialTactileArray("index", _config(emulator, layout="xela_uspa44_16")) as fitting:
+            assert fitting.tare(3).shape == (16, 3)
+    finally:
+        emulator.close()
+
+
+def test_frames_that_change_size_after_connect_are_a_protocol_error(board):
+    from handsdk.interfaces import ProtocolError
+
+    board.start()
+    with UskinSerialTactileArray("index", _config(board)) as tip:
+        tip.read()
+        board.sensors[0] = rest_counts(n_taxels=16)
+        assert wait_until(lambda: tip._link.latest(None, 0)[1].counts.shape[0] == 16)
+        with pytest.raises(ProtocolError, match="sends 16 taxels"):
+            tip.read()
+        with pytest.raises(ProtocolError, match="sends 16 taxels"):
+            tip.tare(2)

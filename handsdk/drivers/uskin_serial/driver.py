@@ -19,7 +19,6 @@ port). An unplugged cable does not stop the process: the port reopens with backo
 
 from __future__ import annotations
 
-import logging
 import threading
 from typing import Any, ClassVar
 
@@ -29,11 +28,9 @@ from handsdk.drivers._serial import ReconnectingPort
 from handsdk.drivers.uskin_serial.config import UskinSerialConfig
 from handsdk.drivers.uskin_serial.protocol import ParserStats, UskinFrame, UskinParser
 from handsdk.interfaces.device import Clock, MonotonicClock
-from handsdk.interfaces.errors import DeviceNotFoundError, DeviceTimeoutError
+from handsdk.interfaces.errors import ConfigurationError, DeviceNotFoundError, DeviceTimeoutError, ProtocolError
 from handsdk.interfaces.tactile import RawTactile, TactileArray
 from handsdk.layouts import load_layout
-
-logger = logging.getLogger(__name__)
 
 
 class UskinBoardLink:
@@ -129,7 +126,6 @@ class UskinSerialTactileArray(TactileArray):
         self.config = config
         self._link = link if link is not None else UskinBoardLink(config, self.clock)
         self._last_read = -np.inf
-        self._warned_shape = False
 
     @classmethod
     def from_config(cls, name: str, config: UskinSerialConfig, resources: Any) -> UskinSerialTactileArray:
@@ -157,6 +153,19 @@ class UskinSerialTactileArray(TactileArray):
                 f"sensor {cfg.sensor_id} on {cfg.port} within {cfg.connect_timeout} s "
                 f"(dropped: {self.stats}). Check the port, baud rate and sensor id."
             )
+        item = self._link.latest(cfg.board_id, cfg.sensor_id)
+        mismatch = None if item is None else self._mismatch(item[1])
+        if mismatch is not None:
+            self._link.release()
+            raise ConfigurationError(f"{mismatch}; set `layout` to a layout of that many taxels")
+
+    def _mismatch(self, frame: UskinFrame) -> str | None:
+        """Why ``frame`` does not fit this module's layout, or None."""
+        n = frame.counts.shape[0]
+        if n == self.layout.n_taxels:
+            return None
+        return (f"{self.label}: board {frame.board} sensor {frame.sensor} on {self.config.port} sends "
+                f"{n} taxels, but layout {self.layout.name!r} has {self.layout.n_taxels}")
 
     def _close(self) -> None:
         self._link.release()
@@ -166,13 +175,11 @@ class UskinSerialTactileArray(TactileArray):
         if item is None:
             raise DeviceTimeoutError(f"{self.label}: no frame received yet on {self.config.port}")
         received, frame = item
-        counts = frame.counts
-        if counts.shape[0] != self.layout.n_taxels and not self._warned_shape:
-            logger.warning("%s: frames carry %d taxels, layout %s has %d", self.label,
-                           counts.shape[0], self.layout.name, self.layout.n_taxels)
-            self._warned_shape = True
+        mismatch = self._mismatch(frame)
+        if mismatch is not None:  # the board changed since connect (another module plugged in)
+            raise ProtocolError(mismatch)
         self._last_read = received
-        return RawTactile(received, counts.astype(np.float64))
+        return RawTactile(received, frame.counts.astype(np.float64))
 
     def _wait_next(self) -> None:
         cfg = self.config

@@ -39,6 +39,7 @@ CRC_SIZE = CRC.size  # 2
 MAX_TAXELS = 64
 CRC_INIT = 0xFFFF
 SEQUENCE_MODULO = 1 << 16
+_READING = np.dtype(">u2")  # one reading: uint16 big-endian
 
 
 def frame_size(n_taxels: int) -> int:
@@ -135,6 +136,10 @@ class UskinParser:
 
     def feed(self, data: bytes) -> list[UskinFrame]:
         """Append ``data`` and return every complete, valid frame now in the buffer, in order."""
+        if not self._buffer and type(data) is bytes:
+            frame = self._one_frame(data)
+            if frame is not None:
+                return [frame]
         buf = self._buffer
         buf += data
         out: list[UskinFrame] = []
@@ -178,6 +183,30 @@ class UskinParser:
         stats.frames += len(out)
         del buf[:pos]
         return out
+
+    def _one_frame(self, data: bytes) -> UskinFrame | None:
+        """The live reader's common case, one whole valid frame and nothing else, decoded without
+        copying it into the buffer; None for anything else (the general path then takes it)."""
+        if len(data) < HEADER_SIZE or data[0] != 0xAA or data[1] != 0x55:
+            return None
+        n_taxels = data[6]
+        crc_end = HEADER_SIZE + 6 * n_taxels
+        if len(data) != crc_end + CRC_SIZE or not 1 <= n_taxels <= MAX_TAXELS or (
+            self.expected_taxels is not None and n_taxels not in self.expected_taxels
+        ):
+            return None
+        if binascii.crc_hqx(data[2:crc_end], CRC_INIT) != (data[crc_end] << 8 | data[crc_end + 1]):
+            return None
+        # a read-only view of the immutable bytes: no copy, one numpy call
+        counts = np.ndarray((n_taxels, 3), _READING, data, HEADER_SIZE)
+        key = (data[2], data[3])
+        sequence = data[4] << 8 | data[5]
+        last = self._last_sequence.get(key)
+        if last is not None and (jump := (sequence - last) % SEQUENCE_MODULO) > 1:
+            self.stats.gaps += jump - 1
+        self._last_sequence[key] = sequence
+        self.stats.frames += 1
+        return tuple.__new__(UskinFrame, (key[0], key[1], sequence, counts))  # type: ignore[no-any-return]
 
     def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
                     out: list[UskinFrame]) -> int:

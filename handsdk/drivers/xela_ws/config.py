@@ -24,7 +24,8 @@ class XelaWsConfig(DeviceConfig):
     use_server_forces: bool = Field(True, description="use the server's 'calibrated' forces when it "
                                     "sends them (calibration = on in xServ.ini)")
     connect_timeout: float = Field(2.0, gt=0, description="s to wait for this module's first reading")
-    frame_timeout: float = Field(1.0, gt=0, description="s; wait_next() gives up after this")
+    frame_timeout: float = Field(1.0, gt=0, description="s to wait for each new reading (tare() waits "
+                                 "for fresh readings) before giving up with DeviceTimeoutError")
     backoff_initial: float = Field(0.1, gt=0, description="s before the first reconnect try")
     backoff_max: float = Field(5.0, gt=0, description="s, longest wait between reconnect tries")
 
