@@ -206,7 +206,7 @@ class UskinParser:
             self.stats.gaps += jump - 1
         self._last_sequence[key] = sequence
         self.stats.frames += 1
-        return tuple.__new__(UskinFrame, (key[0], key[1], sequence, counts))  # type: ignore[no-any-return]
+        return tuple.__new__(UskinFrame, (key[0], key[1], sequence, counts))
 
     def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
                     out: list[UskinFrame]) -> int:
