@@ -22,15 +22,16 @@ cd "$out"
 # Jobs run two at a time (one torch thread each); a failed job fails the script.
 wait_all() { local p; for p in "$@"; do wait "$p"; done; }
 
-collect() {  # OUT ARGS...: the demonstrations, unless already there (a stopped one starts again)
+collect() {  # OUT ARGS...: the demonstrations, unless already there (a stopped one starts again);
+  # on the solved start (--grasp-force-n 0), as item 24 recorded them
   local dir=$1; shift
   [ -d "$dir" ] && return
   rm -rf "$dir.partial"
-  $handsdk collect --quiet --out "$dir.partial" --trials 30 "$@" && mv "$dir.partial" "$dir"
+  $handsdk collect --quiet --out "$dir.partial" --trials 30 --grasp-force-n 0 "$@" && mv "$dir.partial" "$dir"
 }
 collect s40 --tasks twist push --seed 38010 & a=$!
 { collect s40t --tasks translate --seed 38011
-  collect cyl40 --tasks twist translate --shape cylinder --size 0.04 --seed 38012; } & b=$!
+  collect cyl40 --tasks twist translate --object cylinder_40 --seed 38012; } & b=$!
 wait_all $a $b
 
 # Both families train with the quick preset, the joints weighted as the shipped networks were. The
@@ -74,13 +75,13 @@ wait_all $a $b
 
 # Seed 002's table on the solved start without the grip reflex, as the papers ran; seed 001's
 # likewise. A single-task network runs only the task it was trained on.
-protocol="--grasp-force 0 --grip-reflex 0 --seed 0 --trials $trials --quiet"
+protocol="--grasp-force-n 0 --grip-reflex-n 0 --seed 0 --trials $trials --quiet"
 evaluate() {  # NAME EVAL-ARGS...: handsdk eval into NAME, unless already there
   local name=$1; shift
   [ -f "$name/results.json" ] || $handsdk eval "$@" $protocol --out "$name" > "$name.log" 2>&1 \
     || { cat "$name.log" >&2; return 1; }
 }
-evaluate seed002 --controller nets/seed002 --tasks twist push --objects sphere_40 & a=$!
-evaluate seed001 --controller nets/seed001 --tasks twist translate --objects sphere_40 cylinder_40 & b=$!
+evaluate seed002 --controller nets/seed002 --tasks twist push --object sphere_40 & a=$!
+evaluate seed001 --controller nets/seed001 --tasks twist translate --object sphere_40 cylinder_40 & b=$!
 wait_all $a $b
 cat seed002/report.md seed001/report.md

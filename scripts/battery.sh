@@ -4,7 +4,7 @@
 # with the untrained objects' interpolation beside them; their second seed, added on 2026-12-18,
 # took 10 min on its own, so expect about 30):
 #
-#   scripts/battery.sh CONTROLLER OUT [extra handsdk eval args, e.g. --soft-start 0]
+#   scripts/battery.sh CONTROLLER OUT [extra handsdk eval args, e.g. --soft-start-s 0]
 #   python scripts/battery_summary.py OUT
 #   python scripts/battery_summary.py --pool OUT/untrained OUT/untrained_seed9   # both seeds' total
 #
@@ -23,21 +23,21 @@ tasks="$handsdk eval --quiet --controller $controller --tasks"  # + the tasks, t
 eval_="$tasks twist push $*"
 untrained="cylinder_35 cylinder_45 cylinder_55 sphere_25 sphere_35 sphere_45 sphere_55 egg_35 egg_45 egg_50 egg_55 egg_60"
 trained="sphere_40 cylinder_40 cylinder_50 cylinder_60 sphere_60 sphere_30 egg_40 sphere_50"
-# One line per evaluation, its folder last; the 40 mm sphere unless --objects says otherwise. The
+# One line per evaluation, its folder last; the 40 mm sphere unless --object says otherwise. The
 # longest first (the untrained objects, with interpolation beside them: the goal counts the trials
 # where it fails; two seeds, as one seed's few dozen such trials can favour a candidate the next
 # does not: pool them with battery_summary.py --pool), so the two lanes end together.
 cat > "$out/jobs" <<JOBS
-$eval_ --trials 20 --seed 3 --objects $untrained --out $out/untrained
-$eval_ --trials 20 --seed 9 --objects $untrained --out $out/untrained_seed9
-$eval_ --trials 20 --half-width 5 --grid 7.5 --sweep --seed 0 --out $out/seed0_grid_sweep
-$tasks twist $* --objects sphere_50 --trials 100 --seed 19 --out $out/sphere50_twist
-$eval_ --trials 20 --objects cylinder_40 --seed 0 --out $out/cylinder40_seed0
-$eval_ --trials 20 --objects cylinder_40 --seed 1 --out $out/cylinder40_seed1
-$eval_ --trials 20 --objects cylinder_40 --seed 2 --out $out/cylinder40_seed2
-$eval_ --no-baseline --trials 20 --objects cylinder_40 --grid 7.5 --seed 0 --out $out/cylinder40_grid
+$eval_ --trials 20 --seed 3 --object $untrained --out $out/untrained
+$eval_ --trials 20 --seed 9 --object $untrained --out $out/untrained_seed9
+$eval_ --trials 20 --offset-mm 5 --grid-mm 7.5 --sweep --seed 0 --out $out/seed0_grid_sweep
+$tasks twist $* --object sphere_50 --trials 100 --seed 19 --out $out/sphere50_twist
+$eval_ --trials 20 --object cylinder_40 --seed 0 --out $out/cylinder40_seed0
+$eval_ --trials 20 --object cylinder_40 --seed 1 --out $out/cylinder40_seed1
+$eval_ --trials 20 --object cylinder_40 --seed 2 --out $out/cylinder40_seed2
+$eval_ --no-baseline --trials 20 --object cylinder_40 --grid-mm 7.5 --seed 0 --out $out/cylinder40_grid
 $eval_ --trials 150 --seed 16 --out $out/fresh150
-$eval_ --no-baseline --trials 20 --seed 1 --objects $trained --out $out/trained_sizes
+$eval_ --no-baseline --trials 20 --seed 1 --object $trained --out $out/trained_sizes
 JOBS
 if [ -n "${BASELINE:-}" ]; then  # interpolation's episodes from an earlier battery's folders, not run again
   sed -i "/--no-baseline/! s|--out $out/\(.*\)$|--baseline-from $BASELINE/\1 --out $out/\1|" "$out/jobs"

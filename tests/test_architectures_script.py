@@ -56,7 +56,7 @@ def test_every_architecture_is_trained_once_and_each_family_evaluated(tmp_path: 
     assert all(("--joint-target correction" in c) == ("seed002" in c) for c in trains)  # goal correction for seed 001
     assert {c.split("--task ")[1].split()[0] for c in trains if "seed002-II " in c} == {"twist", "push"}
     evals = [c for c in calls if c.startswith("eval")]
-    assert len(evals) == 2 and all("--grasp-force 0 --grip-reflex 0" in c and "--trials 12" in c for c in evals)
+    assert len(evals) == 2 and all("--grasp-force-n 0 --grip-reflex-n 0" in c and "--trials 12" in c for c in evals)
     assert "# seed002" in done.stdout and "# seed001" in done.stdout  # both reports printed
 
 
