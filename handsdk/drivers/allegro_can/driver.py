@@ -535,7 +535,7 @@ class _Loop:
                             f"(limit stall_fault_s={cfg.stall_fault_s} s) while the hand kept streaming "
                             f"({n_frames} frames were queued), so it ran on old torques; is the host "
                             f"overloaded?")
-        else:
+        elif behind > cfg.stall_fault_s / 4:  # shorter hold-ups are a loaded host's normal jitter
             hand._warn_limited("stall", "%s: the control thread fell %.0f ms behind (%d frames queued); "
                                "caught up", hand.label, 1000 * behind, n_frames)
 
