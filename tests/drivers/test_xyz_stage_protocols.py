@@ -223,3 +223,19 @@ def test_grbl_resync_without_parser_state_support_counts_answers():
     with pytest.raises(grbl.GrblError) as info:
         client.send_line("G90 G1 X2")
     assert info.value.code == 33 and lines.written[-2:] == ["$G", "G90 G1 X2"]
+
+
+def test_grbl_positions_are_in_the_work_frame_the_moves_use():
+    """WCO comes only now and then (interface.md): the last one is kept, so positions stay in the
+    G90 frame the driver commands in."""
+    from handsdk.drivers.xyz_stage.config import XyzSerialStageConfig
+    from handsdk.drivers.xyz_stage.grbl_client import GrblClient
+
+    assert grbl.parse_status("<Idle,MPos:5.000,2.000,3.000,WPos:1.000,2.000,3.000>").work_offset.tolist() == [
+        4.0, 0.0, 0.0]
+    lines = ScriptedLines(["<Idle|MPos:11.000,2.000,3.000|FS:0,0|WCO:10.000,0.000,0.000>",
+                           "<Idle|MPos:12.000,2.000,3.000|FS:0,0>"])
+    client = GrblClient(lines, XyzSerialStageConfig(protocol="grbl", port="x", reply_timeout=0.05),  # type: ignore[arg-type]
+                        "stage")
+    assert np.allclose(client.status()[0], [0.001, 0.002, 0.003])
+    assert np.allclose(client.status()[0], [0.002, 0.002, 0.003])

@@ -133,11 +133,14 @@ class GrblStatus:
         state: one of :data:`STATES`.
         machine_position: (3,) mm, MPos (computed from WPos + WCO when only WPos is reported,
             or WPos when no offset is known).
+        work_offset: (3,) mm, WCO when the report carries it (1.1 sends it only now and then;
+            0.9: MPos - WPos), else None. Work position = MPos - WCO, the frame G90 moves use.
     """
 
     state: str
     machine_position: FloatArray
     substate: int | None = None
+    work_offset: FloatArray | None = None
 
     @property
     def is_idle(self) -> bool:
@@ -175,15 +178,18 @@ def parse_status(line: str) -> GrblStatus:
         else:  # 0.9: MPos:x,y,z,WPos:x,y,z
             for chunk in re.finditer(r"(\w+):([-\d.,]+?)(?=,\w+:|$)", rest, re.ASCII):
                 fields[chunk.group(1)] = chunk.group(2)
+        offset = _xyz(fields["WCO"]) if "WCO" in fields else None
         if "MPos" in fields:
             mpos = _xyz(fields["MPos"])
+            if offset is None and "WPos" in fields:
+                offset = mpos - _xyz(fields["WPos"])
         elif "WPos" in fields:
-            mpos = _xyz(fields["WPos"]) + (_xyz(fields["WCO"]) if "WCO" in fields else 0.0)
+            mpos = _xyz(fields["WPos"]) + (offset if offset is not None else 0.0)
         else:
             raise ValueError("no position")
     except ValueError as err:
         raise ProtocolError(f"malformed Grbl status report {line!r}") from err
-    return GrblStatus(state, mpos, int(sub) if sub is not None else None)
+    return GrblStatus(state, mpos, int(sub) if sub is not None else None, offset)
 
 
 def format_status(state: str, machine_position_mm: FloatArray) -> str:

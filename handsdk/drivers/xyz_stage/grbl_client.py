@@ -44,6 +44,7 @@ class GrblClient:
         self._stray = False  # a reply came that no line was waiting for
         self._needs_reset = False  # a critical alarm: Grbl takes nothing but a soft reset
         self._homed = False
+        self._work_offset_mm = np.zeros(3)  # WCO, from the reports that carry it
         self._move_target_mm: FloatArray | None = None
         self._move_accepted_at = 0.0
 
@@ -328,12 +329,16 @@ class GrblClient:
                                  f"{self.config.reply_timeout} s (lost reply)")
 
     def status(self) -> tuple[FloatArray, bool, bool]:
+        """Position in the work frame (MPos - WCO), the frame the G90 moves are written in."""
         report = self._report()
+        if report.work_offset is not None:
+            self._work_offset_mm = report.work_offset
+        work_mm = report.machine_position - self._work_offset_mm
         idle = report.is_idle or report.state == "Alarm"
         target = self._move_target_mm
         if idle and target is not None:
-            if np.allclose(report.machine_position, target, atol=2e-3):
+            if np.allclose(work_mm, target, atol=2e-3):
                 self._move_target_mm = None
             elif time.monotonic() - self._move_accepted_at < self.config.reply_timeout:
                 idle = False  # a move's ok comes before its motion starts: not done yet
-        return report.machine_position / 1000.0, idle, self._homed
+        return work_mm / 1000.0, idle, self._homed
