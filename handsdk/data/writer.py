@@ -4,9 +4,9 @@ The file is HDF5 in single-writer/multiple-reader (SWMR) mode: every dataset is 
 rows are buffered in memory and appended in flushes, and each flush leaves the file consistent
 on disk. The bound is hard: a step is never held in memory alone for longer than
 ``flush_every_s``, by episode time or wall time. A flush starts once the rows held reach half of
-it and is spread over the next steps (a bounded slice of rows per step, each stream's chunks
-compressed and flushed in its own step, then the steps table and the file flush); should the
-next step reach the bound before the spread flush ends, the rest is written at once. A process
+it and is spread over the next steps (a slice of at most ``SLICE_BYTES`` per step, streams
+first, then the steps table and the file flush); should a step reach the bound before the spread
+flush ends, the rest is written at once. A process
 killed with SIGKILL therefore leaves ``episode_NNNNNN.partial.h5`` readable up to its last flush
 (``h5py.File(path, "r", swmr=True)``). A finished episode is closed, its final metadata and
 digest written, and renamed to ``episode_NNNNNN.h5`` atomically, so finished episodes are never
@@ -14,7 +14,7 @@ touched again.
 
 Every dataset has HDF5's Fletcher-32 checksum per chunk, so damage is detected on reading;
 taxel and image streams are also compressed (deflate, which every HDF5 reader has, after
-byte-shuffle). Memory holds at most one flush interval of rows, however long the episode.
+byte-shuffle; an image is a chunk of its own, compressed in the step that writes it). Memory holds at most one flush interval of rows, however long the episode.
 This module knows nothing about rigs; :mod:`handsdk.data.recorder` feeds it.
 """
 
@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import errno
 import logging
+import math
 import os
 import resource
 import time
@@ -56,6 +57,7 @@ SPACE_MARGIN = 1 << 20  # bytes kept free beyond a flush's data and new chunks (
 CHUNK_ROWS = 128  # rows per chunk at most ...
 CHUNK_BYTES = 1 << 20  # ... and bytes per chunk at most (HDF5's default chunk cache per dataset)
 MIN_COMPRESSED_CHUNK_ROWS = 8
+WHOLE_ROW_CHUNK_BYTES = 1 << 16  # a compressed row this big (an image) is a chunk of its own
 SLICE_BYTES = 1 << 18  # the most a spread flush writes in one control step
 DEFLATE_LEVEL = 1  # fastest deflate: most of the gain (shuffled taxels, images) at least cost
 
@@ -84,12 +86,17 @@ class _Buffer:
             compress = layout.compress and name != "time"
             rows = max(1, min(compressed_rows if compress else CHUNK_ROWS, CHUNK_BYTES // max(1, proto.nbytes)))
             filters: dict[str, Any] = {"fletcher32": True}
+            whole_rows = compress and proto.nbytes >= WHOLE_ROW_CHUNK_BYTES
             if compress:
                 filters.update(compression="gzip", compression_opts=DEFLATE_LEVEL, shuffle=True)
+                rows = 1 if whole_rows else rows
             ds = group.create_dataset(
                 name, shape=(0, *proto.shape), maxshape=(None, *proto.shape), dtype=dtype,
                 chunks=(rows, *proto.shape), **filters,
             )
+            if whole_rows:
+                del ds  # closed, so that opening it again sets its chunk cache
+                ds = _uncached(group, name)
             ds.attrs["unit"] = UNITS.get(name.split("/")[-1], "")
             self.datasets[name] = ds
         self.shapes = {name: np.shape(proto) for name, proto in protos.items()}
@@ -127,10 +134,14 @@ class _Buffer:
         self.written += n
         self.pending -= n
 
-    def flush(self) -> None:
-        """Filter (checksum, compress) and write this stream's cached chunks now."""
-        for ds in self.datasets.values():
-            ds.id.flush()
+
+def _uncached(group: h5py.Group, name: str) -> h5py.Dataset:
+    """A dataset opened without a chunk cache: each chunk (an image) is then compressed and
+    written as it is written, in the step of the spread flush that writes it, not all at the
+    file flush. (HDF5 keeps the cache of a dataset's first open handle.)"""
+    dapl = h5py.h5p.create(h5py.h5p.DATASET_ACCESS)
+    dapl.set_chunk_cache(0, 0, 1.0)
+    return h5py.Dataset(h5py.h5d.open(group.id, name.encode(), dapl=dapl))
 
 
 def _append_rows(ds: h5py.Dataset, start: int, rows: npt.NDArray[Any]) -> None:
@@ -211,7 +222,7 @@ class EpisodeWriter:
         self._previous: _Moment | None = None  # the last step appended
         self._oldest: _Moment | None = None  # the oldest step not yet durable
         self._oldest_unqueued: _Moment | None = None  # ... of those a spread flush does not write
-        self._queue: list[tuple[_Buffer, int, bool]] = []  # a spread flush: (buffer, rows, last slice)
+        self._queue: list[tuple[_Buffer, int]] = []  # a spread flush: (buffer, rows) per step
         logger.info("recording episode to %s", self.path)
 
     def _create(
@@ -257,10 +268,9 @@ class EpisodeWriter:
             StorageError: the write failed (disk full ...); earlier flushes stay readable.
         """
         self._check()
-        shape = self._steps.datasets["action"].shape[1:]
         row: dict[str, npt.ArrayLike] = {
             "time": time_s,
-            "action": np.full(shape, np.nan) if action is None else action,
+            "action": np.full(self._steps.shapes["action"], np.nan) if action is None else action,
             "action_time": action_time,
             "has_action": action is not None,
         }
@@ -278,7 +288,11 @@ class EpisodeWriter:
         if held >= self.flush_every_s - 1e-9:
             self._flush_all()  # the bound: whatever a spread flush has not written yet, now
         elif self._queue:
-            self._flush_next()
+            # as many slices as keep the rest within the steps left before the bound (one
+            # normally; more when steps come slowly), so the bound rarely has to write it all
+            steps_left = max(1.0, (self.flush_every_s - held) / max(period, 1e-6) - 1.0)
+            for _ in range(math.ceil(len(self._queue) / steps_left)):
+                self._flush_next()
         elif held >= self.flush_every_s / 2:
             self._start_spread_flush()
         return k
@@ -297,19 +311,13 @@ class EpisodeWriter:
             while left > 0:
                 n = min(rows_per_slice, left)
                 left -= n
-                self._queue.append((buf, n, left == 0))
+                self._queue.append((buf, n))
         self._oldest_unqueued = None
         self._flush_next()
 
     def _flush_next(self) -> None:
-        buf, count, last = self._queue.pop(0)
-
-        def write() -> None:
-            buf.write(count)
-            if last:
-                buf.flush()
-
-        self._io(write)
+        buf, count = self._queue.pop(0)
+        self._io(lambda: buf.write(count))
         if not self._queue:
             self._io(self._file.flush)
             self._made_durable(self._oldest_unqueued)
