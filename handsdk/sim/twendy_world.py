@@ -27,14 +27,11 @@ from handsdk.hands import twendy_one as t1
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.layouts import load_layout
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.entities.objects import GraspedObject
+from handsdk.sim.entities.stage import STAGE_HOLDER, STAGE_WELD, Stage
 from handsdk.sim.entities.twendy_one import build_twendy_hand
 
 SKIN_LAYOUT = "twendy_one_skin_241"
-STAGE_WELD = "stage_hold"
-_OBJECT_SHAPES = {"sphere": (mujoco.mjtGeom.mjGEOM_SPHERE, (1.0, 0.0, 0.0)),
-                  "cylinder": (mujoco.mjtGeom.mjGEOM_CYLINDER, (1.0, 1.5, 0.0)),
-                  "egg": (mujoco.mjtGeom.mjGEOM_ELLIPSOID, (1.0, 1.0, 1.3)),
-                  "cube": (mujoco.mjtGeom.mjGEOM_BOX, (1.0, 1.0, 1.0))}
 PALM_POS = (0.0, 0.0, 0.15)  # m: the palm's base 15 cm above the floor
 OBJECT_START = (0.07, 0.03, 0.27)  # m, world: in front of the palm, between index and thumb
 DROP_HEIGHT = 0.05  # m above the floor: an object whose centre falls below this was dropped
@@ -98,29 +95,10 @@ def build_twendy_spec(config: TwendySimConfig) -> mujoco.MjSpec:
         for body in spec.bodies:
             if body.name not in ("world", "object", "stage_holder"):
                 body.gravcomp = 1.0
-    _add_object_and_stage(spec, config.object, OBJECT_START)
+    GraspedObject(config.object, OBJECT_START).build(spec)
+    Stage(OBJECT_START).build(spec)
     spec.worldbody.add_camera(name="side", pos=[0.45, -0.25, 0.35], xyaxes=[0.5, 0.87, 0, -0.2, 0.1, 1])
     return spec
-
-
-def _add_object_and_stage(spec: mujoco.MjSpec, cfg: ObjectConfig, pos: tuple[float, float, float]) -> None:
-    """The object (a free body of light foam; a cylinder's axis across the pinch, along y) and
-    the stage's holder, a mocap body welded to it until released."""
-    body = spec.worldbody.add_body(name="object", pos=list(pos))
-    body.add_freejoint(name="object_free")
-    gtype, scale = _OBJECT_SHAPES[cfg.shape]
-    quat = [0.7071068, 0.7071068, 0, 0] if cfg.shape == "cylinder" else [1, 0, 0, 0]
-    body.add_geom(name="object", type=gtype, size=[cfg.size / 2 * k for k in scale], quat=quat, mass=cfg.mass,
-                  condim=4, friction=[cfg.friction, 0.005, 0.0001], solref=[0.01, 1.0],
-                  contype=1, conaffinity=3, rgba=[0.95, 0.55, 0.2, 1.0])
-    holder = spec.worldbody.add_body(name="stage_holder", pos=list(pos), mocap=True)
-    holder.add_geom(name="stage_pin", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.002, 0.02, 0],
-                    pos=[0.05, 0, 0], quat=[0.7071068, 0, 0.7071068, 0], contype=0, conaffinity=0,
-                    rgba=[0.5, 0.5, 0.55, 0.6])
-    weld = spec.add_equality(name=STAGE_WELD, type=mujoco.mjtEq.mjEQ_WELD, name1="stage_holder",
-                             name2="object", objtype=mujoco.mjtObj.mjOBJ_BODY)
-    weld.data[:11] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1]
-    weld.solref = [0.005, 1.0]
 
 
 @dataclass
@@ -156,7 +134,7 @@ class TwendyWorld:
             np.r_[m.sensor_adr[m.sensor(f"{f}_ft_force").id] + np.arange(3),
                   m.sensor_adr[m.sensor(f"{f}_ft_torque").id] + np.arange(3)] for f in FT_FINGERS])
         self._object_body = m.body("object").id
-        self._holder = int(m.body_mocapid[m.body("stage_holder").id])
+        self._holder = int(m.body_mocapid[m.body(STAGE_HOLDER).id])
         self._weld = m.equality(STAGE_WELD).id
         self._tip = {f: m.body(f"{f}_fingertip").id for f in FT_FINGERS}
         self.rng = np.random.default_rng(self.config.seed)

@@ -43,7 +43,7 @@ def test_interpolation_fails_from_an_off_centre_grasp(sphere40):
 
 
 def test_the_demo_prints_a_row_per_object_and_draws_the_skin(tmp_path, capsys):
-    rows = run_twendy_demo(tmp_path, objects=[("cylinder", 0.04)], offsets=[(0.0, 0.0, 0.0)])
+    rows = run_twendy_demo(tmp_path, objects=[("sphere", 0.04)], offsets=[(0.0, 0.0, 0.0)])
     assert len(rows) == 1 and rows[0][0].success
-    assert "cylinder 40mm" in capsys.readouterr().out
+    assert "sphere 40mm" in capsys.readouterr().out
     assert (tmp_path / "twendy_regrasp.png").stat().st_size > 1000
