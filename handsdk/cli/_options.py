@@ -169,11 +169,19 @@ def apply_threads(args: argparse.Namespace) -> None:
     torch.set_num_threads(args.threads)
 
 
-def add_trial_options(p: argparse.ArgumentParser, *, offsets: bool = True) -> None:
-    """The options of the commands that run trials in simulation (eval, collect, rollouts,
-    ceiling): the offsets' square, the postures and grasp force, the encoder error, the threads."""
-    if offsets:
-        add_offset_arguments(p)
+def trial_fields(args: argparse.Namespace) -> dict[str, Any]:
+    """What the options of :func:`add_trial_options`, ``--tasks``, ``--object``, ``--seed`` and
+    ``--quiet`` give the runs of ``handsdk.demonstrations.run`` (lengths in m)."""
+    half_width, centre = offset_square(args)
+    return {"tasks": tuple(map(task_or_number, args.tasks)), "object": args.object.name,
+            "postures": tuple(args.postures), "grasp_force": args.grasp_force, "half_width": half_width,
+            "centre": centre, "seed": args.seed, "encoder_error": args.encoder_error, "quiet": args.quiet}
+
+
+def add_trial_options(p: argparse.ArgumentParser) -> None:
+    """The options of the commands that run trials in simulation (eval, collect, rollouts): the
+    offsets' square, the postures and grasp force, the encoder error, the threads."""
+    add_offset_arguments(p)
     add_postures_arguments(p)
     add_encoder_error_argument(p)
     add_threads_argument(p)

@@ -38,16 +38,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.cli._options import apply_threads, offset_square, task_or_number, validated
+    from handsdk.cli._options import apply_threads, trial_fields, validated
     from handsdk.demonstrations.run import CollectRun, collect
 
     apply_threads(args)
-    half_width, centre = offset_square(args)
-    config = validated(
-        CollectRun, out=args.out, tasks=tuple(map(task_or_number, args.tasks)), object=args.object.name,
-        postures=tuple(args.postures), grasp_force=args.grasp_force, half_width=half_width, centre=centre,
-        seed=args.seed, encoder_error=args.encoder_error, quiet=args.quiet, trials=args.trials,
-        demonstrator=args.demonstrator, controller=args.controller, keep_failures=args.keep_failures)
+    config = validated(CollectRun, out=args.out, **trial_fields(args), trials=args.trials,
+                       demonstrator=args.demonstrator, controller=args.controller, keep_failures=args.keep_failures)
     for report in collect(config):
         print(f"{report.task}: kept {report.kept} successful trials of {report.attempts} offsets "
               f"({report.success_rate:.0%}; {report.tries} trials run) in {report.folder}")

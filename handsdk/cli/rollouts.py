@@ -39,16 +39,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.cli._options import apply_threads, offset_square, task_or_number, validated
+    from handsdk.cli._options import apply_threads, trial_fields, validated
     from handsdk.demonstrations.run import RolloutsRun, rollouts
 
     apply_threads(args)
-    half_width, centre = offset_square(args)
-    config = validated(
-        RolloutsRun, out=args.out, tasks=tuple(map(task_or_number, args.tasks)), object=args.object.name,
-        postures=tuple(args.postures), grasp_force=args.grasp_force, half_width=half_width, centre=centre,
-        seed=args.seed, encoder_error=args.encoder_error, quiet=args.quiet, controller=args.controller,
-        expert=args.expert, trials=args.trials, mix=args.mix)
+    config = validated(RolloutsRun, out=args.out, **trial_fields(args), controller=args.controller,
+                       expert=args.expert, trials=args.trials, mix=args.mix)
     for report in rollouts(config):
         print(f"{report.task}: recorded {report.kept} grasped rollouts ({report.successes} successful, mix"
               f" {report.mix:g}) in {report.folder}")

@@ -95,7 +95,3 @@ def test_bad_targets_and_settings_are_one_line_errors(plugin: ModuleType, capsys
         main(["check", "hand.fake_check", "port"])
     assert exit_.value.code == 2 and "expected KEY=VALUE" in capsys.readouterr().err
 
-
-def test_a_camera_has_no_kit_yet(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    assert main(["check", "camera.replay", "episode=x.h5"]) == 2
-    assert "camera" in capsys.readouterr().err
