@@ -6,12 +6,13 @@
     handsdk check tactile.uskin_serial port=/dev/serial/by-id/usb-FTDI_... sensor_id=0
     handsdk check tactile.xela_ws --rig my_rig.json --device index
     handsdk check stage.xyz_stage protocol=zaber port=/dev/serial/by-id/usb-Zaber_... --allow-motion
+    handsdk check camera.digit serial=D20396                        # keep the gel untouched
 
 Any registered backend (``handsdk.backends``: the built-ins and those that join through the
 ``handsdk.backends`` entry points) is built through the registry, from its section of the rig
 file (``--rig``, passed on unchanged) and the ``KEY=VALUE`` settings after it (JSON values, or
-text), validated by the backend's own configuration model. ``allegro``, ``uskin``, ``xela`` and
-``stage`` are short for the built-in hardware backends.
+text), validated by the backend's own configuration model. ``allegro``, ``uskin``, ``xela``,
+``stage`` and ``digit`` are short for the built-in hardware backends.
 
 Hands: without ``--allow-motion`` the hand is only connected and read (identity, joint state);
 with it, each chosen joint moves a few hundredths of a radian towards the middle of its range.
@@ -32,7 +33,7 @@ from typing import Any
 from handsdk.interfaces.errors import ConfigurationError, HandsdkError
 
 SHORT_NAMES = {"allegro": "hand.allegro_can", "uskin": "tactile.uskin_serial", "xela": "tactile.xela_ws",
-               "stage": "stage.xyz_stage"}
+               "stage": "stage.xyz_stage", "digit": "camera.digit"}
 SINGLE_ROLES = ("hand", "stage")
 
 
@@ -136,6 +137,10 @@ def _kit(role: str) -> Callable[[Callable[[], Any]], list[str]]:
         from handsdk.testing.stage import check_stage
 
         return check_stage
+    if role == "camera":
+        from handsdk.testing.camera import check_camera
+
+        return check_camera
     raise ConfigurationError(f"no conformance kit for {role} devices yet")
 
 

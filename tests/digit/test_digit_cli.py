@@ -41,3 +41,12 @@ def test_emulate_digit_serves_what_the_driver_reads(capsys: pytest.CaptureFixtur
         assert camera.wait_for_frame().image.shape == (320, 240, 3)
     runner.join()
     assert done == [0]
+
+
+def test_check_runs_the_camera_kit_on_a_digit_stream(capsys: pytest.CaptureFixture[str]) -> None:
+    from handsdk.sim.emulators.digit_stream import DigitStreamEmulator, synthetic_frames
+
+    with DigitStreamEmulator(synthetic_frames(10)) as server:
+        assert main(["check", "digit", f"source={server.url}"]) == 0
+    out = capsys.readouterr().out
+    assert "ok  check_rate_matches_the_stream_mode" in out and "FAILED" not in out

@@ -10,6 +10,8 @@ from typing import Any
 import cv2
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from handsdk.drivers.digit import DigitCamera, DigitConfig, find_digit, list_digits
 from handsdk.drivers.digit.driver import led_control_value
@@ -137,16 +139,32 @@ def test_nothing_listening_is_device_not_found() -> None:
         DigitCamera("thumb", config).connect()
 
 
-def test_a_video_file_is_served_at_its_rate(tmp_path: Path, frames: list[np.ndarray]) -> None:
+def test_a_video_file_is_served_as_a_live_camera(tmp_path: Path, frames: list[np.ndarray]) -> None:
     path = str(tmp_path / "digit.avi")
-    writer = cv2.VideoWriter(path, cv2.VideoWriter.fourcc(*"MJPG"), 30.0, (240, 320))
-    for f in frames * 3:
+    writer = cv2.VideoWriter(path, cv2.VideoWriter.fourcc(*"MJPG"), 30.0, (320, 240))  # raw, as streamed
+    for f in frames:
+        writer.write(cv2.cvtColor(to_raw(f), cv2.COLOR_RGB2BGR))
+    writer.release()
+    with DigitCamera("thumb", DigitConfig(source=path, stream_mode="QVGA_30")) as camera:
+        seen = [camera.wait_for_frame() for _ in range(30)]  # past the end: the file starts again
+        assert all(f.image.shape == (320, 240, 3) for f in seen)
+        numbers = [f.frame_number for f in seen]
+        assert numbers == sorted(set(numbers))
+        assert camera.dropped_frames == 0  # gaps are measured on the file's own timestamps
+        assert camera.stats.reconnects >= 1
+    # a file of the other orientation is not the configured stream
+    upright = str(_vendor_file(tmp_path, frames))
+    with pytest.raises(ProtocolError, match="wrong resolution"):
+        DigitCamera("thumb", DigitConfig(source=upright, stream_mode="QVGA_30")).connect()
+
+
+def _vendor_file(tmp_path: Path, frames: list[np.ndarray]) -> Path:
+    path = tmp_path / "upright.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"MJPG"), 30.0, (240, 320))
+    for f in frames:
         writer.write(cv2.cvtColor(f, cv2.COLOR_RGB2BGR))
     writer.release()
-    config = DigitConfig(source=path, stream_mode="QVGA_30", orientation="raw")
-    # a file written in the vendor's orientation is 320 rows: served "raw" it is (320, 240)
-    with pytest.raises(ProtocolError):
-        DigitCamera("thumb", config).connect()
+    return path
 
 
 # -- V4L2: what is sent to the device --------------------------------------------------------
@@ -224,6 +242,13 @@ def test_a_digit_gets_resolution_before_rate_and_its_leds(tmp_path: Path) -> Non
         assert camera.reference.image.shape == (640, 480, 3)
         camera.set_led_intensity((15, 0, 7))
         assert fake.sets[-1] == (cv2.CAP_PROP_ZOOM, 0xF07)
+
+
+@given(rgb=st.tuples(*[st.integers(0, 15)] * 3), revision=st.integers(200, 999))
+def test_the_led_value_packs_four_bits_per_channel(rgb: tuple[int, int, int], revision: int) -> None:
+    value = led_control_value(rgb, revision)
+    assert 0 <= value <= 4095
+    assert ((value >> 8) & 15, (value >> 4) & 15, value & 15) == rgb
 
 
 def test_old_firmware_has_one_led_level() -> None:

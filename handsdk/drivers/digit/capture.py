@@ -79,17 +79,19 @@ class FrameGrabber:
         convert: applied to each accepted BGR frame (colour order, orientation); must copy.
         device_timestamps: measure gaps on ``CAP_PROP_POS_MSEC`` (V4L2 buffers, files).
         pace: hand frames out no faster than ``fps`` (a file read as if live).
+        loop: at the end of the source start it again at once (a file), rather than treat it as lost.
     """
 
     def __init__(self, open_capture: Opener, fps: float, shape: tuple[int, int],
                  convert: Callable[[Image], Image], *, clock: Clock | None = None,
                  stall_timeout: float = 1.0, reconnect_interval: float = 0.5,
-                 device_timestamps: bool = False, pace: bool = False, label: str = "camera") -> None:
+                 device_timestamps: bool = False, pace: bool = False, loop: bool = False,
+                 label: str = "camera") -> None:
         self._open = open_capture
         self.fps, self.shape, self._convert = float(fps), shape, convert
         self.clock = clock or MonotonicClock()
         self.stall_timeout, self.reconnect_interval = stall_timeout, reconnect_interval
-        self.device_timestamps, self.pace, self.label = device_timestamps, pace, label
+        self.device_timestamps, self.pace, self.loop, self.label = device_timestamps, pace, loop, label
         self._cap: Capture | None = None
         self._cap_lock = threading.Lock()
         self._new = threading.Condition()
@@ -191,7 +193,8 @@ class FrameGrabber:
                 source_ms = cap.get(cv2.CAP_PROP_POS_MSEC) if ok and self.device_timestamps and cap else 0.0
             arrival = self.clock.now()
             if not ok or frame is None:
-                self._lose("the video source stopped sending (unplugged, or the stream ended)")
+                if not (self.loop and self._restart()):
+                    self._lose("the video source stopped sending (unplugged, or the stream ended)")
                 continue
             if self.pace:
                 next_due = max(next_due + 1.0 / self.fps, time.monotonic())
@@ -234,6 +237,20 @@ class FrameGrabber:
             self._gone = reason
             self._last_source_time = None
             self._new.notify_all()
+
+    def _restart(self) -> bool:
+        """Reopen at once (a file at its end); the next frame's time is not a gap."""
+        cap = self._open()
+        if cap is None:
+            return False
+        with self._cap_lock:
+            if self._cap is not None:
+                self._cap.release()
+            self._cap = cap
+        with self._new:
+            self._last_source_time = None
+        self._reconnects += 1
+        return True
 
     def _reopen(self) -> bool:
         if self._stop.wait(self.reconnect_interval):

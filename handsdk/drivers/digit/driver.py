@@ -8,7 +8,8 @@ are handed out RGB, in the vendor's orientation unless ``orientation: raw``.
 
 A ``source`` that is a file or a URL (an MJPEG stream such as ``handsdk emulate digit``) is
 opened with OpenCV's FFmpeg backend with open and read timeouts, so the same capture path runs
-without a device; such a source serves one stream mode (the configured one, checked on every
+without a device (a file is served at its frame rate and starts again at its end, as if live);
+such a source serves one stream mode (the configured one, checked on every
 frame) and has no LEDs to set. Capture, drop counting, stall and reconnect are
 :class:`~handsdk.drivers.digit.capture.FrameGrabber`'s.
 
@@ -156,7 +157,7 @@ class DigitCamera(TactileCamera):
             self._opener(source), mode.fps, (mode.height, mode.width), self._convert, clock=self.clock,
             stall_timeout=self.config.stall_timeout, reconnect_interval=self.config.reconnect_interval,
             device_timestamps=self.controllable or file_source,
-            pace=file_source and self.config.pace_files, label=self.label)
+            pace=file_source and self.config.pace_files, loop=file_source, label=self.label)
         self._grabber.start()
         try:
             self._last_number = self._grabber.wait_new(-1, self.config.connect_timeout).frame_number
