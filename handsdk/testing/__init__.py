@@ -6,7 +6,8 @@ their own tests live in :mod:`handsdk.testing.fakes`.
 
 - :func:`check_hand` (``handsdk.testing.hand``) takes a hand and returns a ``HandReport`` of
   every named check (``report.raise_if_failed()`` to fail a test);
-- :func:`check_tactile_array`, :func:`check_force_torque`, :func:`check_stage` take a factory
+- :func:`check_tactile_array`, :func:`check_force_torque`, :func:`check_stage`,
+  :func:`check_camera` take a factory
   (some checks need a fresh, unconnected device) and raise :class:`ConformanceError` at the
   first broken promise, naming the check.
 
@@ -14,10 +15,11 @@ All take ``advance``: how to let time pass between reads (``rig.tick`` on a simu
 rig; nothing or a sleep on hardware).
 """
 
+from handsdk.testing.camera import check_camera
 from handsdk.testing.force_torque import ConformanceError, check_force_torque
 from handsdk.testing.hand import HandReport, check_hand
 from handsdk.testing.stage import check_stage
 from handsdk.testing.tactile import check_tactile_array
 
-__all__ = ["ConformanceError", "HandReport", "check_force_torque", "check_hand", "check_stage",
+__all__ = ["ConformanceError", "HandReport", "check_camera", "check_force_torque", "check_hand", "check_stage",
            "check_tactile_array"]
