@@ -25,7 +25,7 @@ import numpy as np
 from handsdk.drivers.twendy_bridge import TwendyBridgeConfig, TwendyBridgeHand
 from handsdk.interfaces import JointTarget
 from handsdk.sim.config import ObjectConfig
-from handsdk.sim.twendy_regrasp import interpolation, regrasp_postures, regrasp_rig, run_regrasp_trial
+from handsdk.sim.tasks.twendy_regrasp import interpolation, regrasp_postures, regrasp_rig, run_regrasp_trial
 
 
 def real_time_factor(sim_seconds: float, timestep: float) -> tuple[float, float, int]:

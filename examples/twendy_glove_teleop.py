@@ -19,7 +19,7 @@ from handsdk.interfaces.glove import cyberglove_22
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
 from handsdk.sim.glove_operator import SimulatedOperator
-from handsdk.sim.twendy_regrasp import RegraspPostures, regrasp_postures, regrasp_rig, run_regrasp_trial
+from handsdk.sim.tasks.twendy_regrasp import RegraspPostures, regrasp_postures, regrasp_rig, run_regrasp_trial
 from handsdk.teleop.skill import GloveTeleoperation
 from handsdk.teleop.twendy_glove import SEED000_MAPPING
 

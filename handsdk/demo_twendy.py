@@ -19,7 +19,7 @@ import numpy as np
 from handsdk.hands import twendy_one as t1
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.sim.twendy_regrasp import (
+from handsdk.sim.tasks.twendy_regrasp import (
     RegraspOutcome,
     interpolation,
     regrasp_postures,

@@ -6,7 +6,7 @@ import pytest
 from handsdk.demo_twendy import run_twendy_demo
 from handsdk.hands import twendy_one as t1
 from handsdk.sim.config import ObjectConfig
-from handsdk.sim.twendy_regrasp import interpolation, regrasp_postures, regrasp_rig, run_regrasp_trial
+from handsdk.sim.tasks.twendy_regrasp import interpolation, regrasp_postures, regrasp_rig, run_regrasp_trial
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@ split). A :class:`Task` places the object by the stage's ground truth, says when
 ends and judges it from ground truth into an :class:`Outcome`; the papers' twist, push and
 translate are :class:`PinchTask` s. :func:`run_episode` runs one trial: place, grasp
 (:class:`~handsdk.skills.grasp.Grasp`, over the interfaces only), the skill's loop, judge.
+Seed 000's regrasp on the simulated TWENDY-ONE is :mod:`~handsdk.sim.tasks.twendy_regrasp`.
 """
 
 from handsdk.sim.tasks.base import Task, world_of
