@@ -25,6 +25,8 @@ def make_pair(plant: HandPlant | None = None, emulator_kwargs: dict | None = Non
     channel = fresh_channel()
     emulator = AllegroCanEmulator(channel=channel, plant=plant or StaticPlant(),
                                   **(emulator_kwargs or {})).start()
+    # a loaded test machine holds threads up for 100s of ms: tests not about stalls allow 1 s
+    config.setdefault("stall_fault_s", 1.0)
     cfg = AllegroCanConfig(interface="virtual", channel=channel, foreign_listen_s=0.01,
                            connect_timeout_s=1.0, **config)  # type: ignore[arg-type]
     return emulator, AllegroCanHand("hand", cfg)
