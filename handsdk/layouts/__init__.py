@@ -3,7 +3,7 @@
 >>> load_layout("seed_fingertip_24").n_taxels
 24
 >>> sorted(available_layouts())[:2]
-['seed_fingertip_24', 'xela_uscuah_30']
+['seed_fingertip_24', 'twendy_one_skin_241']
 """
 
 from __future__ import annotations

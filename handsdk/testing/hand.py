@@ -9,7 +9,7 @@ few hundredths of a radian on the chosen joints, always towards the middle of th
 >>> from handsdk.testing.fakes import FakeHand
 >>> report = check_hand(FakeHand(), advance=lambda: None)
 >>> report.passed, len(report.results)
-(True, 12)
+(True, 13)
 
 Imports only ``handsdk.interfaces``.
 """
@@ -231,6 +231,29 @@ def check_returned_states_never_change(ctx: _Context) -> None:
         _fail(broken)
 
 
+def check_joint_state(ctx: _Context) -> None:
+    """Where motors and joints differ (``spec.transmission``), a state carries finite spring
+    displacements inside the springs' ranges and the joint angles that follow from the motors and
+    springs; elsewhere it carries neither."""
+    spec, state = ctx.hand.spec, ctx.hand.read()
+    t = spec.transmission
+    if t is None:
+        if state.spring_displacements is not None or state.joint_angles is not None:
+            _fail("a hand without a transmission reported spring displacements or joint angles")
+        return
+    springs, joints = state.spring_displacements, state.joint_angles
+    if springs is None or springs.shape != (t.n_springs,) or not np.all(np.isfinite(springs)):
+        _fail(f"spring displacements are not ({t.n_springs},) finite")
+    if joints is None or joints.shape != (t.n_joints,):
+        _fail(f"joint angles are not ({t.n_joints},)")
+    reach = np.array([(s.lower, s.upper) for s in t.springs]).reshape(-1, 2)
+    if np.any(springs < reach[:, 0] - ctx.position_margin) or np.any(springs > reach[:, 1] + ctx.position_margin):
+        _fail("spring displacements outside the springs' ranges")
+    expected = t.joint_angles(state.positions, springs)
+    if not np.allclose(joints, expected, atol=1e-6):
+        _fail(f"joint angles differ from motors minus springs by up to {np.max(np.abs(joints - expected)):.2e} rad")
+
+
 def check_deactivate(ctx: _Context) -> None:
     """After deactivate(), command() raises NotActiveError again."""
     ctx.hand.deactivate()
@@ -259,6 +282,7 @@ CHECKS: tuple[tuple[Callable[[_Context], None], str], ...] = (
     (check_small_move, "active"),
     (check_fresh_samples, "active"),
     (check_returned_states_never_change, "connected"),
+    (check_joint_state, "connected"),
     (check_deactivate, "active"),
 )
 
