@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.sim.config import MAX_ENCODER_ERROR  # pydantic only: no MuJoCo at parse time
+from handsdk.sim.config import MAX_ENCODER_ERROR
 from handsdk.skills.grasp import GRASP_FORCE
 
 if TYPE_CHECKING:
@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 
 M = TypeVar("M", bound="BaseModel")
 
+DEFAULT_OBJECT = "sphere_40"  # the seeds' object
 OBJECT_FORMS = "a name <shape>_<mm> or <shape>:<mm> (sphere, cylinder, egg, cube; 20-60 mm), e.g. sphere_40, cylinder:35"
 
 
@@ -112,13 +113,18 @@ def add_controller_argument(p: argparse.ArgumentParser, default: str | None = No
                         + ("" if default is None else f"; default {default}"))
 
 
-def add_object_argument(p: argparse.ArgumentParser, default: str | None = "sphere_40", *,
+def add_object_argument(p: argparse.ArgumentParser, default: str | None = DEFAULT_OBJECT, *,
                         repeatable: bool = False, aliases: tuple[str, ...] = ()) -> None:
-    """``--object NAME`` (``repeatable``: one or more after the flag), parsed to an ObjectSpec."""
+    """``--object NAME`` (``repeatable``: one or more after the flag, read with :func:`objects_of`),
+    parsed to an ObjectSpec; the default is parsed only when the command runs."""
     p.add_argument("--object", *aliases, type=object_spec, metavar="OBJECT", dest="objects" if repeatable else "object",
-                   nargs="+" if repeatable else None, default=None if default is None else
-                   [object_spec(default)] if repeatable else object_spec(default),
+                   nargs="+" if repeatable else None, default=default,
                    help=f"{OBJECT_FORMS}" + ("" if default is None else f" (default {default})"))
+
+
+def objects_of(args: argparse.Namespace) -> list[ObjectSpec]:
+    """A repeatable ``--object``'s objects (argparse parses a default into one, not a list)."""
+    return list(args.objects) if isinstance(args.objects, list) else [args.objects]
 
 
 def add_offset_arguments(p: argparse.ArgumentParser, default_mm: float = 5.0) -> None:

@@ -72,14 +72,14 @@ def register(sub: argparse._SubParsersAction[Any]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.cli._options import apply_threads, offset_square, task_or_number, validated
+    from handsdk.cli._options import apply_threads, objects_of, offset_square, task_or_number, validated
     from handsdk.evaluation.protocols import SWEEP, EvalConfig
     from handsdk.evaluation.run import EvaluationRun, default_postures_cache, evaluate
 
     apply_threads(args)
     half_width, centre = offset_square(args)
     protocol = validated(
-        EvalConfig, tasks=tuple(map(task_or_number, args.tasks)), objects=tuple(o.name for o in args.objects),
+        EvalConfig, tasks=tuple(map(task_or_number, args.tasks)), objects=tuple(o.name for o in objects_of(args)),
         trials=args.trials, half_width=half_width, centre=centre,
         grid_half_width=None if args.grid is None else args.grid / 1000, grid_repeats=args.grid_repeats,
         sweep=SWEEP if args.sweep else (), sweep_trials=args.sweep_trials, seed=args.seed,

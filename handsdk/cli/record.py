@@ -23,9 +23,12 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from handsdk.cli._options import add_controller_argument, add_object_argument, add_postures_arguments
-
-DEFAULT_OBJECT = "sphere_40"  # the seeds' object: the postures a controller runs on without --object
+from handsdk.cli._options import (
+    DEFAULT_OBJECT,
+    add_controller_argument,
+    add_object_argument,
+    add_postures_arguments,
+)
 
 if TYPE_CHECKING:
     from handsdk.skills.base import Skill

@@ -11,7 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from handsdk.cli import build_parser, main
-from handsdk.cli._options import object_spec
+from handsdk.cli._options import object_spec, objects_of
 from handsdk.interfaces.errors import ConfigurationError
 
 SHAPES = ("sphere", "cylinder", "egg", "cube")
@@ -69,8 +69,8 @@ def test_an_unknown_shape_names_the_known_ones() -> None:
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_every_command_takes_the_same_object_syntax(command: str) -> None:
     args = build_parser().parse_args([command, *COMMANDS[command], "--object", "cylinder:35"])
-    parsed = args.objects if command == "eval" else args.object
-    assert parsed in (ObjectSpec("cylinder", 0.035), [ObjectSpec("cylinder", 0.035)])
+    parsed = objects_of(args) if command == "eval" else [args.object]
+    assert parsed == [ObjectSpec("cylinder", 0.035)]
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
@@ -86,5 +86,5 @@ def test_a_bad_object_is_one_line_and_exit_2(command: str, tmp_path: Path, capsy
 
 def test_eval_takes_several_objects_and_the_old_flag() -> None:
     args = build_parser().parse_args(["eval", "--objects", "sphere_40", "egg:40"])
-    assert [o.name for o in args.objects] == ["sphere_40", "egg_40"]
-    assert [o.name for o in build_parser().parse_args(["eval"]).objects] == ["sphere_40"]
+    assert [o.name for o in objects_of(args)] == ["sphere_40", "egg_40"]
+    assert [o.name for o in objects_of(build_parser().parse_args(["eval"]))] == ["sphere_40"]
