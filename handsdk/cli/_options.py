@@ -110,6 +110,7 @@ def add_controller_argument(p: argparse.ArgumentParser, default: str | None = No
                    help=f"{role}: interpolation | pretrained | pretrained:NAME | pretrained-map | hold | sine |"
                         " recorded | a saved controller's stem or file | a folder of them | module:attr"
                         + (" (repeatable)" if repeatable else "")
+                        + "".join(f"; {alias}: its old name" for alias in aliases)
                         + ("" if default is None else f"; default {default}"))
 
 
