@@ -242,9 +242,12 @@ def check_joint_state(ctx: _Context) -> None:
             _fail("a hand without a transmission reported spring displacements or joint angles")
         return
     springs, joints = state.spring_displacements, state.joint_angles
-    if springs is None or springs.shape != (t.n_springs,) or not np.all(np.isfinite(springs)):
+    if springs is None or joints is None:
+        _fail("a hand with a transmission reported no spring displacements or no joint angles")
+        return
+    if springs.shape != (t.n_springs,) or not np.all(np.isfinite(springs)):
         _fail(f"spring displacements are not ({t.n_springs},) finite")
-    if joints is None or joints.shape != (t.n_joints,):
+    if joints.shape != (t.n_joints,):
         _fail(f"joint angles are not ({t.n_joints},)")
     reach = np.array([(s.lower, s.upper) for s in t.springs]).reshape(-1, 2)
     if np.any(springs < reach[:, 0] - ctx.position_margin) or np.any(springs > reach[:, 1] + ctx.position_margin):
