@@ -317,3 +317,17 @@ def test_a_correction_controller_settles_on_its_correction() -> None:
         skill.step(observation())
     # the designed motion moves to its last step, the (zero) correction never does
     assert skill.info.reason is DoneReason.GOAL_REACHED
+
+
+def test_the_shipped_twist_that_succeeds_says_it_reached_its_goal() -> None:
+    from handsdk.config import seed_rig_config
+    from handsdk.rig import Rig
+    from handsdk.sim.tasks import run_episode
+    from handsdk.skills.grasp import GRASP_FORCE
+
+    postures = POSTURES.pressing_to(GRASP_FORCE)
+    skill = Twist.pretrained(postures)
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        outcome = run_episode(rig, skill, postures, "twist")
+    assert outcome.success
+    assert skill.info.reason is DoneReason.GOAL_REACHED and skill.info.target_spread is not None
