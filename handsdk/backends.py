@@ -126,13 +126,15 @@ def backend_class(role: str, backend: str) -> type[Device]:
     return cls  # type: ignore[no-any-return]
 
 
-def build_device(role: str, name: str, config: Any, rig_config: Any = None) -> Device:
+def build_device(role: str, name: str, config: Any, rig_config: Any = None,
+                 resources: RigResources | None = None) -> Device:
     """A device of the backend its configuration names (``config``: the backend's ``Config``,
-    as :class:`~handsdk.config.RigConfig` validated it), built as a rig builds it, with fresh
-    ``RigResources`` of its own.
+    as :class:`~handsdk.config.RigConfig` validated it), built as a rig builds it, with
+    ``resources`` (default: fresh ones of its own).
 
     Raises:
         ConfigurationError: the backend is not registered or does not import.
     """
     cls = backend_class(role, config.backend)
-    return cls.from_config(name, config, RigResources(config=rig_config))  # type: ignore[attr-defined,no-any-return]
+    resources = resources if resources is not None else RigResources(config=rig_config)
+    return cls.from_config(name, config, resources)  # type: ignore[attr-defined,no-any-return]

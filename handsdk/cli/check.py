@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -99,23 +100,46 @@ def device_config(target: str, settings: dict[str, Any], rig: Path | None = None
     return role, name, found, config
 
 
+class _Devices:
+    """Builds the device afresh for each check (as a rig builds it), and lets time pass on the
+    newest one: a simulated world steps one control period, a hand with a clock of its own waits
+    three of its cycles (the Allegro's 3 ms), anything else sleeps one control period."""
+
+    def __init__(self, role: str, name: str, config: Any, rig_config: Any) -> None:
+        self.role, self.name, self.config, self.rig_config = role, name, config, rig_config
+        self.resources: Any = None
+        self.device: Any = None
+
+    def make(self) -> Any:
+        from handsdk.backends import RigResources, build_device
+
+        self.resources = RigResources(config=self.rig_config)
+        self.device = build_device(self.role, self.name, self.config, self.rig_config, self.resources)
+        return self.device
+
+    def advance(self) -> None:
+        period = self.rig_config.control_period
+        if self.resources is not None and self.resources.timebase is not None:
+            self.resources.timebase.tick(period)
+        elif hasattr(self.device, "wait_cycle"):
+            for _ in range(3):
+                self.device.wait_cycle(timeout=0.1)
+        else:
+            time.sleep(period)
+
+
 def run(args: argparse.Namespace) -> int:
-    from handsdk.backends import build_device
-
     role, name, config, rig_config = device_config(args.target, dict(args.settings), args.rig, args.device)
-
-    def make() -> Any:
-        return build_device(role, name, config, rig_config)
-
+    devices = _Devices(role, name, config, rig_config)
     print(f"checking {role}.{config.backend} {name!r}" + (" (moves ALLOWED)" if args.allow_motion else ""))
     if role == "hand":
-        return _check_hand(make(), args)
+        return _check_hand(devices, args)
     if role == "stage" and not args.allow_motion:
         print("the stage checks home and move the stage; clear its travel and pass --allow-motion")
         return 2
     kit = _kit(role)
     try:
-        names = kit(make)
+        names = kit(devices.make, devices.advance)
     except (AssertionError, HandsdkError) as err:
         print(f"FAILED {err}")
         return 1
@@ -124,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _kit(role: str) -> Callable[[Callable[[], Any]], list[str]]:
+def _kit(role: str) -> Callable[[Callable[[], Any], Callable[[], None]], list[str]]:
     if role == "tactile":
         from handsdk.testing.tactile import check_tactile_array
 
@@ -144,22 +168,17 @@ def _kit(role: str) -> Callable[[Callable[[], Any]], list[str]]:
     raise ConfigurationError(f"no conformance kit for {role} devices yet")
 
 
-def _check_hand(hand: Any, args: argparse.Namespace) -> int:
+def _check_hand(devices: _Devices, args: argparse.Namespace) -> int:
     from handsdk.testing.hand import check_hand
 
+    hand = devices.make()
     prefixes = [p.strip() for p in args.joints.split(",") if p.strip()]
     joints = [i for i, joint in enumerate(hand.spec.joint_names) if any(joint.startswith(p) for p in prefixes)]
     if not joints:
         raise ConfigurationError(f"--joints {args.joints}: no joint of {hand.spec.name} starts so;"
                                  f" its joints: {', '.join(hand.spec.joint_names)}")
-    wait_cycle = getattr(hand, "wait_cycle", None)  # a hand with a clock of its own (the Allegro's 3 ms)
-
-    def advance() -> None:
-        for _ in range(3):
-            wait_cycle(timeout=0.1)  # type: ignore[misc]  # only passed where it is not None
-
     try:
-        report = check_hand(hand, advance=advance if wait_cycle else None, joints=joints,
+        report = check_hand(hand, advance=devices.advance, joints=joints,
                             amplitude=args.amplitude_rad, allow_motion=args.allow_motion)
     except HandsdkError as err:
         print(f"error: {err}")

@@ -95,3 +95,11 @@ def test_bad_targets_and_settings_are_one_line_errors(plugin: ModuleType, capsys
         main(["check", "hand.fake_check", "port"])
     assert exit_.value.code == 2 and "expected KEY=VALUE" in capsys.readouterr().err
 
+
+
+@pytest.mark.parametrize("argv", [["hand.mujoco", "--allow-motion"], ["tactile.mujoco", "fingertip=index"],
+                                  ["force_torque.mujoco", "fingertip=thumb"], ["stage.mujoco", "--allow-motion"]])
+def test_the_simulated_backends_pass_through_the_same_command(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    # time passes on the simulated world's clock: each check's advance steps its physics
+    assert main(["check", *argv]) == 0
+    assert "FAIL" not in capsys.readouterr().out
