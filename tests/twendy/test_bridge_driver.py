@@ -15,14 +15,15 @@ from handsdk.testing import check_force_torque, check_hand, check_tactile_array
 
 @pytest.fixture
 def emulator():
-    emu = TwendyBridgeEmulator(world=TwendyWorld(TwendySimConfig(noise=False))).start()
+    # Watchdogs at half a second both ways: a loaded CI machine may stall a thread for 100 ms.
+    emu = TwendyBridgeEmulator(world=TwendyWorld(TwendySimConfig(noise=False)), watchdog_s=0.5).start()
     yield emu
     emu.close()
 
 
 def _hand(emu, **kwargs):
     host, port = emu.address
-    return TwendyBridgeHand("hand", TwendyBridgeConfig(host=host, port=port, **kwargs))
+    return TwendyBridgeHand("hand", TwendyBridgeConfig(host=host, port=port, **{"state_timeout_s": 0.5, **kwargs}))
 
 
 def _wait_until(condition, timeout=2.0):
@@ -37,7 +38,7 @@ def _wait_until(condition, timeout=2.0):
 def bridge_rig_config(emu):
     host, port = emu.address
     where = {"host": host, "port": port}
-    return {"backend": "twendy_bridge", "hand": where, "tactile": {"skin": where},
+    return {"backend": "twendy_bridge", "hand": {**where, "state_timeout_s": 0.5}, "tactile": {"skin": where},
             "force_torque": {"index": {**where, "fingertip": "index"}, "thumb": {**where, "fingertip": "thumb"}}}
 
 
