@@ -58,9 +58,6 @@ def build_bench(shape: Shape, optics: DigitOptics) -> mujoco.MjSpec:
     spec.option.timestep = TIMESTEP
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    # round objects drawn within about a micrometre of their shape (MuJoCo tessellates them)
-    spec.visual.quality.numslices = 96
-    spec.visual.quality.numstacks = 96
     spec.visual.global_.offwidth, spec.visual.global_.offheight = 640, 640
     spec.stat.extent = 0.1  # near plane 1 mm in front of cameras
     digit = spec.worldbody.add_body(name="digit")

@@ -22,6 +22,7 @@ of the gel; the camera sits on -z.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -37,6 +38,7 @@ Image = npt.NDArray[np.uint8]
 Map = npt.NDArray[np.float32]
 
 _NOISE_BANK = 4  # noise fields drawn once per shader
+ROUND_SLICES = 128  # slices and stacks of round geoms in the tactile camera's context
 HIDDEN_GROUP = 3  # geom group of the gel and housing: drawn by no tactile camera (nor by default)
 VISUAL_GROUP = 2  # their drawn-only skin: default renders show it, tactile cameras do not
 
@@ -94,7 +96,7 @@ class DigitOptics:
     def at_resolution(self, rows: int, cols: int) -> DigitOptics:
         """The same optics imaged at another size (a VGA stream: 640 x 480)."""
         scale = rows / self.rows
-        return _replace(self, rows=rows, cols=cols, blur=_odd(self.blur * scale))
+        return dataclasses.replace(self, rows=rows, cols=cols, blur=_odd(self.blur * scale))
 
 
 def _f32(array: object) -> Map:
@@ -104,12 +106,6 @@ def _f32(array: object) -> Map:
 def _odd(n: float) -> int:
     k = round(n)
     return k + 1 if k > 0 and k % 2 == 0 else k
-
-
-def _replace(optics: DigitOptics, **changes: object) -> DigitOptics:
-    import dataclasses
-
-    return dataclasses.replace(optics, **changes)  # type: ignore[arg-type]
 
 
 @dataclass
@@ -259,6 +255,10 @@ class GelDepthCamera:
                                      f"{model.vis.global_.offheight}) is smaller than the Digit image "
                                      f"({optics.cols}x{optics.rows}): raise visual.global offwidth/offheight")
         self.camera_id = model.camera(camera).id
+        # MuJoCo draws round geoms as meshes it makes with each rendering context: fine enough
+        # here that a sphere's or a stick's outline is within a few micrometres of its shape
+        quality = model.vis.quality
+        quality.numslices, quality.numstacks = max(quality.numslices, ROUND_SLICES), max(quality.numstacks, ROUND_SLICES)
         self._renderer = mujoco.Renderer(model, optics.rows, optics.cols)
         self._renderer.enable_depth_rendering()
         self._option = mujoco.MjvOption()

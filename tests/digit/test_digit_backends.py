@@ -138,3 +138,32 @@ def test_the_kit_passes_on_a_recorded_episodes_camera(tmp_path: Path) -> None:
     replayed = make()
     assert replayed.orientation == "raw" and replayed.stream_mode.fps == 30
     check_camera(make, advance=lambda: latest[-1].timebase.tick(0.01))  # type: ignore[union-attr]
+
+
+def test_in_the_composed_world_the_thumbs_image_shows_the_objects_penetration() -> None:
+    import mujoco
+
+    from handsdk.sim.config import SimConfig
+    from handsdk.sim.world import World
+
+    world = World(SimConfig(fingertips={"index": "uskin", "thumb": "digit"}))
+    m, d = world.model, world.data
+    gel = m.geom("thumb_gel").id
+    frame = m.site("thumb_gel_frame").id
+    radius = float(m.geom_size[m.geom("object").id][0])
+    mujoco.mj_forward(m, d)
+    normal = d.site_xmat[frame].reshape(3, 3)[:, 2]  # out of the gel
+    qadr = m.jnt_qposadr[m.joint("object_free").id]
+    d.qpos[qadr:qadr + 3] = d.site_xpos[frame] + normal * (radius - 4e-4)  # 0.4 mm into the gel
+    mujoco.mj_forward(m, d)
+    depths = [-d.contact[i].dist for i in range(d.ncon) if gel in (d.contact[i].geom1, d.contact[i].geom2)]
+    assert depths and max(depths) == pytest.approx(4e-4, abs=2e-5)
+    camera = MujocoTactileCamera(
+        "thumb", world, "thumb_digit_camera", "thumb_gel")
+    with camera:
+        assert camera._renderer is not None
+        indentation = camera._renderer.depth.indentation(d)
+        # the 40 mm sphere as the tactile camera draws it: within 10 um of the physics
+        assert float(indentation.max()) == pytest.approx(max(depths), abs=1e-5)
+        rows, cols = np.nonzero(indentation > 0)
+        assert abs(cols.mean() - 119.5) < 3 and abs(rows.mean() - 159.5) < 3  # at the gel centre

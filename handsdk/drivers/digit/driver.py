@@ -26,13 +26,14 @@ from __future__ import annotations
 import dataclasses
 import os
 import re
-from typing import Any, ClassVar, Self
+from collections.abc import Callable
+from typing import ClassVar, Self
 
 import cv2
 import numpy as np
 
 from handsdk.backends import RigResources
-from handsdk.drivers.digit.capture import Capture, FrameGrabber, GrabberStats, Image
+from handsdk.drivers.digit.capture import Capture, FrameGrabber, Grabbed, GrabberStats, Image, Opener
 from handsdk.drivers.digit.config import DigitConfig
 from handsdk.drivers.digit.discovery import DigitInfo, find_digit
 from handsdk.interfaces.camera import DIGIT_SPEC, TactileCamera, to_vendor
@@ -105,7 +106,8 @@ class DigitCamera(TactileCamera):
     Config = DigitConfig
 
     def __init__(self, name: str, config: DigitConfig, clock: Clock | None = None, *,
-                 sysfs: str = "/sys", open_capture: Any = open_source) -> None:
+                 sysfs: str = "/sys",
+                 open_capture: Callable[[str, float], Capture | None] = open_source) -> None:
         spec = dataclasses.replace(DIGIT_SPEC, default_mode=config.stream_mode)
         super().__init__(name, spec, clock, config.orientation)
         self.config = config
@@ -165,7 +167,7 @@ class DigitCamera(TactileCamera):
             self._grabber.close()
             raise
 
-    def _opener(self, source: str) -> Any:
+    def _opener(self, source: str) -> Opener:
         def open_and_configure() -> Capture | None:
             # the read timeout outlasts the stall timeout: a stall shows first as a timeout
             cap: Capture | None = self._open_capture(source, 2.0 * self.config.stall_timeout)
@@ -186,7 +188,7 @@ class DigitCamera(TactileCamera):
         return to_vendor(rgb) if self.orientation == "vendor" else rgb
 
     # -- frames -----------------------------------------------------------------------------
-    def _image(self, grabbed: Any) -> CameraImage:
+    def _image(self, grabbed: Grabbed) -> CameraImage:
         self._dropped = self.stats.dropped
         self._last_number = grabbed.frame_number
         return CameraImage(grabbed.timestamp, self.name, grabbed.image, self.stream_mode.name,

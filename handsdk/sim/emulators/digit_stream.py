@@ -34,6 +34,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
 import cv2
+import mujoco
 import numpy as np
 import numpy.typing as npt
 
@@ -289,7 +290,7 @@ def make_frames(source: str, n: int = 60, seed: int = 0) -> list[Image]:
     if source == "render":
         try:
             return rendered_frames(n, seed=seed)
-        except Exception as err:  # no OpenGL context on this machine
+        except (RuntimeError, mujoco.FatalError) as err:  # no OpenGL context on this machine
             logger.warning("MuJoCo rendering unavailable (%s); serving synthetic frames", err)
             return synthetic_frames(n, seed)
     return video_frames(source)
