@@ -265,3 +265,18 @@ def test_a_config_names_one_source() -> None:
         DigitConfig(serial="D1", source="0")
     with pytest.raises(ValueError):
         DigitConfig(source="0", stream_mode="HD")
+
+
+def test_without_opengl_the_emulator_serves_synthetic_frames(monkeypatch: pytest.MonkeyPatch) -> None:
+    import handsdk.sim.emulators.digit_stream as stream
+
+    def no_gl(*args: object, **kwargs: object) -> list[np.ndarray]:
+        raise RuntimeError("an OpenGL platform library has not been loaded")
+
+    monkeypatch.setattr(stream, "rendered_frames", no_gl)
+    frames = stream.make_frames("render", 3)
+    assert len(frames) == 3 and frames[0].shape == (320, 240, 3)
+    with pytest.raises(DeviceNotFoundError):
+        stream.make_frames("/no/such/video.mp4")
+    with pytest.raises(ConfigurationError):
+        DigitStreamEmulator([np.zeros((240, 320, 3), np.uint8)])  # raw, not the vendor's orientation

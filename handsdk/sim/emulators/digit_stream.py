@@ -283,6 +283,18 @@ class DigitStreamEmulator:
         return Handler
 
 
+def _rendering_errors() -> tuple[type[Exception], ...]:
+    """What MuJoCo's renderer raises where no OpenGL context can be made (EGL, GLFW, OSMesa)."""
+    errors: list[type[Exception]] = [RuntimeError, mujoco.FatalError]
+    try:
+        from OpenGL.error import Error as OpenGLError  # PyOpenGL, which mujoco's contexts use
+
+        errors.append(OpenGLError)
+    except ImportError:
+        pass
+    return tuple(errors)
+
+
 def make_frames(source: str, n: int = 60, seed: int = 0) -> list[Image]:
     """``"render"`` (MuJoCo, falls back to synthetic without OpenGL), ``"synthetic"``, or a video path."""
     if source == "synthetic":
@@ -290,7 +302,7 @@ def make_frames(source: str, n: int = 60, seed: int = 0) -> list[Image]:
     if source == "render":
         try:
             return rendered_frames(n, seed=seed)
-        except (RuntimeError, mujoco.FatalError) as err:  # no OpenGL context on this machine
+        except _rendering_errors() as err:  # no OpenGL context on this machine
             logger.warning("MuJoCo rendering unavailable (%s); serving synthetic frames", err)
             return synthetic_frames(n, seed)
     return video_frames(source)
