@@ -42,6 +42,7 @@ from handsdk.interfaces import (
     JointTarget,
     ProtocolError,
     RawTactile,
+    SafetyLimitError,
     TactileArray,
     Wrench,
 )
@@ -345,7 +346,8 @@ class TwendyBridgeHand(Hand):
     def _send(self, target: JointTarget) -> JointTarget:
         q = target.positions
         if np.any(q < self.spec.lower) or np.any(q > self.spec.upper):  # the guard clamps; belt and braces
-            raise ConfigurationError(f"{self.label}: a target outside the limits reached the driver")
+            raise SafetyLimitError(f"{self.label}: a target outside the motor limits reached the driver; "
+                                   "nothing was sent")
         try:
             self.link.command(q)
         except DeviceFaultError as err:

@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from handsdk.hands.twendy_one import COUPLED_FINGERS, MOTOR_NAMES, SPRING_JOINTS, TwendyParameters
+from handsdk.interfaces.errors import ConfigurationError
 
 HAND_CONTYPE, HAND_CONAFFINITY = 2, 1  # hand geoms meet the object (contype 1) but not each other
 _SMALL_INERTIA = {"mass": 1e-4, "inertia": [1e-9, 1e-9, 1e-9]}
@@ -181,7 +182,7 @@ def skin_cells(layout_cells: np.ndarray, patches: Sequence[Mapping[str, Any]]) -
                 out.append((k, int(r - r0), int(c - c0)))
                 break
         else:
-            raise ValueError(f"layout cell {(r, c)} is in no patch")  # a broken layout file
+            raise ConfigurationError(f"skin layout cell {(r, c)} lies in no patch of the layout file")
     return out
 
 
