@@ -230,8 +230,12 @@ class DigitCamera(TactileCamera):
             raise ConfigurationError(f"{self.label}: {self.source} serves its own stream "
                                      f"({self.stream_mode.name}); stream modes are set on a V4L2 device")
         grabber = self._live()
-        grabber.control(lambda cap: apply_stream_mode(cap, mode))
-        grabber.expect((mode.height, mode.width), mode.fps)
+
+        def switch(cap: Capture) -> None:  # between two reads: no frame of the old size follows
+            apply_stream_mode(cap, mode)
+            grabber.expect((mode.height, mode.width), mode.fps)
+
+        grabber.control(switch)
 
     def _set_led_intensity(self, rgb: tuple[int, int, int]) -> None:
         if not self.controllable:
