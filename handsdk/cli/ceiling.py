@@ -1,5 +1,5 @@
 """``handsdk ceiling``: how well the demonstrations' own corrections do at the true offset, the
-bound on cloning them (:mod:`handsdk.demonstrations.ceiling`).
+bound on cloning them (:func:`handsdk.evaluation.run.ceiling`).
 
     handsdk ceiling --data demos wide --tasks twist push --trials 20 --seed 0 --offset-error-mm 0 1 2
 
@@ -13,8 +13,6 @@ import argparse
 import json
 import sys
 from pathlib import Path
-
-import numpy as np
 
 from handsdk.cli._options import add_encoder_error_argument, add_object_argument, add_postures_arguments
 
@@ -50,58 +48,25 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.data.episode import open_episodes
-    from handsdk.demonstrations.ceiling import ceiling_outcomes
-    from handsdk.evaluation.protocols import grid_axis, random_offsets
-    from handsdk.interfaces.errors import ConfigurationError
-    from handsdk.skills.base import task_parameter
-    from handsdk.skills.correction_map import CorrectionMap, OffsetEstimator, save_correction_maps
-    from handsdk.skills.postures.cache import PostureCache
+    from handsdk.cli._options import validated
+    from handsdk.evaluation.run import CeilingRun, ceiling
 
-    try:
-        obj = args.object
-        # read once: every task's map and the estimator are built from the same episodes (none:
-        # hand on the folders, so the error names them)
-        episodes = [ep for root in args.data for ep in open_episodes(root)] or args.data
-        maps = {t: CorrectionMap.from_episodes(episodes, t, args.neighbours) for t in args.tasks}
-        estimator = OffsetEstimator.fit(episodes) if args.estimate or args.save else None
-        # per task: translate runs on its own postures
-        cache = PostureCache(files=args.postures, grasp_force=args.grasp_force)
-    except ConfigurationError as err:
-        print(f"handsdk ceiling: {err}", file=sys.stderr)
-        return 2
-    if args.grid is None:
-        offsets = random_offsets(args.trials, args.offset_mm / 1000, args.seed)
-        where = f"seed {args.seed}, +-{args.offset_mm:g} mm"
-    else:
-        axis = grid_axis(args.grid / 1000)
-        offsets = np.array([(x, y, 0.0) for y in axis for x in axis])
-        where = f"2.5 mm grid over +-{args.grid:g} mm"
-    rows, records = [], []
-    located_by: list[tuple[str, float, OffsetEstimator | None]] = [
-        (f"{e:g}", e, None) for e in args.offset_error_mm]
-    located_by += [("estimated from the sensors", 0.0, estimator)] if args.estimate and estimator else []
-    for label, error, est in located_by:
-        cells = []
-        for task, correction_map in maps.items():
-            outcomes = ceiling_outcomes(correction_map, cache.get(obj, task), task, offsets, obj.config(),
-                                        offset_error=error / 1000, seed=args.seed, estimator=est,
-                                        encoder_error=args.encoder_error)
-            grasped = [o for o in outcomes if o.grasped]
-            cells.append(f"{sum(o.success for o in grasped)}/{len(grasped)}")
-            records += [{**json.loads(o.to_json()), "task_name": task} for o in outcomes]
-            print(f"  {task}, offset error {label} mm: {cells[-1]}", file=sys.stderr)
-        rows.append(f"| {label} | " + " | ".join(cells) + " |")
-    counts = ", ".join(f"{t}: {len(m.places)} demonstrations" for t, m in maps.items())
-    print(f"Demonstrations' corrections at the located offset ({obj.name}, {where}; {counts}; "
+    config = validated(
+        CeilingRun, data=tuple(args.data), tasks=tuple(args.tasks), object=args.object.name,
+        postures=tuple(args.postures), grasp_force=args.grasp_force, trials=args.trials,
+        half_width=args.offset_mm / 1000, grid_half_width=None if args.grid is None else args.grid / 1000,
+        seed=args.seed, offset_errors=tuple(e / 1000 for e in args.offset_error_mm), neighbours=args.neighbours,
+        encoder_error=args.encoder_error, estimate=args.estimate, save=args.save)
+    table = ceiling(config)
+    counts = ", ".join(f"{t}: {n} demonstrations" for t, n in table.demonstrations.items())
+    print(f"Demonstrations' corrections at the located offset ({args.object.name}, {table.where}; {counts}; "
           "success of the grasped trials)\n")
     print("| offset error, mm | " + " | ".join(args.tasks) + " |")
     print("|---|" + "---|" * len(args.tasks))
-    print("\n".join(rows))
-    if args.save is not None and estimator is not None:  # fitted whenever --save is given
-        source = f"handsdk ceiling --data {' '.join(map(str, args.data))} --neighbours {args.neighbours}"
-        paths = save_correction_maps(args.save, {task_parameter(t): m for t, m in maps.items()}, estimator, source)
-        print(f"wrote {paths[0]} and {paths[1]}", file=sys.stderr)
+    for label, cells in table.rows:
+        print(f"| {label} | " + " | ".join(f"{successes}/{grasped}" for successes, grasped in cells) + " |")
+    if table.saved:
+        print(f"wrote {table.saved[0]} and {table.saved[1]}", file=sys.stderr)
     if args.json is not None:
-        args.json.write_text(json.dumps(records, indent=1))
+        args.json.write_text(json.dumps(table.records, indent=1))
     return 0
