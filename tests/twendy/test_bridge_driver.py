@@ -138,3 +138,21 @@ def test_handsdk_emulate_twendy_serves_the_driver():
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+
+
+def test_an_exception_inside_with_stops_the_servo(emulator):
+    hand = _hand(emulator)
+    with pytest.raises(KeyError), hand:
+        hand.activate()
+        assert _wait_until(lambda: emulator.enabled)
+        raise KeyError("the application failed")
+    assert _wait_until(lambda: not emulator.enabled)
+
+
+def test_a_silent_host_is_stopped_by_the_controller_watchdog(emulator):
+    hand = _hand(emulator)
+    with hand:
+        hand.activate()
+        assert _wait_until(lambda: emulator.enabled)
+        hand.link._running = False  # the host process hangs: no commands, no heartbeats
+        assert _wait_until(lambda: not emulator.enabled)

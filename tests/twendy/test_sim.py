@@ -6,8 +6,9 @@ import pytest
 from handsdk.hands import twendy_one as t1
 from handsdk.interfaces import ConfigurationError
 from handsdk.rig import Rig
+from handsdk.sim.entities.twendy_one import cell_pose, skin_cells
 from handsdk.sim.twendy_backends import twendy_rig_config
-from handsdk.sim.twendy_world import TwendySimConfig, TwendyWorld
+from handsdk.sim.twendy_world import TwendySimConfig, TwendyWorld, skin_patches
 from handsdk.testing import check_force_torque, check_hand, check_stage, check_tactile_array
 
 
@@ -50,6 +51,8 @@ def test_states_carry_motors_springs_and_joints(rig):
 def test_a_pressed_finger_shows_spring_displacement_and_joints_below_motors():
     """The index flexes against a fixed object: its MP1 spring gives, the joint lags its motor."""
     world = TwendyWorld(TwendySimConfig.ideal(object={"shape": "cube", "size": 0.04, "mass": 0.2}))
+    patches = skin_patches()
+    cells = skin_cells(world.layout.cells, patches)
     motors = np.array(t1.HOME)
     world.reset(motors, object_position=(0.06, 0.03, 0.27))  # the stage holds the cube rigidly
     mp1 = t1.MOTOR_NAMES.index("index_mp1")
@@ -63,6 +66,10 @@ def test_a_pressed_finger_shows_spring_displacement_and_joints_below_motors():
     assert springs[k] > 0.05
     assert joints[t1.JOINT_NAMES.index("index_mp1")] < m[mp1] - 0.05
     assert world.skin_forces().sum() > 0.5  # the skin over the pressed links feels it
+    links = {patches[k]["link"] for k, _, _ in
+             (cells[n] for n in np.flatnonzero(world.skin_forces() > 0.01))}
+    assert any(link.startswith("index") for link in links)  # where the cube touches, not elsewhere
+    assert not any(link.startswith(("thumb", "palm", "little")) for link in links)
 
 
 def test_a_free_finger_keeps_its_springs_relaxed_and_the_dip_follows_the_pip():
@@ -99,3 +106,18 @@ def test_the_hardware_page_lists_every_estimate():
     missing = [name for name in t1.estimates() if f"`{name}`" not in page and
                f"`{name.rsplit('_', 1)[0]}_lower`" not in page]
     assert not missing
+
+
+def test_the_skin_has_241_sensors_over_the_links_and_the_fingertips_are_densest():
+    world = TwendyWorld(TwendySimConfig.ideal())
+    patches = skin_patches()
+    cells = skin_cells(world.layout.cells, patches)
+    assert len(cells) == t1.N_SKIN_SENSORS
+    density: dict[str, list[float]] = {}
+    for k, row, col in cells:
+        _, _, half = cell_pose(patches[k], row, col, world.params)
+        kind = "fingertip" if patches[k]["link"].endswith("fingertip") else patches[k]["link"].split("_")[-1]
+        density.setdefault(kind, []).append(1.0 / (4 * half[0] * half[1]))  # sensors per m^2
+    tips = np.mean(density.pop("fingertip"))
+    assert all(tips > np.mean(v) for v in density.values())
+    assert sum(1 for k, _, _ in cells if patches[k]["link"].endswith("fingertip")) == 4 * 36
