@@ -93,7 +93,11 @@ class UskinBoardLink:
     def _run(self) -> None:
         failures = self.port.failures
         while not self._stop.is_set():
+            # the first byte of a period's frames wakes the read; the rest arrived with it, and
+            # taking it too hands the parser whole frames (its fast path)
             data = self.port.read(8192)
+            if data:
+                data += self.port.read_waiting()
             if self.port.failures != failures:  # the port was lost: the partial frame is gone
                 failures = self.port.failures
                 self.parser.reset()

@@ -18,7 +18,7 @@ this project's choice for the lab's board firmware, not a vendor format. The CRC
 ``binascii.crc_hqx`` (CRC-CCITT, C implementation) started at 0xFFFF, so a frame costs one C call.
 
 The parser never raises on bad input: it counts what it drops (:class:`ParserStats`) and moves on.
-This module imports nothing from handsdk.
+This module imports nothing from handsdk but the errors.
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.interfaces.errors import ProtocolError
+
 SYNC = b"\xaa\x55"
 HEADER = struct.Struct(">2sBBHB")  # sync, board, sensor, seq, n_taxels
 CRC = struct.Struct(">H")
@@ -40,6 +42,11 @@ MAX_TAXELS = 64
 CRC_INIT = 0xFFFF
 SEQUENCE_MODULO = 1 << 16
 _READING = np.dtype(">u2")  # one reading: uint16 big-endian
+_FAST_PATH_BYTES = 8 * 153  # reads up to this size try the whole-frames path first
+# bound once: the whole-frames path runs per frame, at thousands of frames a second
+_unpack_header = HEADER.unpack_from
+_crc = binascii.crc_hqx
+_new_tuple = tuple.__new__
 
 
 def frame_size(n_taxels: int) -> int:
@@ -72,7 +79,7 @@ def encode_frame(board: int, sensor: int, sequence: int, counts: npt.ArrayLike) 
     """Pack one frame. ``counts`` (n_taxels, 3) is rounded and clipped to 0..65535."""
     arr = np.clip(np.rint(np.asarray(counts, dtype=np.float64)), 0, 65535).astype(">u2")
     if arr.ndim != 2 or arr.shape[1] != 3 or not 1 <= arr.shape[0] <= MAX_TAXELS:
-        raise ValueError(f"counts must be (1..{MAX_TAXELS}, 3), got {arr.shape}")
+        raise ProtocolError(f"a uSkin frame holds (1..{MAX_TAXELS}, 3) counts, not {arr.shape}")
     body = HEADER.pack(SYNC, board, sensor, sequence % SEQUENCE_MODULO, arr.shape[0]) + arr.tobytes()
     return body + CRC.pack(crc16(memoryview(body)[2:]))
 
@@ -136,13 +143,19 @@ class UskinParser:
 
     def feed(self, data: bytes) -> list[UskinFrame]:
         """Append ``data`` and return every complete, valid frame now in the buffer, in order."""
-        if not self._buffer and type(data) is bytes:
-            frame = self._one_frame(data)
-            if frame is not None:
-                return [frame]
+        out: list[UskinFrame] = []
+        if not self._buffer and type(data) is bytes and len(data) <= _FAST_PATH_BYTES:
+            # the live reader's common case, a period's whole frames: taken straight off the read
+            pos, end = 0, len(data)
+            while pos < end and (frame := self._frame_at(data, pos)) is not None:
+                out.append(frame)
+                pos += HEADER_SIZE + 6 * data[pos + 6] + CRC_SIZE
+            if pos == end:
+                return out
+            data = data[pos:]  # the rest (a partial frame, noise) takes the general path
+        taken = len(out)
         buf = self._buffer
         buf += data
-        out: list[UskinFrame] = []
         stats = self.stats
         view = memoryview(buf)
         pos = 0
@@ -180,33 +193,29 @@ class UskinParser:
                 pos = self._accept_run(buf, view, start, n_taxels, out)
         finally:
             view.release()
-        stats.frames += len(out)
+        stats.frames += len(out) - taken
         del buf[:pos]
         return out
 
-    def _one_frame(self, data: bytes) -> UskinFrame | None:
-        """The live reader's common case, one whole valid frame and nothing else, decoded without
-        copying it into the buffer; None for anything else (the general path then takes it)."""
-        if len(data) < HEADER_SIZE or data[0] != 0xAA or data[1] != 0x55:
+    def _frame_at(self, data: bytes, pos: int) -> UskinFrame | None:
+        """The whole valid frame at ``pos`` of immutable ``data``, accepted and counted, its counts
+        a read-only view of ``data`` (no copy); None if there is none (nothing is counted then)."""
+        if len(data) - pos < HEADER_SIZE:
             return None
-        n_taxels = data[6]
-        crc_end = HEADER_SIZE + 6 * n_taxels
-        if len(data) != crc_end + CRC_SIZE or not 1 <= n_taxels <= MAX_TAXELS or (
+        sync, board, sensor, sequence, n_taxels = _unpack_header(data, pos)
+        crc_end = pos + HEADER_SIZE + 6 * n_taxels
+        if sync != SYNC or crc_end + CRC_SIZE > len(data) or not 1 <= n_taxels <= MAX_TAXELS or (
             self.expected_taxels is not None and n_taxels not in self.expected_taxels
-        ):
+        ) or _crc(data[pos + 2 : crc_end], CRC_INIT) != data[crc_end] << 8 | data[crc_end + 1]:
             return None
-        if binascii.crc_hqx(data[2:crc_end], CRC_INIT) != (data[crc_end] << 8 | data[crc_end + 1]):
-            return None
-        # a read-only view of the immutable bytes: no copy, one numpy call
-        counts = np.ndarray((n_taxels, 3), _READING, data, HEADER_SIZE)
-        key = (data[2], data[3])
-        sequence = data[4] << 8 | data[5]
-        last = self._last_sequence.get(key)
+        last_sequence, stats = self._last_sequence, self.stats
+        last = last_sequence.get((board, sensor))
         if last is not None and (jump := (sequence - last) % SEQUENCE_MODULO) > 1:
-            self.stats.gaps += jump - 1
-        self._last_sequence[key] = sequence
-        self.stats.frames += 1
-        return tuple.__new__(UskinFrame, (key[0], key[1], sequence, counts))
+            stats.gaps += jump - 1
+        last_sequence[(board, sensor)] = sequence
+        stats.frames += 1
+        counts = np.ndarray((n_taxels, 3), _READING, data, pos + HEADER_SIZE)
+        return _new_tuple(UskinFrame, (board, sensor, sequence, counts))  # raw: no keyword parsing
 
     def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
                     out: list[UskinFrame]) -> int:
