@@ -25,7 +25,14 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.data.errors import EpisodeCorruptError, EpisodeEmptyError, EpisodeFormatError
-from handsdk.data.integrity import DIGEST_ATTR, metadata_digest, open_hdf5, probe, writer_is_alive
+from handsdk.data.integrity import (
+    DIGEST_ATTR,
+    FileProbe,
+    metadata_digest,
+    open_hdf5,
+    probe,
+    writer_is_alive,
+)
 from handsdk.data.schema import (
     FINISHED_SUFFIX,
     FORMAT,
@@ -145,7 +152,8 @@ class Episode:
             EpisodeCorruptError: damaged (cut short, a checksum failed, parts unreadable).
         """
         path = Path(path)
-        left_open = probe(path).open_for_write
+        found = probe(path)
+        left_open = found.open_for_write
         try:
             with open_hdf5(path, swmr=left_open) as f:
                 if f.attrs.get("format") != FORMAT:
@@ -155,14 +163,12 @@ class Episode:
                 _check_digest(f, attrs, finished)
                 streams = {p: _read_stream(f[f"streams/{p}"], p, finished) for p in _stream_paths(f)}
                 steps = _read_steps(f["steps"], streams, finished)
-        except EpisodeCorruptError as err:
-            raise EpisodeCorruptError(f"episode {path} is damaged: {err}; copy it again from its source") from err
-        except EpisodeFormatError:
-            raise
+        except EpisodeFormatError as err:
+            if not isinstance(err, EpisodeCorruptError) and not found.is_cut_short:
+                raise
+            raise _damaged(path, found, str(err)) from err
         except _READ_ERRORS as err:
-            raise EpisodeCorruptError(
-                f"episode {path} is damaged: {_first_line(err)}; copy it again from its source"
-            ) from err
+            raise _damaged(path, found, _first_line(err)) from err
         if finished and "n_steps" in attrs and int(attrs["n_steps"]) != len(steps):
             raise EpisodeCorruptError(
                 f"episode {path} is damaged: {len(steps)} readable steps of the {attrs['n_steps']} recorded"
@@ -283,6 +289,11 @@ def update_metadata(path: str | Path, **values: Any) -> None:
             f.attrs[key] = to_json(value) if isinstance(value, (dict, list)) else value
         if DIGEST_ATTR in f.attrs:
             f.attrs[DIGEST_ATTR] = metadata_digest(f, with_shapes=True)
+
+
+def _damaged(path: Path, found: FileProbe, reason: str) -> EpisodeCorruptError:
+    cut = f"{found.cut_short_note}: " if found.is_cut_short else ""
+    return EpisodeCorruptError(f"episode {path} is damaged: {cut}{reason}; copy it again from its source")
 
 
 def _first_line(err: BaseException) -> str:

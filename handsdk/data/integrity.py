@@ -1,8 +1,9 @@
 """Checking an episode file before and after HDF5 opens it, so that a damaged file fails fast.
 
-- :func:`probe` reads the HDF5 superblock by hand: not HDF5 at all, or cut shorter than the end
-  of file the superblock records, is refused before HDF5 sees it; the superblock's consistency
-  flags say whether a writer still has (or had, when it died) the file open.
+- :func:`probe` reads the HDF5 superblock by hand: not HDF5 at all, or a finished file cut
+  shorter than the end of file the superblock records, is refused before HDF5 sees it; the
+  superblock's consistency flags say whether a writer still has (or had, when it died) the file
+  open.
 - :func:`open_hdf5` opens read-only, in SWMR mode only for a file a writer left open, with few
   metadata read attempts: HDF5 retries a failed metadata checksum under SWMR with exponential
   back-off (100 attempts by default, hours in all), which made a damaged file hang its reader.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import os
 import socket
 from collections.abc import Mapping
@@ -33,6 +35,8 @@ import h5py
 import numpy as np
 
 from handsdk.data.errors import EpisodeCorruptError, EpisodeFormatError
+
+logger = logging.getLogger(__name__)
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 DIGEST_ATTR = "metadata_sha256"
@@ -52,6 +56,15 @@ class FileProbe:
     size: int
     end_of_file: int | None
     open_for_write: bool
+
+    @property
+    def is_cut_short(self) -> bool:
+        return self.end_of_file is not None and self.size < self.end_of_file
+
+    @property
+    def cut_short_note(self) -> str:
+        return (f"cut short at {self.size} of its {self.end_of_file} bytes (an interrupted copy or "
+                f"transfer?)")
 
 
 def probe(path: Path) -> FileProbe:
@@ -76,13 +89,11 @@ def probe(path: Path) -> FileProbe:
     if width not in (2, 4, 8) or len(head) < 12 + 4 * width:
         raise EpisodeCorruptError(f"episode {path} is damaged: its HDF5 superblock is cut short or invalid")
     base = int.from_bytes(head[12:12 + width], "little")
-    end = base + int.from_bytes(head[12 + 2 * width:12 + 3 * width], "little")
-    if size < end:
-        raise EpisodeCorruptError(
-            f"episode {path} is damaged: cut short at {size} of its {end} bytes (an interrupted copy "
-            f"or transfer?); copy it again from its source"
-        )
-    return FileProbe(size, end, bool(head[11] & 0b101))
+    found = FileProbe(size, base + int.from_bytes(head[12 + 2 * width:12 + 3 * width], "little"),
+                      bool(head[11] & 0b101))
+    if found.is_cut_short and not found.open_for_write:  # a writer that died mid-flush may leave
+        raise EpisodeCorruptError(f"episode {path} is damaged: {found.cut_short_note}")  # that: try
+    return found
 
 
 @cache
@@ -98,6 +109,8 @@ def _hdf5_library() -> ctypes.CDLL | None:
                     return hdf5
     except (OSError, AttributeError):
         pass
+    logger.warning("libhdf5 not found among the loaded libraries: a damaged partial episode may "
+                   "keep its reader retrying (HDF5's SWMR back-off)")
     return None
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.data.episode import Episode
+from handsdk.data.errors import StorageError
 
 WIDTH, PANEL_H, MARGIN = 1000, 260, 50
 COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
@@ -91,5 +92,5 @@ def plot_episode(episode: Episode, path: str | Path) -> Path:
     _taxel_panel(img, 2 * PANEL_H, episode)
     path = Path(path)
     if not cv2.imwrite(str(path), img):
-        raise OSError(f"could not write {path}")
+        raise StorageError(f"could not write the plot {path} (does its folder exist? is it a .png?)")
     return path

@@ -18,7 +18,7 @@ step: the observation the controller saw (rows ``index/<stream>[k]``) *before* i
 
 Every dataset carries a ``unit`` attribute and HDF5's Fletcher-32 checksum per chunk; the root's
 ``metadata_sha256`` covers every attribute and the layout (:mod:`handsdk.data.integrity`). Structured metadata is stored as JSON strings so any
-HDF5 reader gets it without handsdk. This module imports only numpy and the sample types.
+HDF5 reader gets it without handsdk. This module imports only numpy, the sample types and the data errors.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.data.errors import RecordingError
 from handsdk.interfaces.layout import TactileLayout
 from handsdk.interfaces.samples import CameraImage, HandState, StageState, TactileFrame, Wrench
 
@@ -92,7 +93,8 @@ def sample_fields(sample: object) -> Fields:
         }
     if isinstance(sample, CameraImage):
         return {"image": sample.image}
-    raise TypeError(f"cannot record a {type(sample).__name__}")
+    raise RecordingError(f"cannot record a {type(sample).__name__}: not a HandState, TactileFrame, Wrench, "
+                         f"StageState or CameraImage")
 
 
 def layout_to_dict(layout: TactileLayout) -> dict[str, Any]:

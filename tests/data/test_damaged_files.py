@@ -4,9 +4,11 @@ SWMR used to retry a failed checksum for hours)."""
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 from data_rigs import fake_rig, record_killed_episode, sine_policy
@@ -15,6 +17,7 @@ from hypothesis import strategies as st
 
 from handsdk.data import Episode, Recorder
 from handsdk.data.errors import EpisodeCorruptError, EpisodeFormatError
+from handsdk.data.integrity import SWMR_READ_ATTEMPTS, _hdf5_library
 
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
@@ -123,6 +126,17 @@ def test_the_reported_damage_gives_its_typed_error(finished: Path, killed: Path,
     (tmp_path / "text.h5").write_text("not an episode\n")
     with pytest.raises(EpisodeFormatError, match="not an HDF5 file"):
         Episode.open(tmp_path / "text.h5")
+
+
+def test_swmr_reads_give_up_after_a_few_attempts() -> None:
+    """The setting that bounds a damaged partial file's read is reachable (h5py lacks it)."""
+    hdf5 = _hdf5_library()
+    assert hdf5 is not None
+    fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
+    hdf5.H5Pset_metadata_read_attempts(fapl.id, SWMR_READ_ATTEMPTS)
+    attempts = ctypes.c_uint()
+    hdf5.H5Pget_metadata_read_attempts(ctypes.c_int64(fapl.id), ctypes.byref(attempts))
+    assert attempts.value == SWMR_READ_ATTEMPTS
 
 
 def test_a_killed_recording_says_its_writer_died(killed: Path) -> None:
