@@ -27,12 +27,19 @@ def test_the_postures_pinch_from_below_then_from_the_side():
 
 def test_centred_interpolation_turns_the_fingertips_and_holds_the_sphere(sphere40):
     rig, postures = sphere40
-    springs = []
-    outcome = run_regrasp_trial(rig, postures, (0.0, 0.0, 0.0), interpolation,
-                                on_step=lambda r, k: springs.append(r.hand.read().spring_displacements))
+    springs, forces, skin = [], [], []
+
+    def sense(r, k):
+        springs.append(r.hand.read().spring_displacements)
+        forces.append([np.linalg.norm(r.force_torque[f].read().force) for f in ("index", "thumb")])
+        skin.append(r.tactile["skin"].read().counts[:, 2].sum())
+
+    outcome = run_regrasp_trial(rig, postures, (0.0, 0.0, 0.0), interpolation, on_step=sense)
     assert outcome.turn_start_deg < 20 and outcome.turn_end_deg > 70
     assert outcome.held and outcome.success
     assert np.max(np.abs(springs)) > 0.02  # the pinch loads the index springs
+    assert np.min(np.max(forces, axis=0)) > 0.2  # both fingertip F/T sensors feel the pinch, N
+    assert np.max(skin) > 10  # and the skin does, counts
 
 
 def test_interpolation_fails_from_an_off_centre_grasp(sphere40):
