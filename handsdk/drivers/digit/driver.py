@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import re
+import sys
 from collections.abc import Callable
 from typing import ClassVar, Self
 
@@ -72,14 +73,21 @@ def apply_stream_mode(cap: Capture, mode: StreamMode) -> None:
                             f"({mode.width}x{mode.height})")
 
 
-def is_v4l2(source: str) -> bool:
+def is_camera(source: str) -> bool:
+    """A device node or a camera index (not a file or a URL)."""
     return bool(_V4L2_NODE.match(source))
 
 
+def is_v4l2(source: str) -> bool:
+    """A camera read through V4L2 (Linux), whose stream mode and LEDs can be set."""
+    return is_camera(source) and sys.platform.startswith("linux")
+
+
 def open_source(source: str, timeout: float) -> cv2.VideoCapture | None:
-    """An opened capture of a V4L2 node or index, a file or a URL; None if it does not open."""
-    if is_v4l2(source):
-        cap = cv2.VideoCapture(int(source) if source.isdigit() else source, cv2.CAP_V4L2)
+    """An opened capture of a camera (V4L2 on Linux), a file or a URL; None if it does not open."""
+    if is_camera(source):
+        api = cv2.CAP_V4L2 if is_v4l2(source) else cv2.CAP_ANY
+        cap = cv2.VideoCapture(int(source) if source.isdigit() else source, api)
     else:
         ms = int(timeout * 1000)
         cap = cv2.VideoCapture(source, cv2.CAP_FFMPEG,
