@@ -126,13 +126,12 @@ FACTS: dict[str, Fact] = {
 # Joint limits, rad (lower, upper): all estimates (reference B.2: no ranges are published).
 _FINGER_LIMITS = {"mp2": (-0.35, 0.35), "mp1": (-0.2, 1.57), "pip": (0.0, 1.75), "dip": (0.0, 1.75)}
 _THUMB_LIMITS = {"cm1": (-0.2, 1.6), "cm2": (-0.3, 1.3), "mp": (-0.2, 1.4), "ip": (-0.2, 1.5)}
-for _finger in COUPLED_FINGERS:
-    for _j, (_lo, _hi) in _FINGER_LIMITS.items():
-        FACTS[f"{_finger}_{_j}_lower"] = Fact(_lo, "rad", estimate=_LIMIT)
-        FACTS[f"{_finger}_{_j}_upper"] = Fact(_hi, "rad", estimate=_LIMIT)
-for _j, (_lo, _hi) in _THUMB_LIMITS.items():
-    FACTS[f"thumb_{_j}_lower"] = Fact(_lo, "rad", estimate=_LIMIT)
-    FACTS[f"thumb_{_j}_upper"] = Fact(_hi, "rad", estimate=_LIMIT)
+for _joint in JOINT_NAMES:
+    _finger, _part = _joint.split("_", 1)
+    _lo, _hi = (_THUMB_LIMITS if _finger == "thumb" else _FINGER_LIMITS)[_part]
+    FACTS[f"{_joint}_lower"] = Fact(_lo, "rad", estimate=_LIMIT)
+    FACTS[f"{_joint}_upper"] = Fact(_hi, "rad", estimate=_LIMIT)
+del _joint, _finger, _part, _lo, _hi
 
 
 class TwendyParameters(Mapping[str, float]):

@@ -368,7 +368,19 @@ def _sensor_link(resources: Any, config: TwendyBridgeSensorConfig) -> BridgeLink
     return shared_link(resources, hand_cfg)
 
 
-class TwendyBridgeSkin(TactileArray):
+class _OnTheLink:
+    """A sensor device that reads the session its link holds (opened by the first user)."""
+
+    link: BridgeLink
+
+    def _connect(self) -> None:
+        self.link.acquire()
+
+    def _close(self) -> None:
+        self.link.release()
+
+
+class TwendyBridgeSkin(_OnTheLink, TactileArray):
     """The 241 skin sensors as the controller streams them (8-bit counts in the z channel)."""
 
     backend: ClassVar[str] = "twendy_bridge"
@@ -382,12 +394,6 @@ class TwendyBridgeSkin(TactileArray):
     def from_config(cls, name: str, config: TwendyBridgeSensorConfig, resources: Any) -> TwendyBridgeSkin:
         return cls(name, _sensor_link(resources, config))
 
-    def _connect(self) -> None:
-        self.link.acquire()
-
-    def _close(self) -> None:
-        self.link.release()
-
     def _read(self) -> RawTactile:
         state, arrived = self.link.newest(self.label)
         counts = np.zeros((p.N_SKIN, 3))
@@ -398,7 +404,7 @@ class TwendyBridgeSkin(TactileArray):
         time.sleep(0.01)
 
 
-class TwendyBridgeForceTorque(ForceTorque):
+class TwendyBridgeForceTorque(_OnTheLink, ForceTorque):
     """A fingertip's 6-axis F/T sensor as the controller streams it (fingertip frame)."""
 
     backend: ClassVar[str] = "twendy_bridge"
@@ -414,12 +420,6 @@ class TwendyBridgeForceTorque(ForceTorque):
     @classmethod
     def from_config(cls, name: str, config: TwendyBridgeSensorConfig, resources: Any) -> TwendyBridgeForceTorque:
         return cls(name, _sensor_link(resources, config), config.fingertip or name)
-
-    def _connect(self) -> None:
-        self.link.acquire()
-
-    def _close(self) -> None:
-        self.link.release()
 
     def _read(self) -> Wrench:
         state, arrived = self.link.newest(self.label)
