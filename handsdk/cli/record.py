@@ -88,9 +88,10 @@ def run(args: argparse.Namespace) -> int:
     obj = None if args.object is None else args.object.config()
     with Rig.from_config(rig_config_of(args.rig, **({} if obj is None else {"object": obj.model_dump()}))) as rig:
         n_steps = args.steps if args.steps is not None else max(1, round(args.seconds / rig.period))
+        first = controller_skill(args, rig, task)  # one that does not resolve stops here, before any file
         with Recorder(rig, args.out, flush_every_s=args.flush_every, progress=show) as recorder:
-            for _ in tqdm(range(args.episodes), desc="episodes", unit="ep", disable=not show):
-                policy = as_policy(controller_skill(args, rig, task), task)
+            for k in tqdm(range(args.episodes), desc="episodes", unit="ep", disable=not show):
+                policy = as_policy(first if k == 0 else controller_skill(args, rig, task), task)
                 paths.append(recorder.run_episode(
                     policy, n_steps, task=args.task, task_parameter=args.task_parameter,
                     object=obj, stage_offset=[v / 1000 for v in args.stage_offset_mm],
