@@ -28,9 +28,10 @@ CHILD = textwrap.dedent(
     import sys
     sys.path[:0] = [{here!r}, {root!r}]
     from data_rigs import fake_rig, sine_policy
+    from handsdk.config import seed_rig_config
     from handsdk.data import Recorder
-    with fake_rig(with_camera=True, wall_clock={wall}) as rig, \\
-            Recorder(rig, sys.argv[1], progress=False, flush_every_s={flush}) as rec:
+    from handsdk.rig import Rig
+    with {rig} as rig, Recorder(rig, sys.argv[1], progress=False, flush_every_s={flush}) as rec:
         with rec.episode(task="push") as ep:
             policy = sine_policy()
             while True:                       # until killed
@@ -42,11 +43,18 @@ CHILD = textwrap.dedent(
 )
 
 
-def record_and_kill(out: Path, wall: bool, kill_after_lines: int) -> tuple[list[float], Path]:
+RIGS = {
+    "fake-sim-time": "fake_rig(with_camera=True)",  # a stepped clock, as fast as the CPU goes
+    "fake-wall-clock": "fake_rig(with_camera=True, wall_clock=True)",  # hardware's real-time timebase
+    "mujoco": "Rig.from_config(seed_rig_config())",  # the seeds' sim rig
+}
+
+
+def record_and_kill(out: Path, rig: str, kill_after_lines: int) -> tuple[list[float], Path]:
     """Run a recording child, SIGKILL it once it has printed ``kill_after_lines`` steps plus a
     random fraction of a step's time, and return the step times it reported as recorded."""
     script = out / "child.py"
-    script.write_text(CHILD.format(here=str(HERE), root=str(ROOT), wall=wall, flush=FLUSH_EVERY))
+    script.write_text(CHILD.format(here=str(HERE), root=str(ROOT), rig=RIGS[rig], flush=FLUSH_EVERY))
     child = subprocess.Popen([sys.executable, str(script), str(out / "runs")], stdout=subprocess.PIPE, text=True)
     assert child.stdout is not None
     times: list[float] = []
@@ -66,13 +74,12 @@ def record_and_kill(out: Path, wall: bool, kill_after_lines: int) -> tuple[list[
 
 
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize("wall", [False, True], ids=["sim-time", "wall-clock"])
-@pytest.mark.parametrize("seed", range(3))
-def test_sigkill_at_a_random_moment_loses_at_most_the_bound(tmp_path: Path, wall: bool, seed: int) -> None:
+@pytest.mark.parametrize(("rig", "seed"), [(rig, seed) for rig in RIGS for seed in range(3 if "fake" in rig else 1)])
+def test_sigkill_at_a_random_moment_loses_at_most_the_bound(tmp_path: Path, rig: str, seed: int) -> None:
     from handsdk.data import Episode
 
-    kill_after = random.Random(seed + 10 * wall).randrange(120, 420)
-    recorded, partial = record_and_kill(tmp_path, wall, kill_after)
+    kill_after = random.Random(f"{rig}{seed}").randrange(120, 420)
+    recorded, partial = record_and_kill(tmp_path, rig, kill_after)
     episode = Episode.open(partial)
     n = len(episode.steps)
     assert episode.writer_alive is False and 0 < n <= len(recorded)
