@@ -10,21 +10,11 @@ from handsdk.interfaces.glove import CYBERGLOVE_22, Glove, GloveFrame, cyberglov
 from handsdk.replay.glove import ReplayGlove, record_glove
 from handsdk.sim.glove_operator import OperatorVariability, SimulatedOperator
 from handsdk.teleop.twendy_glove import SEED000_MAPPING
+from handsdk.testing.fakes import ManualClock
 from handsdk.testing.glove import check_glove
 
 HAND = t1.twendy_one_spec()
 GLOVE = cyberglove_22()
-
-
-class SimClock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def now(self) -> float:
-        return self.t
-
-    def tick(self) -> None:
-        self.t += 0.01
 
 
 def _goal():
@@ -66,7 +56,7 @@ def test_the_mapping_follows_seed_000():
 
 
 def test_the_operator_reaches_the_goal_through_the_mapping_and_differs_from_trial_to_trial():
-    clock = SimClock()
+    clock = ManualClock()
     op = _operator(clock)
     ends = []
     with op:
@@ -82,7 +72,7 @@ def test_the_operator_reaches_the_goal_through_the_mapping_and_differs_from_tria
 
 
 def test_without_variability_the_operator_is_exact_up_to_the_glove_counts():
-    clock = SimClock()
+    clock = ManualClock()
     op = _operator(clock, delay_s=(0.0, 0.0), duration_jitter=0.0, goal_jitter=0.0, tremor=0.0)
     with op:
         clock.t = 2.0
@@ -92,7 +82,7 @@ def test_without_variability_the_operator_is_exact_up_to_the_glove_counts():
 
 
 def test_glove_kit_passes_on_the_operator_and_on_replay(tmp_path):
-    clock = SimClock()
+    clock = ManualClock()
     check_glove(lambda: _operator(clock), advance=clock.tick)
     op = _operator(clock)
     with op:
