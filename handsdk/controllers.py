@@ -52,10 +52,9 @@ PRETRAINED = "pretrained"
 PRETRAINED_PREFIX = "pretrained:"  # models.policy.PRETRAINED_PREFIX, spelled out: no torch import
 PRETRAINED_MAP = "pretrained-map"
 HOLD, SINE, RECORDED = "hold", "sine", "recorded"
-NAMES = (BASELINE, PRETRAINED, "pretrained:NAME", PRETRAINED_MAP, HOLD, SINE, RECORDED, "PATH", "module:attr")
 KNOWN = ("interpolation, pretrained, pretrained:NAME, pretrained-map, hold, sine, recorded, a saved"
          " controller's stem or file, a folder of them, or module:attr")
-# the skills that run between an object's postures (the others need none)
+# the skills that need no postures (module:attr ones neither); all others run between an object's
 POSTURE_FREE = (HOLD, SINE, RECORDED)
 _MODULE_ATTR = re.compile(r"[A-Za-z_][\w.]*:[A-Za-z_]\w*")
 

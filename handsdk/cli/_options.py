@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from handsdk.controllers import KNOWN
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.config import MAX_ENCODER_ERROR
 from handsdk.skills.grasp import GRASP_FORCE
@@ -107,9 +108,7 @@ def add_controller_argument(p: argparse.ArgumentParser, default: str | None = No
     ends it with one line listing the known ones."""
     p.add_argument("--controller", *aliases, metavar="NAME", required=required,
                    action="append" if repeatable else "store", default=None if repeatable else default,
-                   help=f"{role}: interpolation | pretrained | pretrained:NAME | pretrained-map | hold | sine |"
-                        " recorded | a saved controller's stem or file | a folder of them | module:attr"
-                        + (" (repeatable)" if repeatable else "")
+                   help=f"{role}: {KNOWN}" + (" (repeatable)" if repeatable else "")
                         + "".join(f"; {alias}: its old name" for alias in aliases)
                         + ("" if default is None else f"; default {default}"))
 
