@@ -50,9 +50,8 @@ import numpy.typing as npt
 from handsdk.hands import allegro
 from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
-from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
-from handsdk.sim.tasks import Outcome, StepCallback, run_episode, world_of
-from handsdk.sim.world import World
+from handsdk.sim.tasks import Outcome, StepCallback, run_episode
+from handsdk.sim.tasks.truth import GroundTruth, pad_coordinates
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 from handsdk.skills.postures.design import PostureDesignError
@@ -60,25 +59,6 @@ from handsdk.skills.postures.design import PostureDesignError
 logger = logging.getLogger(__name__)
 
 GOAL_JOINTS = np.array(allegro.INDEX + allegro.THUMB)
-
-
-def pad_coordinates(contacts: npt.ArrayLike) -> np.ndarray:
-    """(2, 2) (height m, angle rad) per pad -> (4,) m: index height, index arc, thumb height,
-    thumb arc."""
-    c = np.asarray(contacts, dtype=float)
-    return np.array([c[0, 0], c[0, 1] * PAD_SEMI_AXES[1], c[1, 0], c[1, 1] * PAD_SEMI_AXES[1]])
-
-
-def world_contacts(world: World) -> np.ndarray | None:
-    """The true contacts now as :func:`pad_coordinates`; None unless both pads touch."""
-    index, thumb = world.contact_location("index"), world.contact_location("thumb")
-    return None if index is None or thumb is None else pad_coordinates([index, thumb])
-
-
-def grip_force(world: World) -> float:
-    """N, the summed magnitude of the object's pad contact forces on both fingertips."""
-    return sum(float(np.linalg.norm(c.force)) for f in ("index", "thumb") for c in world.contacts(f)
-               if c.geom == "pad")
 
 
 GRIP_KEY = "grip_min"  # outcome.extra: N, the least grip force over the motion's second half
@@ -136,11 +116,11 @@ class AdaptiveDemonstrator:
         goal[GOAL_JOINTS] += correction
         adapted = dataclasses.replace(self.postures, goals={task: goal})
         skill = InterpolationSkill(adapted, period=rig.period)
-        world = world_of(rig)
+        truth = GroundTruth(rig)
         grip: list[float] = []
 
         def step(obs: Observation, sent: JointTarget) -> None:
-            grip.append(grip_force(world))
+            grip.append(truth.grip_force())
             if on_step is not None:
                 on_step(obs, sent)
 
@@ -165,7 +145,7 @@ class AdaptiveDemonstrator:
         trial, on the nominal hand (a world's ``encoder_error`` left out: it is the hand's
         kinematics a teleoperator knows, and a drawn error could drop the centred trial)."""
         if task not in self._sensitivity:
-            with world_of(rig).exact_encoders():
+            with GroundTruth(rig).exact_encoders():
                 self._sensitivity[task] = self._probe_sensitivity(rig, task)
         return self._sensitivity[task]
 
@@ -280,14 +260,14 @@ class ServoReference:
 
     @classmethod
     def measure(cls, rig: Rig, postures: Postures, task: float) -> ServoReference:
-        world = world_of(rig)
+        truth = GroundTruth(rig)
         contacts: list[np.ndarray] = []
         grip: list[float] = []
 
         def record(obs: Observation, sent: JointTarget) -> None:
-            now = world_contacts(world)  # a step without both contacts repeats the last one
+            now = truth.contacts()  # a step without both contacts repeats the last one
             contacts.append(now if now is not None else contacts[-1] if contacts else np.zeros(4))
-            grip.append(grip_force(world))
+            grip.append(truth.grip_force())
 
         run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, on_step=record)
         return cls(np.array(contacts), np.array(grip), AdaptiveDemonstrator(postures).sensitivity(rig, task)[:4])
@@ -299,16 +279,16 @@ class ContactServo(InterpolationSkill):
     of the contact sensitivity), while the grip holds. A state-feedback demonstrator: what it
     does at a step follows from where the object is on the pads then, which the taxels show.
 
-    It reads the simulation's ground truth (``world``), so it is a demonstrator, not a skill for
+    It reads the simulation's ground truth (``truth``), so it is a demonstrator, not a skill for
     hardware. Build it with :meth:`for_rig`.
     """
 
     name = "contact servo"
 
-    def __init__(self, world: World, postures: Postures, reference: ServoReference,
+    def __init__(self, truth: GroundTruth, postures: Postures, reference: ServoReference,
                  gains: ServoGains = ServoGains(), period: float = 0.01, hold: float = 0.5) -> None:
         super().__init__(postures, period, hold)
-        self.world = world
+        self.truth = truth
         self.reference = reference
         self.gains = gains
         jac = reference.sensitivity
@@ -319,7 +299,7 @@ class ContactServo(InterpolationSkill):
     def for_rig(cls, rig: Rig, postures: Postures, task: float, gains: ServoGains = ServoGains(),
                 reference: ServoReference | None = None) -> ContactServo:
         reference = reference or ServoReference.measure(rig, postures, task)
-        return cls(world_of(rig), postures, reference, gains, period=rig.period)
+        return cls(GroundTruth(rig), postures, reference, gains, period=rig.period)
 
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         super().reset(obs, task)
@@ -329,10 +309,10 @@ class ContactServo(InterpolationSkill):
         nominal = super().step(obs)
         k = min(self._steps, len(self.reference.contacts)) - 1
         moving = self._steps * self.period <= self.postures.duration + 1e-9
-        contacts = world_contacts(self.world)
+        contacts = self.truth.contacts()
         if moving and contacts is not None:
             g = self.gains
-            if grip_force(self.world) < g.grip_fraction * self.reference.grip[k]:
+            if self.truth.grip_force() < g.grip_fraction * self.reference.grip[k]:
                 self._correction *= g.leak
             else:
                 step = g.gain * (self._inverse @ (contacts - self.reference.contacts[k]))
