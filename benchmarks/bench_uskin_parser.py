@@ -3,8 +3,10 @@
 The stream: 4 boards' worth of 24-taxel frames (153 bytes each), interleaved, fed in 4096-byte
 chunks (a USB-serial read of a backlog), and fed one frame per call (what the live reader gets
 from a port that delivers frames as they come), on one core. Baseline: the data rate the parser
-must keep up with, 4 boards x 1000 frames/s = 4000 frames/s. Also: the same stream with 1 % of
-the frames corrupted and random bytes between frames, and 1e6 random bytes (no frame may come out).
+must keep up with, 4 boards x 1000 frames/s = 4000 frames/s. Frames decode their counts when
+read (the driver reads the newest frame per sensor, at the control rate); one line also decodes
+every frame, the cost if a consumer read them all. Also: the same stream with 1 % of the frames
+corrupted and random bytes between frames, and 1e6 random bytes (no frame may come out).
 
     .venv/bin/python benchmarks/bench_uskin_parser.py [--frames 40000] [--chunk 4096] [--repeat 7]
 
@@ -41,8 +43,9 @@ def chunks(data: bytes, size: int) -> list[bytes]:
     return [data[offset : offset + size] for offset in range(0, len(data), size)]
 
 
-def throughput(pieces: list[bytes], repeat: int) -> tuple[float, int, UskinParser]:
-    """Best of ``repeat`` runs of feeding ``pieces`` in turn: accepted frames per CPU second."""
+def throughput(pieces: list[bytes], repeat: int, decode: bool = False) -> tuple[float, int, UskinParser]:
+    """Best of ``repeat`` runs of feeding ``pieces`` in turn: accepted frames per CPU second
+    (``decode``: each frame's counts decoded too)."""
     best = 0.0
     frames = 0
     parser = UskinParser()
@@ -51,7 +54,11 @@ def throughput(pieces: list[bytes], repeat: int) -> tuple[float, int, UskinParse
         start = time.process_time()
         frames = 0
         for piece in pieces:
-            frames += len(parser.feed(piece))
+            accepted = parser.feed(piece)
+            if decode:
+                for frame in accepted:
+                    _ = frame.counts
+            frames += len(accepted)
         elapsed = time.process_time() - start
         best = max(best, frames / elapsed)
     return best, frames, parser
@@ -69,8 +76,10 @@ def main() -> None:
     print(f"uskin parser (clean) vs 4 boards x 1 kHz: {fps / 1e3:.1f}k vs {NEEDED_FPS / 1e3:.1f}k frames/s, "
           f"ratio {fps / NEEDED_FPS:.0f} (N={n}, chunk {args.chunk} B)")
     fps, n, _ = throughput(chunks(clean, 153), args.repeat)
+    decoded, _, _ = throughput(chunks(clean, 153), args.repeat, decode=True)
     print(f"uskin parser (clean, frame by frame as the live reader feeds it) vs 4 boards x 1 kHz: "
-          f"{fps / 1e3:.1f}k vs {NEEDED_FPS / 1e3:.1f}k frames/s, ratio {fps / NEEDED_FPS:.0f} (N={n})")
+          f"{fps / 1e3:.1f}k vs {NEEDED_FPS / 1e3:.1f}k frames/s, ratio {fps / NEEDED_FPS:.0f} (N={n}); "
+          f"decoding every frame's counts too: ratio {decoded / NEEDED_FPS:.0f}")
 
     dirty = make_stream(args.frames, 0.01, seed=1)
     fps, n, p = throughput(chunks(dirty, args.chunk), args.repeat)

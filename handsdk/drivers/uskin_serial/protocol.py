@@ -60,19 +60,34 @@ def crc16(data: bytes | memoryview) -> int:
 
 
 class UskinFrame(NamedTuple):
-    """One accepted frame.
+    """One accepted (CRC-checked) frame; its readings are decoded when :attr:`counts` is read.
+
+    A board streams a frame per sensor per millisecond and the driver serves the newest one at
+    the control rate, so most frames are never looked at: decoding on access keeps the parser's
+    per-frame cost to the header and the CRC.
 
     Attributes:
         board: board id (0..255).
         sensor: sensor id on that board (0..255).
         sequence: 0..65535.
-        counts: (n_taxels, 3) uint16, x y z per taxel.
+        raw: immutable bytes holding the frame.
+        offset: where the frame starts in ``raw``.
     """
 
     board: int
     sensor: int
     sequence: int
-    counts: npt.NDArray[np.uint16]
+    raw: bytes
+    offset: int
+
+    @property
+    def n_taxels(self) -> int:
+        return self.raw[self.offset + 6]
+
+    @property
+    def counts(self) -> npt.NDArray[np.uint16]:
+        """(n_taxels, 3) uint16, x y z per taxel: a read-only view of ``raw``, no copy."""
+        return np.ndarray((self.raw[self.offset + 6], 3), _READING, self.raw, self.offset + HEADER_SIZE)
 
 
 def encode_frame(board: int, sensor: int, sequence: int, counts: npt.ArrayLike) -> bytes:
@@ -198,8 +213,8 @@ class UskinParser:
         return out
 
     def _frame_at(self, data: bytes, pos: int) -> UskinFrame | None:
-        """The whole valid frame at ``pos`` of immutable ``data``, accepted and counted, its counts
-        a read-only view of ``data`` (no copy); None if there is none (nothing is counted then)."""
+        """The whole valid frame at ``pos`` of immutable ``data``, accepted and counted; None if
+        there is none (nothing is counted then)."""
         if len(data) - pos < HEADER_SIZE:
             return None
         sync, board, sensor, sequence, n_taxels = _unpack_header(data, pos)
@@ -214,23 +229,21 @@ class UskinParser:
             stats.gaps += jump - 1
         last_sequence[(board, sensor)] = sequence
         stats.frames += 1
-        counts = np.ndarray((n_taxels, 3), _READING, data, pos + HEADER_SIZE)
-        return _new_tuple(UskinFrame, (board, sensor, sequence, counts))  # raw: no keyword parsing
+        return _new_tuple(UskinFrame, (board, sensor, sequence, data, pos))  # no keyword parsing
 
     def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
                     out: list[UskinFrame]) -> int:
         """Accept the valid frame at ``start`` and every valid frame of the same size that follows
         it back to back; returns the position after the run.
 
-        This is the hot path: a clean stream is one run per ``feed``. Each frame costs a header
-        check and one CRC call (C); the run's readings are decoded with one numpy call.
+        This is the hot path of a backlog: a clean stream is one run per ``feed``. Each frame
+        costs a header check and one CRC call (C); the run is copied out of the buffer once.
         """
         size = frame_size(n_taxels)
         crc_end = size - CRC_SIZE
         crc = binascii.crc_hqx
         stop = len(buf) - size
-        offsets = [start]  # the first frame is known good
-        offset = start + size
+        offset = start + size  # the first frame is known good
         while (
             offset <= stop
             and buf[offset] == 0xAA
@@ -239,13 +252,10 @@ class UskinParser:
             and crc(view[offset + 2 : offset + crc_end], CRC_INIT)
             == buf[offset + crc_end] << 8 | buf[offset + crc_end + 1]
         ):
-            offsets.append(offset)
             offset += size
-        payload = b"".join([view[o + HEADER_SIZE : o + crc_end] for o in offsets])
-        counts = np.frombuffer(payload, ">u2").reshape(len(offsets), n_taxels, 3)
-        make = tuple.__new__  # UskinFrame(...) would parse keywords per frame; this is the raw tuple
-        frames = [make(UskinFrame, (buf[o + 2], buf[o + 3], buf[o + 4] << 8 | buf[o + 5], c))
-                  for o, c in zip(offsets, counts)]
+        run = bytes(view[start:offset])  # the frames outlive the buffer they came in
+        frames = [_new_tuple(UskinFrame, (run[o + 2], run[o + 3], run[o + 4] << 8 | run[o + 5], run, o))
+                  for o in range(0, offset - start, size)]
         self._count_gaps(frames)
         out.extend(frames)
         return offset
@@ -254,7 +264,7 @@ class UskinParser:
         """Add the frames missing between consecutive sequence numbers of each (board, sensor)."""
         last_sequence = self._last_sequence
         gaps = 0
-        for board, sensor, sequence, _ in frames:
+        for board, sensor, sequence, _, _ in frames:
             last = last_sequence.get((board, sensor))
             if last is not None:
                 jump = (sequence - last) % SEQUENCE_MODULO
