@@ -16,9 +16,9 @@ def test_devices_lists_a_digit_by_serial_and_firmware(tmp_path: Path, capsys: py
                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     from test_digit_driver import _sysfs
 
-    import handsdk.cli.devices as devices
+    import handsdk.drivers.discovery as discovery
 
-    monkeypatch.setattr(devices, "list_ports", lambda: [])
+    monkeypatch.setattr(discovery, "list_ports", lambda: [])
     assert main(["devices", "--no-probe", "--sysfs", str(_sysfs(tmp_path))]) == 0
     assert "/dev/video2  [DIGIT serial D20396, firmware 2.00]" in capsys.readouterr().out
     assert main(["devices", "--no-probe", "--sysfs", str(tmp_path / "none")]) == 0

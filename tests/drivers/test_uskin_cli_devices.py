@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from handsdk.cli import main
-from handsdk.cli.devices import identify
+from handsdk.drivers.discovery import identify
 from handsdk.sim.emulators._pty import PtyDevice
 from handsdk.sim.emulators.uskin_serial import UskinBoardEmulator, rest_counts
 from handsdk.sim.emulators.xyz_stage import GrblEmulator, ZaberEmulator
@@ -64,13 +64,13 @@ def test_ports_are_listed_by_their_by_id_names(emulators, tmp_path, monkeypatch,
 
     import serial.tools.list_ports
 
-    from handsdk.cli import devices
+    from handsdk.drivers import discovery
 
     board = emulators[0]
     by_id = tmp_path / "by-id"
     by_id.mkdir()
     (by_id / "usb-LAB_uSkin_board_0001-if00-port0").symlink_to(board.path)
-    monkeypatch.setattr(devices, "BY_ID", str(by_id))
+    monkeypatch.setattr(discovery, "BY_ID", str(by_id))
     monkeypatch.setattr(serial.tools.list_ports, "comports",
                         lambda: [SimpleNamespace(device=board.path, description="uSkin board")])
     assert main(["devices", "--timeout", "0.3"]) == 0
