@@ -94,9 +94,21 @@ FACTS: dict[str, Fact] = {
     "thumb_distal_length": Fact(0.030, "m", estimate="human thumb proportions (to the tip of the pad)"),
     "thumb_base_height": Fact(0.045, "m", estimate="the thumb's CM joints low on the palm, as a human's, "
                               "high enough that the thumb reaches under the index fingertip"),
+    "thumb_base_depth": Fact(0.0084, "m", estimate="the thumb's CM joints just behind the palm's palmar face"),
+    "palm_density": Fact(600.0, "kg/m^3", estimate="the palm a shell around wiring: half the links' density"),
     "thumb_base_inset": Fact(0.02, "m", estimate="the thumb's base in front of the palm, 2 cm in from its "
                              "index-side edge, so thumb and index pads can meet"),
+    "index_base_inset": Fact(0.016, "m", estimate="the index's base 16 mm in from the palm's index-side edge"),
+    "middle_radius_scale": Fact(0.95, "", estimate="fingers taper towards the tip, as a human's"),
+    "distal_radius_scale": Fact(0.9, "", estimate="fingers taper towards the tip, as a human's"),
+    "thumb_metacarpal_radius_scale": Fact(1.1, "", estimate="the thumb is thicker than a finger, as a human's"),
+    "thumb_proximal_radius_scale": Fact(1.05, "", estimate="the thumb is thicker than a finger, as a human's"),
+    "ft_mount_fraction": Fact(0.25, "", estimate="the F/T sensor sits a quarter along the distal link; the "
+                              "fingertip (pad and nail) is the rest"),
+    "joint_damping": Fact(0.02, "N*m*s/rad", estimate="gear friction of a small geared motor"),
     "nail_thickness": Fact(0.0015, "m", estimate="a thin hard plate on the dorsal side of each distal link"),
+    "nail_width_fraction": Fact(0.75, "", estimate="the nail three quarters of the fingertip's radius wide (each way)"),
+    "nail_length_fraction": Fact(0.7, "", estimate="the nail 70% of the fingertip's length, towards its tip"),
     "skin_thickness": Fact(0.003, "m", estimate="a few mm of silicone (seed 000: 'soft skin made from silicone')"),
     "skin_timeconst": Fact(0.004, "s", estimate="MuJoCo contact time constant: a few mm of give under a few N "
                            "on a light object, as a soft silicone skin shows"),
@@ -159,6 +171,22 @@ class TwendyParameters(Mapping[str, float]):
 
     def finger_scale(self, finger: str) -> float:
         return {"index": self["index_scale"], "little": self["little_scale"]}.get(finger, 1.0)
+
+    def link_length(self, finger: str, link: str) -> float:
+        """m, of ``link`` (proximal, middle, distal; the thumb's metacarpal, proximal, distal),
+        the distal to the tip of its pad."""
+        if finger == "thumb":
+            return self[f"thumb_{link}_length"]
+        return self[f"{link}_length"] * self.finger_scale(finger)
+
+    def link_radius(self, finger: str, link: str) -> float:
+        """m, of ``link``'s capsule (the distal's: its pad's)."""
+        name = f"thumb_{link}_radius_scale" if finger == "thumb" else f"{link}_radius_scale"
+        return self["finger_radius"] * self._values.get(name, 1.0)
+
+    def fingertip_length(self, finger: str) -> float:
+        """m, of the fingertip (pad and nail) beyond the F/T sensor."""
+        return self.link_length(finger, "distal") * (1.0 - self["ft_mount_fraction"])
 
 
 def twendy_parameters(overrides: Mapping[str, float] | None = None) -> TwendyParameters:

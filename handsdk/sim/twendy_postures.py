@@ -41,9 +41,7 @@ class Pinch:
 
 def _pad_point(world: TwendyWorld, data: mujoco.MjData, finger: str, angle: float) -> tuple[np.ndarray, np.ndarray]:
     p = world.params
-    length = (p["thumb_distal_length"] if finger == "thumb" else p["distal_length"] * p.finger_scale(finger))
-    radius = p["finger_radius"] * (1.0 if finger == "thumb" else 0.9)
-    centre, semi = pad_geometry(0.75 * length, radius)
+    centre, semi = pad_geometry(p.fingertip_length(finger), p.link_radius(finger, "distal"))
     local = centre + semi * np.array([np.cos(angle), np.sin(angle), 0.0])
     body = world.model.body(f"{finger}_fingertip").id
     rot = data.xmat[body].reshape(3, 3)

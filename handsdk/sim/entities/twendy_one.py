@@ -38,6 +38,10 @@ _THUMB_QUAT = (0.5, -0.5, -0.5, -0.5)  # thumb frame: z along hand +y, x (curl) 
 _SKIN_RGBA = [0.92, 0.86, 0.80, 1.0]
 _NAIL_RGBA = [0.97, 0.97, 0.95, 1.0]
 SENSOR_DEPTH = 0.004  # m, half-depth of a touch site across the skin surface
+# Numerics, not hand facts: a small armature keeps the light passive hinges (springs, the DIP's
+# drive) stable at 2 ms steps, and a stiff equality holds the coupling within a few mrad.
+_PASSIVE_ARMATURE = 1e-4  # kg*m^2
+_COUPLING_SOLREF = (0.004, 1.0)
 
 
 @dataclass(frozen=True)
@@ -58,7 +62,7 @@ def _capsule(body: mujoco.MjsBody, name: str, length: float, radius: float, dens
 
 
 def _hinge(body: mujoco.MjsBody, name: str, axis: tuple[float, float, float], lower: float, upper: float,
-           armature: float, stiffness: float = 0.0, damping: float = 0.02) -> None:
+           armature: float, damping: float, stiffness: float = 0.0) -> None:
     body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), range=[lower, upper],
                    armature=armature, stiffness=stiffness, damping=damping, springref=0.0)
 
@@ -71,54 +75,57 @@ def build_twendy_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, pos: tuple[fl
     skin = {"solref": [p["skin_timeconst"], 1.0], "solimp": [0.85, 0.95, p["skin_thickness"], 0.5, 2.0],
             "friction": [p["skin_friction"], 0.005, 0.0001], "condim": 4,
             "contype": HAND_CONTYPE, "conaffinity": HAND_CONAFFINITY}
-    rho, r, arm = p["link_density"], p["finger_radius"], p["motor_armature"]
+    rho, arm, jd = p["link_density"], p["motor_armature"], p["joint_damping"]
     palm = parent.add_body(name="palm", pos=list(pos), quat=list(quat))
     half = (p["palm_thickness"] / 2, p["palm_width"] / 2, p["palm_length"] / 2)
     palm.add_geom(name="palm", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), pos=[0, 0, half[2]],
-                  density=rho * 0.5, rgba=_SKIN_RGBA, **skin)
+                  density=p["palm_density"], rgba=_SKIN_RGBA, **skin)
     tips: dict[str, str] = {}
     spacing = p["finger_spacing"]
     for k, finger in enumerate(COUPLED_FINGERS):
-        s = p.finger_scale(finger)
-        base = palm.add_body(name=f"{finger}_base", pos=[0, half[1] - 0.016 - k * spacing, p["palm_length"]],
+        base = palm.add_body(name=f"{finger}_base", pos=[0, half[1] - p["index_base_inset"] - k * spacing,
+                                                        p["palm_length"]],
                              explicitinertial=True, **_SMALL_INERTIA)
-        _hinge(base, f"{finger}_mp2", (1, 0, 0), *p.limits(f"{finger}_mp2"), arm)
+        _hinge(base, f"{finger}_mp2", (1, 0, 0), *p.limits(f"{finger}_mp2"), arm, jd)
         mp1 = base.add_body(name=f"{finger}_mp1_motor_body", explicitinertial=True, **_SMALL_INERTIA)
-        _hinge(mp1, f"{finger}_mp1", (0, 1, 0), *p.limits(f"{finger}_mp1"), arm)
+        _hinge(mp1, f"{finger}_mp1", (0, 1, 0), *p.limits(f"{finger}_mp1"), arm, jd)
         proximal = mp1.add_body(name=f"{finger}_proximal")
         reach = p["mp1_spring_range"]
-        _hinge(proximal, f"{finger}_mp1_spring", (0, 1, 0), -reach, reach, arm * 0.1,
-               stiffness=p["mp1_stiffness"], damping=p["spring_damping"])
-        lp, lm, ld = p["proximal_length"] * s, p["middle_length"] * s, p["distal_length"] * s
-        _capsule(proximal, f"{finger}_proximal", lp, r, rho, skin)
+        _hinge(proximal, f"{finger}_mp1_spring", (0, 1, 0), -reach, reach, _PASSIVE_ARMATURE,
+               damping=p["spring_damping"], stiffness=p["mp1_stiffness"])
+        lp, lm = p.link_length(finger, "proximal"), p.link_length(finger, "middle")
+        _capsule(proximal, f"{finger}_proximal", lp, p.link_radius(finger, "proximal"), rho, skin)
         middle = proximal.add_body(name=f"{finger}_middle", pos=[0, 0, lp])
-        _hinge(middle, f"{finger}_pip", (0, 1, 0), *p.limits(f"{finger}_pip"), arm)
-        _capsule(middle, f"{finger}_middle", lm, r * 0.95, rho, skin)
+        _hinge(middle, f"{finger}_pip", (0, 1, 0), *p.limits(f"{finger}_pip"), arm, jd)
+        _capsule(middle, f"{finger}_middle", lm, p.link_radius(finger, "middle"), rho, skin)
         drive = middle.add_body(name=f"{finger}_dip_drive_body", pos=[0, 0, lm], explicitinertial=True,
                                 **_SMALL_INERTIA)
-        _hinge(drive, f"{finger}_dip_drive", (0, 1, 0), *p.limits(f"{finger}_dip"), arm * 0.1, damping=0.0)
+        _hinge(drive, f"{finger}_dip_drive", (0, 1, 0), *p.limits(f"{finger}_dip"), _PASSIVE_ARMATURE,
+               damping=0.0)
         distal = drive.add_body(name=f"{finger}_distal")
         reach = p["dip_spring_range"]
-        _hinge(distal, f"{finger}_dip_spring", (0, 1, 0), -reach, reach, arm * 0.1,
-               stiffness=p["dip_stiffness"], damping=p["spring_damping"])
+        _hinge(distal, f"{finger}_dip_spring", (0, 1, 0), -reach, reach, _PASSIVE_ARMATURE,
+               damping=p["spring_damping"], stiffness=p["dip_stiffness"])
         eq = spec.add_equality(name=f"{finger}_dip_pip", type=mujoco.mjtEq.mjEQ_JOINT,
                                name1=f"{finger}_dip_drive", name2=f"{finger}_pip")
         eq.data[:5] = [0.0, p["dip_pip_ratio"], 0.0, 0.0, 0.0]
-        eq.solref = [0.004, 1.0]
-        tips[finger] = _fingertip(spec, distal, finger, ld, r * 0.9, p, skin)
-    thumb = palm.add_body(name="thumb_base", pos=[half[0] * 0.6, half[1] - p["thumb_base_inset"], p["thumb_base_height"]],
+        eq.solref = list(_COUPLING_SOLREF)
+        tips[finger] = _fingertip(spec, distal, finger, p, skin)
+    thumb = palm.add_body(name="thumb_base", pos=[p["thumb_base_depth"], half[1] - p["thumb_base_inset"],
+                                                   p["thumb_base_height"]],
                           quat=list(_THUMB_QUAT), explicitinertial=True, **_SMALL_INERTIA)
-    _hinge(thumb, "thumb_cm1", (-1, 0, 0), *p.limits("thumb_cm1"), arm)
+    _hinge(thumb, "thumb_cm1", (-1, 0, 0), *p.limits("thumb_cm1"), arm, jd)
     metacarpal = thumb.add_body(name="thumb_metacarpal")
-    _hinge(metacarpal, "thumb_cm2", (0, 1, 0), *p.limits("thumb_cm2"), arm)
-    lt = p["thumb_metacarpal_length"]
-    _capsule(metacarpal, "thumb_metacarpal", lt, r * 1.1, rho, skin)
+    _hinge(metacarpal, "thumb_cm2", (0, 1, 0), *p.limits("thumb_cm2"), arm, jd)
+    lt = p.link_length("thumb", "metacarpal")
+    _capsule(metacarpal, "thumb_metacarpal", lt, p.link_radius("thumb", "metacarpal"), rho, skin)
     proximal = metacarpal.add_body(name="thumb_proximal", pos=[0, 0, lt])
-    _hinge(proximal, "thumb_mp", (0, 1, 0), *p.limits("thumb_mp"), arm)
-    _capsule(proximal, "thumb_proximal", p["thumb_proximal_length"], r * 1.05, rho, skin)
-    distal = proximal.add_body(name="thumb_distal", pos=[0, 0, p["thumb_proximal_length"]])
-    _hinge(distal, "thumb_ip", (0, 1, 0), *p.limits("thumb_ip"), arm)
-    tips["thumb"] = _fingertip(spec, distal, "thumb", p["thumb_distal_length"], r, p, skin)
+    _hinge(proximal, "thumb_mp", (0, 1, 0), *p.limits("thumb_mp"), arm, jd)
+    _capsule(proximal, "thumb_proximal", p.link_length("thumb", "proximal"), p.link_radius("thumb", "proximal"),
+             rho, skin)
+    distal = proximal.add_body(name="thumb_distal", pos=[0, 0, p.link_length("thumb", "proximal")])
+    _hinge(distal, "thumb_ip", (0, 1, 0), *p.limits("thumb_ip"), arm, jd)
+    tips["thumb"] = _fingertip(spec, distal, "thumb", p, skin)
     _add_actuators(spec, p)
     sensors = _add_skin_sensors(spec, patches, p)
     return TwendyNames(motor_joints=MOTOR_NAMES, actuators=tuple(f"{m}_act" for m in MOTOR_NAMES),
@@ -126,21 +133,22 @@ def build_twendy_hand(spec: mujoco.MjSpec, parent: mujoco.MjsBody, pos: tuple[fl
                        fingertips=tips)
 
 
-def _fingertip(spec: mujoco.MjSpec, distal: mujoco.MjsBody, finger: str, length: float, radius: float,
-               p: TwendyParameters, skin: Mapping[str, Any]) -> str:
+def _fingertip(spec: mujoco.MjSpec, distal: mujoco.MjsBody, finger: str, p: TwendyParameters,
+               skin: Mapping[str, Any]) -> str:
     """Distal link stub, then the fingertip body (pad and nail) behind an F/T sensor site."""
-    stub = 0.25 * length
+    radius, tip_length = p.link_radius(finger, "distal"), p.fingertip_length(finger)
+    stub = p.link_length(finger, "distal") - tip_length
     _capsule(distal, f"{finger}_distal", stub, radius, p["link_density"], skin)
     distal.add_site(name=f"{finger}_ft", pos=[0, 0, stub])
     tip = distal.add_body(name=f"{finger}_fingertip", pos=[0, 0, stub])
-    pad = pad_geometry(length - stub, radius)
+    pad = pad_geometry(tip_length, radius)
     tip.add_geom(name=f"{finger}_pad", type=mujoco.mjtGeom.mjGEOM_ELLIPSOID, size=list(pad[1]),
                  pos=list(pad[0]), density=p["link_density"], rgba=_SKIN_RGBA, **skin)
     nail_skin = {**skin, "solref": [0.002, 1.0], "friction": [p["nail_friction"], 0.001, 0.0001]}
     t = p["nail_thickness"]
     tip.add_geom(name=f"{finger}_nail", type=mujoco.mjtGeom.mjGEOM_BOX,
-                 size=[t / 2, radius * 0.75, (length - stub) * 0.35],
-                 pos=[-pad[1][0] - t / 2 + 0.0005, 0, pad[0][2] + (length - stub) * 0.12],
+                 size=[t / 2, radius * p["nail_width_fraction"], tip_length * p["nail_length_fraction"] / 2],
+                 pos=[-pad[1][0] - t / 2 + 0.0005, 0, tip_length * (1 - p["nail_length_fraction"] / 2)],
                  density=p["link_density"], rgba=_NAIL_RGBA, **nail_skin)
     tip.add_site(name=f"{finger}_pad_centre", pos=[pad[1][0], 0, pad[0][2]], size=[0.001], rgba=[0, 0, 0, 0])
     spec.add_sensor(name=f"{finger}_ft_force", type=mujoco.mjtSensor.mjSENS_FORCE,
@@ -210,24 +218,17 @@ def cell_pose(patch: Mapping[str, Any], row: int, col: int, p: TwendyParameters)
         hx, hy, hz = p["palm_thickness"] / 2, p["palm_width"] / 2, p["palm_length"]
         pos = np.array([hx, -v / 0.5 * hy, u * hz])  # columns across the palm, from the index side
         return pos, np.array([1.0, 0, 0]), np.array([hy / patch["cols"], hz * (a1 - a0) / patch["rows"] / 2])
-    s = p.finger_scale(finger) if finger != "thumb" else 1.0
     if kind == "pad":
-        full = p["thumb_distal_length"] if finger == "thumb" else p["distal_length"] * s
-        radius = p["finger_radius"] * (1.0 if finger == "thumb" else 0.9)
-        centre, semi = pad_geometry(0.75 * full, radius)
+        radius = p.link_radius(finger, "distal")
+        centre, semi = pad_geometry(p.fingertip_length(finger), radius)
         w = np.clip(2 * u - 1, -0.95, 0.95)  # along the ellipsoid's axis, -1 base .. 1 tip
         ring = np.sqrt(1 - w * w)
         pos = centre + semi * np.array([ring * np.cos(v), ring * np.sin(v), w])
         normal = (pos - centre) / semi**2
         size = np.array([radius * (t1 - t0) / patch["cols"] / 2, semi[2] * (a1 - a0) / patch["rows"]])
         return pos, normal / np.linalg.norm(normal), size
-    lengths = {"proximal": p["thumb_proximal_length"] if finger == "thumb" else p["proximal_length"] * s,
-               "middle": p["middle_length"] * s, "metacarpal": p["thumb_metacarpal_length"]}
     part = link.split("_", 1)[1]
-    radius = p["finger_radius"] * {"proximal": 1.0, "middle": 0.95, "metacarpal": 1.1}[part]
-    if finger == "thumb" and part == "proximal":
-        radius = p["finger_radius"] * 1.05
-    length = lengths[part]
+    radius, length = p.link_radius(finger, part), p.link_length(finger, part)
     pos = np.array([radius * np.cos(v), radius * np.sin(v), u * length])
     size = np.array([radius * (t1 - t0) / patch["cols"] / 2, length * (a1 - a0) / patch["rows"] / 2])
     return pos, np.array([np.cos(v), np.sin(v), 0.0]), size
