@@ -192,3 +192,21 @@ def test_frames_that_change_size_after_connect_are_a_protocol_error(board):
             tip.read()
         with pytest.raises(ProtocolError, match="sends 16 taxels"):
             tip.tare(2)
+
+
+def test_a_reader_that_dies_is_a_fault_not_stale_frames(board, monkeypatch):
+    from handsdk.interfaces import DeviceFaultError
+
+    board.start()
+    with UskinSerialTactileArray("index", _config(board)) as tip:
+        tip.read()
+
+        def broken(data: bytes) -> list:
+            raise RuntimeError("injected: a parser bug")
+
+        monkeypatch.setattr(tip._link.parser, "feed", broken)
+        assert wait_until(lambda: tip._link.failure is not None)
+        with pytest.raises(DeviceFaultError, match="reader thread .* died"):
+            tip.read()
+        with pytest.raises(DeviceFaultError, match="reader thread .* died"):
+            tip.tare(2)

@@ -19,6 +19,7 @@ port). An unplugged cable does not stop the process: the port reopens with backo
 
 from __future__ import annotations
 
+import logging
 import threading
 from typing import Any, ClassVar
 
@@ -28,16 +29,25 @@ from handsdk.drivers._serial import ReconnectingPort
 from handsdk.drivers.uskin_serial.config import UskinSerialConfig
 from handsdk.drivers.uskin_serial.protocol import ParserStats, UskinFrame, UskinParser
 from handsdk.interfaces.device import Clock, MonotonicClock
-from handsdk.interfaces.errors import ConfigurationError, DeviceNotFoundError, DeviceTimeoutError, ProtocolError
+from handsdk.interfaces.errors import (
+    ConfigurationError,
+    DeviceFaultError,
+    DeviceNotFoundError,
+    DeviceTimeoutError,
+    ProtocolError,
+)
 from handsdk.interfaces.tactile import RawTactile, TactileArray
 from handsdk.layouts import load_layout
+
+logger = logging.getLogger(__name__)
 
 
 class UskinBoardLink:
     """One serial port, its reader thread and the newest frame of each (board, sensor).
 
     Reference-counted: :meth:`acquire` starts the thread on first use, :meth:`release` stops it
-    on last.
+    on last. If the thread dies anyway, ``failure`` says why, and the modules' ``read()`` raise
+    :class:`DeviceFaultError` rather than serve their last frame forever.
     """
 
     def __init__(self, config: UskinSerialConfig, clock: Clock | None = None) -> None:
@@ -51,6 +61,7 @@ class UskinBoardLink:
         self._users = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self.failure: str | None = None
 
     @property
     def stats(self) -> ParserStats:
@@ -60,6 +71,7 @@ class UskinBoardLink:
         if self._users == 0:
             with self._new_frame:
                 self._latest.clear()  # frames of an earlier session are not this one's
+                self.failure = None
             self.parser.reset()
             self.port.open()
             self._stop.clear()
@@ -85,12 +97,23 @@ class UskinBoardLink:
             return max(found, key=lambda item: item[0]) if found else None
 
     def wait_newer(self, board: int | None, sensor: int, than: float, timeout: float) -> bool:
-        """Block until a frame of that sensor received after ``than`` arrives; False on timeout."""
+        """Block until a frame of that sensor received after ``than`` arrives (or the thread
+        dies); False on timeout."""
         with self._new_frame:
             return self._new_frame.wait_for(
-                lambda: (item := self.latest(board, sensor)) is not None and item[0] > than, timeout)
+                lambda: self.failure is not None
+                or ((item := self.latest(board, sensor)) is not None and item[0] > than), timeout)
 
     def _run(self) -> None:
+        try:
+            self._read_frames()
+        except BaseException as err:  # anything, so that no module serves stale frames silently
+            logger.exception("uskin reader of %s died", self.port.url)
+            with self._new_frame:
+                self.failure = f"the reader thread of {self.port.url} died: {err!r}"
+                self._new_frame.notify_all()
+
+    def _read_frames(self) -> None:
         failures = self.port.failures
         while not self._stop.is_set():
             # the first byte of a period's frames wakes the read; the rest arrived with it, and
@@ -150,13 +173,13 @@ class UskinSerialTactileArray(TactileArray):
     def _connect(self) -> None:
         self._link.acquire()
         cfg = self.config
-        if not self._link.wait_newer(cfg.board_id, cfg.sensor_id, -np.inf, cfg.connect_timeout):
+        found = self._link.wait_newer(cfg.board_id, cfg.sensor_id, -np.inf, cfg.connect_timeout)
+        if not found or self._link.failure is not None:
             self._link.release()
-            raise DeviceNotFoundError(
-                f"{self.label}: no frames from board {cfg.board_id if cfg.board_id is not None else 'any'} "
-                f"sensor {cfg.sensor_id} on {cfg.port} within {cfg.connect_timeout} s "
-                f"(dropped: {self.stats}). Check the port, baud rate and sensor id."
-            )
+            why = self._link.failure or (
+                f"no frames from board {cfg.board_id if cfg.board_id is not None else 'any'} "
+                f"sensor {cfg.sensor_id} on {cfg.port} within {cfg.connect_timeout} s (dropped: {self.stats})")
+            raise DeviceNotFoundError(f"{self.label}: {why}. Check the port, baud rate and sensor id.")
         item = self._link.latest(cfg.board_id, cfg.sensor_id)
         mismatch = None if item is None else self._mismatch(item[1])
         if mismatch is not None:
@@ -175,6 +198,8 @@ class UskinSerialTactileArray(TactileArray):
         self._link.release()
 
     def _read(self) -> RawTactile:
+        if self._link.failure is not None:
+            raise DeviceFaultError(f"{self.label}: {self._link.failure}; close() and connect() again")
         item = self._link.latest(self.config.board_id, self.config.sensor_id)
         if item is None:
             raise DeviceTimeoutError(f"{self.label}: no frame received yet on {self.config.port}")
@@ -187,6 +212,9 @@ class UskinSerialTactileArray(TactileArray):
 
     def _wait_next(self) -> None:
         cfg = self.config
-        if not self._link.wait_newer(cfg.board_id, cfg.sensor_id, self._last_read, cfg.frame_timeout):
+        fresh = self._link.wait_newer(cfg.board_id, cfg.sensor_id, self._last_read, cfg.frame_timeout)
+        if self._link.failure is not None:
+            raise DeviceFaultError(f"{self.label}: {self._link.failure}; close() and connect() again")
+        if not fresh:
             raise DeviceTimeoutError(f"{self.label}: no new frame within {cfg.frame_timeout} s on "
                                      f"{cfg.port}; is the board streaming (cable, power)?")
