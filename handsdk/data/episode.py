@@ -15,6 +15,7 @@ needs ``h5py.File(path, "r", swmr=True)``, because the writer's "open" flag is s
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,6 +58,9 @@ __all__ = [
     "read_metadata",
     "update_metadata",
 ]
+
+LIVE_READ_ATTEMPTS = 5  # reads of a file that fails while it changes (a writer mid-flush)
+LIVE_READ_PAUSE_S = 0.05
 
 # What h5py, numpy and json raise on a damaged file (after the checks that name the damage)
 _READ_ERRORS = (OSError, KeyError, ValueError, TypeError, IndexError, AttributeError, RuntimeError,
@@ -152,7 +156,23 @@ class Episode:
             EpisodeCorruptError: damaged (cut short, a checksum failed, parts unreadable).
         """
         path = Path(path)
-        found = probe(path)
+        attempts = 1
+        while True:
+            before = _signature(path)
+            found = probe(path)
+            try:
+                return cls._read(path, found)
+            except EpisodeCorruptError:
+                # a file being written may be caught mid-flush: read it again, unless it is still
+                if not found.open_for_write or attempts == LIVE_READ_ATTEMPTS:
+                    raise
+                time.sleep(LIVE_READ_PAUSE_S)
+                if _signature(path) == before:
+                    raise
+                attempts += 1
+
+    @classmethod
+    def _read(cls, path: Path, found: FileProbe) -> Episode:
         left_open = found.open_for_write
         try:
             with open_hdf5(path, swmr=left_open) as f:
@@ -289,6 +309,15 @@ def update_metadata(path: str | Path, **values: Any) -> None:
             f.attrs[key] = to_json(value) if isinstance(value, (dict, list)) else value
         if DIGEST_ATTR in f.attrs:
             f.attrs[DIGEST_ATTR] = metadata_digest(f, with_shapes=True)
+
+
+def _signature(path: Path) -> tuple[int, int] | None:
+    """Size and modification time: whether a file changed between two reads."""
+    try:
+        stat = path.stat()
+    except OSError:
+        return None
+    return stat.st_size, stat.st_mtime_ns
 
 
 def _damaged(path: Path, found: FileProbe, reason: str) -> EpisodeCorruptError:

@@ -17,6 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from handsdk.data import Episode
 from handsdk.data.writer import EpisodeWriter, StreamLayout
 
 HERE = Path(__file__).parent
@@ -50,9 +51,10 @@ RIGS = {
 }
 
 
-def record_and_kill(out: Path, rig: str, kill_after_lines: int) -> tuple[list[float], Path]:
-    """Run a recording child, SIGKILL it once it has printed ``kill_after_lines`` steps plus a
-    random fraction of a step's time, and return the step times it reported as recorded."""
+def record_and_kill(out: Path, rig: str, kill_after_lines: int) -> tuple[list[float], Path, Episode]:
+    """Run a recording child, read its file while it writes, SIGKILL it once it has printed
+    ``kill_after_lines`` steps plus a random fraction of a step's time; return the step times it
+    reported as recorded, the file, and what the read while it was alive gave."""
     script = out / "child.py"
     script.write_text(CHILD.format(here=str(HERE), root=str(ROOT), rig=RIGS[rig], flush=FLUSH_EVERY))
     child = subprocess.Popen([sys.executable, str(script), str(out / "runs")], stdout=subprocess.PIPE, text=True)
@@ -63,6 +65,8 @@ def record_and_kill(out: Path, rig: str, kill_after_lines: int) -> tuple[list[fl
             times.append(float(line.split()[1]))
             if len(times) >= kill_after_lines:
                 break
+        partial = out / "runs" / "episode_000000.partial.h5"
+        live = Episode.open(partial)
         threading.Event().wait(random.Random(kill_after_lines).uniform(0.0, 0.01))
         os.kill(child.pid, signal.SIGKILL)
         times += [float(line.split()[1]) for line in child.stdout.read().splitlines() if line.count(" ") == 1]
@@ -70,17 +74,17 @@ def record_and_kill(out: Path, rig: str, kill_after_lines: int) -> tuple[list[fl
         child.kill()
         child.wait(timeout=30)
     assert child.returncode == -signal.SIGKILL
-    return times, out / "runs" / "episode_000000.partial.h5"
+    return times, partial, live
 
 
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize(("rig", "seed"), [(rig, seed) for rig in RIGS for seed in range(3 if "fake" in rig else 1)])
 def test_sigkill_at_a_random_moment_loses_at_most_the_bound(tmp_path: Path, rig: str, seed: int) -> None:
-    from handsdk.data import Episode
-
     kill_after = random.Random(f"{rig}{seed}").randrange(120, 420)
-    recorded, partial = record_and_kill(tmp_path, rig, kill_after)
+    recorded, partial, live = record_and_kill(tmp_path, rig, kill_after)
+    assert live.writer_alive is True and live.state.startswith("still recording (writer pid")
     episode = Episode.open(partial)
+    assert len(live.steps) <= len(episode.steps)
     n = len(episode.steps)
     assert episode.writer_alive is False and 0 < n <= len(recorded)
     np.testing.assert_array_equal(episode.steps.time, recorded[:n])  # what is there is what was recorded
