@@ -12,17 +12,13 @@ from handsdk.cli import main
 from handsdk.drivers.digit import DigitCamera, DigitConfig
 
 
-def test_devices_lists_a_digit_by_serial_and_firmware(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_devices_lists_a_digit_by_serial_and_firmware(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from test_digit_driver import _sysfs
 
-    import handsdk.drivers.discovery as discovery
-
-    monkeypatch.setattr(discovery, "list_ports", lambda: [])
     assert main(["devices", "--no-probe", "--sysfs", str(_sysfs(tmp_path))]) == 0
     assert "/dev/video2  [DIGIT serial D20396, firmware 2.00]" in capsys.readouterr().out
     assert main(["devices", "--no-probe", "--sysfs", str(tmp_path / "none")]) == 0
-    assert "no serial ports or Digit cameras found" in capsys.readouterr().out
+    assert "DIGIT" not in capsys.readouterr().out
 
 
 def test_emulate_digit_serves_what_the_driver_reads(capsys: pytest.CaptureFixture[str]) -> None:

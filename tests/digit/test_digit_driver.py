@@ -280,3 +280,32 @@ def test_without_opengl_the_emulator_serves_synthetic_frames(monkeypatch: pytest
         stream.make_frames("/no/such/video.mp4")
     with pytest.raises(ConfigurationError):
         DigitStreamEmulator([np.zeros((240, 320, 3), np.uint8)])  # raw, not the vendor's orientation
+
+
+def test_the_driver_closes_a_loop_around_the_simulated_digit() -> None:
+    """Press harder until the frames the driver reads (MuJoCo renders, MJPEG, OpenCV) say grasp."""
+    import threading
+
+    from handsdk.sim.digit_bench import DigitBench
+    from handsdk.sim.emulators.digit_stream import LiveFrames
+    from handsdk.tactile.digit_contact import DigitContactEstimator
+
+    bench = DigitBench("stick")
+    lock = threading.Lock()
+    frames = LiveFrames(bench, lock=lock, optics=bench.optics)
+    with DigitStreamEmulator(frames) as server, DigitCamera("thumb", DigitConfig(source=server.url)) as camera:
+        estimator = DigitContactEstimator(np.asarray(camera.reference.image), bench.optics.geometry)
+        force = 0.0
+        for _ in range(60):
+            contact = estimator.estimate(np.asarray(camera.wait_for_frame().image))
+            if contact.grasped:
+                break
+            force += 0.05
+            with lock:
+                bench.press(0.001, 0.0, 0.3, force, settle=0.02)
+        assert contact.grasped and 0.2 < force < 2.5
+        assert abs(contact.angle - 0.3) < 0.03
+        server.faults.wrong_resolution = True
+        server.faults.disconnect(refuse_for=0.1)
+        _until(lambda: camera.stats.bad_frames > 0)  # live frames are sent at the wrong size too
+    bench.close()

@@ -6,13 +6,16 @@ JPEGs at ``http://127.0.0.1:<port>/stream.mjpg``, which OpenCV's FFmpeg backend 
 camera, so the driver's capture path (decode, orientation, frame numbers, drops, stalls,
 reconnects) runs in CI without a device.
 
-Frames come from a :data:`FrameSource`, a loop of RGB frames in the vendor's orientation, encoded
-once when the server starts (the stream then costs no rendering):
+Frames come from a :data:`FrameSource`: either a loop of RGB frames in the vendor's orientation,
+encoded once when the server starts (the stream then costs no rendering):
 
 * :func:`rendered_frames`: MuJoCo renders of the Digit bench (a stick pressed and rolled across
   the gel, :mod:`handsdk.sim.digit_bench`);
 * :func:`synthetic_frames`: the same shader on an analytic stick indentation (no OpenGL needed);
-* :func:`video_frames`: a recorded video, looped.
+* :func:`video_frames`: a recorded video, looped;
+
+or :class:`LiveFrames`, the Digit of a running MuJoCo scene rendered once per frame period, so
+the driver, unchanged, closes a control loop around the simulated physics.
 
 Faults (:class:`StreamFaults`, changeable while serving): ``stall`` (connections stay open and
 nothing is sent), ``drop(n)`` (the next ``n`` frames are never sent), ``wrong_resolution``
@@ -28,7 +31,8 @@ import math
 import socket
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -45,7 +49,7 @@ from handsdk.interfaces.specs import StreamMode
 logger = logging.getLogger(__name__)
 
 Image = npt.NDArray[np.uint8]
-FrameSource = Sequence[Image]  # a loop of vendor-orientation RGB frames
+FrameSource = Sequence[Image] | Callable[[], Image]  # a loop, or the frame of now (vendor orientation)
 BOUNDARY = "digitframe"
 
 
@@ -158,32 +162,39 @@ class DigitStreamEmulator:
     def __init__(self, frames: FrameSource, mode: StreamMode | str = "QVGA_60", port: int = 0,
                  quality: int = 90) -> None:
         self.mode = DIGIT_SPEC.mode(mode) if isinstance(mode, str) else mode
-        if not frames:
-            raise ConfigurationError("the Digit emulator needs at least one frame")
-        expected = (self.mode.width, self.mode.height, 3)
-        for frame in frames:
-            if frame.shape != expected:
-                raise ConfigurationError(f"frame {frame.shape} is not a {self.mode.name} frame in the "
-                                         f"vendor's orientation {expected}")
-        params = [cv2.IMWRITE_JPEG_QUALITY, quality]
-        self._jpegs = [self._encode(to_raw(f), params) for f in frames]
-        wrong = (self.mode.width * 2, self.mode.height * 2) if self.mode.width < 640 else (320, 240)
-        self._wrong = [self._encode(np.asarray(cv2.resize(to_raw(f), wrong), dtype=np.uint8), params) for f in frames]
+        self._params = [cv2.IMWRITE_JPEG_QUALITY, quality]
+        self._wrong_size = (self.mode.width * 2, self.mode.height * 2) if self.mode.width < 640 else (320, 240)
+        self._live = frames if callable(frames) else None
+        self._loop: list[tuple[bytes, bytes]] = []
+        if not callable(frames):
+            if not frames:
+                raise ConfigurationError("the Digit emulator needs at least one frame")
+            self._loop = [self._jpegs(f, wrong=True) for f in frames]
         self.faults = StreamFaults()
         self.frames_sent = 0
-        self._latest = (-1, 0)  # (sequence number, frame index) of the newest frame
+        self._wrong_clients = 0
+        self._latest: tuple[int, bytes, bytes | None] = (-1, b"", None)  # sequence, JPEG, wrong-size JPEG
         self._cond = threading.Condition()
         self._stop = threading.Event()
         self._server = ThreadingHTTPServer(("127.0.0.1", port), self._handler())
         self._server.daemon_threads = True
         self._threads: list[threading.Thread] = []
 
-    @staticmethod
-    def _encode(raw_rgb: Image, params: list[int]) -> bytes:
-        ok, data = cv2.imencode(".jpg", cv2.cvtColor(raw_rgb, cv2.COLOR_RGB2BGR), params)
+    def _encode(self, raw_rgb: Image) -> bytes:
+        ok, data = cv2.imencode(".jpg", cv2.cvtColor(raw_rgb, cv2.COLOR_RGB2BGR), self._params)
         if not ok:
             raise ConfigurationError("JPEG encoding failed")
         return bytes(data)
+
+    def _jpegs(self, frame: Image, wrong: bool) -> tuple[bytes, bytes]:
+        """The frame as sent, and (when ``wrong``) as sent at the wrong size."""
+        expected = (self.mode.width, self.mode.height, 3)
+        if frame.shape != expected:
+            raise ConfigurationError(f"frame {frame.shape} is not a {self.mode.name} frame in the "
+                                     f"vendor's orientation {expected}")
+        raw = to_raw(frame)
+        bad = self._encode(np.asarray(cv2.resize(raw, self._wrong_size), dtype=np.uint8)) if wrong else b""
+        return self._encode(raw), bad
 
     @property
     def url(self) -> str:
@@ -214,6 +225,20 @@ class DigitStreamEmulator:
 
     # -- the clock of the stream --------------------------------------------------------------
     def _produce(self) -> None:
+        try:
+            self._stream()
+        finally:
+            close = getattr(self._live, "close", None)
+            if close is not None:
+                close()  # in this thread, which made the live source's rendering context
+
+    def _frame(self, k: int) -> tuple[bytes, bytes | None]:
+        if self._live is None:
+            return self._loop[k % len(self._loop)]
+        normal, wrong = self._jpegs(self._live(), wrong=self._wrong_clients > 0)
+        return normal, wrong or None
+
+    def _stream(self) -> None:
         period = 1.0 / self.mode.fps
         start = time.monotonic()
         k = 0
@@ -226,11 +251,12 @@ class DigitStreamEmulator:
             f = self.faults
             if f.stall or f.take_drop():
                 continue
+            normal, wrong = self._frame(k)
             with self._cond:
-                self._latest = (self._latest[0] + 1, k % len(self._jpegs))
+                self._latest = (self._latest[0] + 1, normal, wrong)
                 self._cond.notify_all()
 
-    def _next(self, after: int, generation: int) -> tuple[int, int] | None:
+    def _next(self, after: int, generation: int) -> tuple[int, bytes, bytes | None] | None:
         """The first frame published after ``after``; None when this connection must end."""
         with self._cond:
             while self._latest[0] <= after:
@@ -254,16 +280,20 @@ class DigitStreamEmulator:
                     self.connection.shutdown(socket.SHUT_RDWR)
                     return
                 generation = emulator.faults.generation
-                jpegs = emulator._wrong if emulator.faults.wrong_resolution else emulator._jpegs
+                wrong = emulator.faults.wrong_resolution
                 self.send_response(200)
                 self.send_header("Content-Type", f"multipart/x-mixed-replace; boundary={BOUNDARY}")
                 self.send_header("Cache-Control", "no-cache")
                 self.end_headers()
                 seen = emulator._latest[0]
+                with emulator._cond:
+                    emulator._wrong_clients += wrong
                 try:
                     while (item := emulator._next(seen, generation)) is not None:
-                        seen, index = item
-                        jpeg = jpegs[index]
+                        seen, normal, bad = item
+                        jpeg = bad if wrong else normal
+                        if not jpeg:
+                            continue  # made before this connection asked for wrong sizes
                         self.wfile.write(f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\n"
                                          f"Content-Length: {len(jpeg)}\r\n\r\n".encode())
                         self.wfile.write(jpeg + b"\r\n")
@@ -271,6 +301,9 @@ class DigitStreamEmulator:
                         emulator.frames_sent += 1
                 except (BrokenPipeError, ConnectionResetError):
                     return
+                finally:
+                    with emulator._cond:
+                        emulator._wrong_clients -= wrong
                 self.close_connection = True
                 try:
                     self.connection.shutdown(socket.SHUT_RDWR)
@@ -281,6 +314,35 @@ class DigitStreamEmulator:
                 logger.debug("digit emulator: " + format, *args)
 
         return Handler
+
+
+class LiveFrames:
+    """The frame of now of a running MuJoCo scene's Digit, for :class:`DigitStreamEmulator`.
+
+    Called from the emulator's thread, which makes its own rendering context on the first call
+    (an OpenGL context belongs to the thread that made it). Whoever steps the scene and the
+    emulator share ``lock``, so no frame is drawn halfway through a physics step.
+    """
+
+    def __init__(self, scene: Any, camera: str = "digit_camera", gel: str = "gel",
+                 lock: AbstractContextManager[Any] | None = None, **camera_options: Any) -> None:
+        self.scene, self._names, self._options = scene, (camera, gel), camera_options
+        self.lock: AbstractContextManager[Any] = lock if lock is not None else nullcontext()
+        self._camera: Any = None
+
+    def __call__(self) -> Image:
+        from handsdk.sim.camera_backend import MujocoTactileCamera
+
+        with self.lock:
+            if self._camera is None:
+                self._camera = MujocoTactileCamera("emulated", self.scene, *self._names, **self._options)
+                self._camera.connect()
+            return np.asarray(self._camera.read().image)
+
+    def close(self) -> None:
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
 
 
 def _rendering_errors() -> tuple[type[Exception], ...]:
