@@ -97,8 +97,8 @@ def test_memory_is_bounded_by_the_flush_interval(tmp_path: Path) -> None:
             for _ in range(500):
                 ep.record(rig.observe(), None)
                 rig.tick()
-                # one interval (11 steps at 0.1 s) plus the steps a spread-out flush takes (7 buffers)
-                assert ep._writer is not None and ep._writer._steps.pending <= 11 + 7
+                # fewer steps than one interval (10 at 0.1 s) are ever held only in memory
+                assert ep._writer is not None and ep._writer.n_steps - ep._writer.durable_steps < 10
     assert len(Episode.open(tmp_path / "episode_000000.h5").steps) == 500
 
 
