@@ -1,9 +1,10 @@
-"""The Grasp skill over the interfaces alone: on a rig of in-memory devices with no physics and on
-the MuJoCo rig (over the Allegro's CAN driver too: every episode of
+"""The Grasp skill over the interfaces alone: on a rig of in-memory devices with no physics, on a
+replayed recording and on the MuJoCo rig (over the Allegro's CAN driver too: every episode of
 tests/drivers/test_allegro_can_sil.py starts with it)."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -126,3 +127,29 @@ def test_on_mujoco_the_grasp_holds_the_object_the_stage_let_go_of() -> None:
     assert not outcome.dropped
     assert np.all(start[list(CLOSING_JOINTS)] > POSTURES.start[list(CLOSING_JOINTS)])  # it pressed on
     np.testing.assert_array_equal(np.delete(start, CLOSING_JOINTS), np.delete(POSTURES.start, CLOSING_JOINTS))
+
+
+def test_on_a_replay_the_grasp_sends_its_close_and_reads_the_recorded_pads(tmp_path: Path) -> None:
+    from handsdk.control.interpolation import interpolate
+    from handsdk.data import Recorder
+    from handsdk.interfaces import JointTarget
+    from handsdk.replay import ReplayHand, ReplayStage, replay_rig_config
+
+    with Rig.from_config(seed_rig_config(seed=0)) as rig, Recorder(rig, tmp_path, progress=False) as rec:
+        PinchTask(POSTURES).place(rig, (0.0, 0.0, 0.0))  # the object held, the hand open: no touch
+        path = rec.run_episode(lambda obs: JointTarget(POSTURES.pregrasp), 200)
+    grasp = Grasp(POSTURES, force=0.05, retract=(0.0, 0.0, -0.005))
+    with Rig.from_config(replay_rig_config(str(path))) as rig:
+        hand, stage = rig.hand, rig.stage
+        assert isinstance(hand, ReplayHand) and isinstance(stage, ReplayStage)
+        held_at = stage.position()
+        start = grasp.run(rig)
+    # the recorded pads never touch: the press runs all its steps
+    np.testing.assert_allclose((start - POSTURES.start)[list(CLOSING_JOINTS)], PRESS_STEPS * PRESS_STEP)
+    sent = [target.positions for _, target in hand.commands]
+    assert len(sent) == 50 + 30 + PRESS_STEPS * 5 + 30  # close 0.5 s, settle, press, settle
+    np.testing.assert_allclose(sent[0], interpolate(POSTURES.pregrasp, POSTURES.start, 1 / 50))
+    np.testing.assert_allclose(sent[-1], start)
+    moves = [position for _, kind, position in stage.commands if kind == "move_to"]
+    assert len(moves) == 1  # the hand-over: the holder retreats from where it held the object
+    np.testing.assert_allclose(moves[0], held_at + (0.0, 0.0, -0.005), atol=1e-4)
