@@ -10,7 +10,7 @@ from typing import Any
 import cv2
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from handsdk.drivers.digit import DigitCamera, DigitConfig, find_digit, list_digits
@@ -213,6 +213,20 @@ def _sysfs(root: Path, serial: str = "D20396", bcd: str = "0200") -> Path:
         (classdir / node.name / "device").symlink_to(node.parent.parent)
         (classdir / node.name / "index").write_text((node / "index").read_text())
     return root
+
+
+@settings(max_examples=30, deadline=None)
+@given(serial=st.text(st.characters(min_codepoint=33, max_codepoint=126), min_size=1, max_size=12),
+       bcd=st.one_of(st.integers(0, 9999).map(lambda n: f"{n:04d}"), st.sampled_from(["\u00b2", "\u0663"]),
+                     st.text(max_size=4)))
+def test_any_serial_and_revision_text_is_read_as_udev_would(serial: str, bcd: str) -> None:
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        digits = list_digits(_sysfs(Path(folder), serial=serial, bcd=bcd))
+    assert [d.serial for d in digits] == [serial]
+    text = bcd.strip()
+    assert digits[0].revision == (int(text) if text.isascii() and text.isdigit() else 0)
 
 
 def test_digits_are_found_by_serial_in_sysfs(tmp_path: Path) -> None:

@@ -78,7 +78,7 @@ def list_digits(sysfs: str | os.PathLike[str] = "/sys", dev: str = "/dev") -> li
             continue
         serial = _read(usb / "serial")
         bcd = _read(usb / "bcdDevice")
-        revision = int(bcd) if bcd.isdigit() else 0  # "0200" -> 200, as udev's ID_REVISION
+        revision = int(bcd) if bcd.isascii() and bcd.isdigit() else 0  # "0200" -> 200, as udev's ID_REVISION
         if serial and serial not in found:
             found[serial] = DigitInfo(serial, revision, str(Path(dev) / video.name),
                                       _read(usb / "manufacturer"), product)
