@@ -130,3 +130,11 @@ def test_module_attr_names_a_skill_class_or_a_function(monkeypatch: pytest.Monke
 def test_repeated_labels_are_numbered(tmp_path: Path) -> None:
     labels = [c.label for c in controllers.resolve_all(["interpolation", "hold", "hold"])]
     assert labels == ["interpolation", "hold #1", "hold #2"]
+
+
+def test_the_demo_runs_named_controllers(tmp_path: Path) -> None:
+    from handsdk.demo import run_demo
+
+    [row] = run_demo(tmp_path, offsets=[(0.0, 0.0)], controllers=["interpolation", "hold"])
+    assert [o.controller for o in row] == ["interpolation", "hold"]
+    assert row[0].success and not row[1].success  # holding the start posture twists nothing
