@@ -15,9 +15,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import h5py
 from torch.utils.data import Dataset
 
+from handsdk.data.episode import read_metadata
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.training.batches import Item
 
@@ -77,9 +77,8 @@ def episode_objects(paths: Sequence[Path]) -> list[str]:
     """``"<shape> <size mm>"`` of the objects in the episodes, with counts (for the card)."""
     counts: Counter[str] = Counter()
     for path in paths:
-        with h5py.File(path, "r", swmr=True, locking=False) as f:
-            raw = f.attrs.get("object", "")
-        raw = raw.decode() if isinstance(raw, bytes) else str(raw)
+        raw = read_metadata(path).get("object", "")  # a damaged file: one typed error, no hang
+        raw = json.dumps(raw) if isinstance(raw, dict) else str(raw)
         try:
             obj = json.loads(raw) if raw else {}
         except json.JSONDecodeError:
