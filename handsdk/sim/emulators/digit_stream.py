@@ -149,11 +149,11 @@ class StreamFaults:
 
 
 class DigitStreamEmulator:
-    """Serves a loop of frames as MJPEG on loopback at the stream mode's rate.
+    """Serves frames as MJPEG on loopback at the stream mode's rate.
 
     Args:
-        frames: vendor-orientation RGB frames (rows = the mode's width); sent raw, as the
-            sensor streams them.
+        frames: vendor-orientation RGB frames (rows = the mode's width), looped, or a callable
+            giving the frame of now (:class:`LiveFrames`); sent raw, as the sensor streams them.
         mode: the stream mode served (default QVGA_60).
         port: 0 picks a free one.
         quality: JPEG quality.
@@ -227,6 +227,8 @@ class DigitStreamEmulator:
     def _produce(self) -> None:
         try:
             self._stream()
+        except Exception:  # the thread's end: the clients then see a stalled stream
+            logger.exception("digit emulator: the frame source failed; no more frames")
         finally:
             close = getattr(self._live, "close", None)
             if close is not None:
