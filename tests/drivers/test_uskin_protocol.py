@@ -80,8 +80,21 @@ def test_gaps_by_sequence_number_per_sensor_and_across_wrap():
     parser = UskinParser()
     parser.feed(_frame(0, sensor=0) + _frame(0, sensor=1) + _frame(3, sensor=0) + _frame(1, sensor=1))
     assert parser.stats.gaps == 2
-    parser.feed(_frame(65535, sensor=1) + _frame(0, sensor=1))  # 2..65534 lost, then a clean wrap
-    assert parser.stats.gaps == 2 + 65533
+    parser.feed(_frame(60000, sensor=1) + _frame(65535, sensor=1) + _frame(0, sensor=1))
+    assert parser.stats.gaps == 2 + 59998 + 5534  # 2..59999 and 60001..65534 lost, then a clean wrap
+    parser.feed(_frame(3, sensor=1))  # 1 and 2 lost across the wrap
+    assert parser.stats.gaps == 2 + 59998 + 5534 + 2 and parser.stats.late == 0
+
+
+def test_duplicated_and_late_frames_are_dropped_and_counted():
+    # a board that resends a frame, or a frame that arrives behind newer ones (issue 38's late
+    # and duplicated messages): neither may replace the newest reading nor count as lost frames
+    parser = UskinParser()
+    kept = parser.feed(_frame(10) + _frame(11) + _frame(11) + _frame(9) + _frame(12))
+    assert [f.sequence for f in kept] == [10, 11, 12]
+    assert parser.stats.duplicates == 1 and parser.stats.late == 1 and parser.stats.gaps == 0
+    assert parser.feed(_frame(12)) == [] and parser.stats.duplicates == 2  # fast path: the same
+    assert [f.sequence for f in parser.feed(_frame(65535 - 2000))] == [65535 - 2000]  # far behind: a wrap
 
 
 def test_expected_taxels_filters_other_sizes():

@@ -41,6 +41,7 @@ CRC_SIZE = CRC.size  # 2
 MAX_TAXELS = 64
 CRC_INIT = 0xFFFF
 SEQUENCE_MODULO = 1 << 16
+REORDER_WINDOW = 1024  # frames; a number this far behind the newest is late, further is a wrap
 _READING = np.dtype(">u2")  # one reading: uint16 big-endian
 _FAST_PATH_BYTES = 8 * 153  # reads up to this size try the whole-frames path first
 # bound once: the whole-frames path runs per frame, at thousands of frames a second
@@ -111,6 +112,9 @@ class ParserStats:
         bad_header: sync words followed by an impossible or unexpected taxel count.
         garbage_bytes: bytes skipped while looking for a sync word.
         gaps: frames missing according to sequence numbers (sum of the jumps).
+        duplicates: valid frames dropped because their sequence number repeated the newest.
+        late: valid frames dropped because their sequence number was behind the newest (by at
+            most :data:`REORDER_WINDOW`; further behind is a wrap after lost frames).
     """
 
     frames: int = 0
@@ -119,6 +123,8 @@ class ParserStats:
     bad_header: int = 0
     garbage_bytes: int = 0
     gaps: int = 0
+    duplicates: int = 0
+    late: int = 0
 
     @property
     def rejected(self) -> int:
@@ -157,7 +163,7 @@ class UskinParser:
         self._last_sequence.clear()
 
     def feed(self, data: bytes) -> list[UskinFrame]:
-        """Append ``data`` and return every complete, valid frame now in the buffer, in order."""
+        """Append ``data`` and return every complete, valid, in-order frame now in the buffer."""
         out: list[UskinFrame] = []
         if not self._buffer and type(data) is bytes and len(data) <= _FAST_PATH_BYTES:
             # the live reader's common case, a period's whole frames: taken straight off the read
@@ -166,9 +172,8 @@ class UskinParser:
                 out.append(frame)
                 pos += HEADER_SIZE + 6 * data[pos + 6] + CRC_SIZE
             if pos == end:
-                return out
+                return self._in_order(out)
             data = data[pos:]  # the rest (a partial frame, noise) takes the general path
-        taken = len(out)
         buf = self._buffer
         buf += data
         stats = self.stats
@@ -208,13 +213,11 @@ class UskinParser:
                 pos = self._accept_run(buf, view, start, n_taxels, out)
         finally:
             view.release()
-        stats.frames += len(out) - taken
         del buf[:pos]
-        return out
+        return self._in_order(out)
 
     def _frame_at(self, data: bytes, pos: int) -> UskinFrame | None:
-        """The whole valid frame at ``pos`` of immutable ``data``, accepted and counted; None if
-        there is none (nothing is counted then)."""
+        """The whole valid frame at ``pos`` of immutable ``data``; None if there is none."""
         if len(data) - pos < HEADER_SIZE:
             return None
         sync, board, sensor, sequence, n_taxels = _unpack_header(data, pos)
@@ -223,12 +226,6 @@ class UskinParser:
             self.expected_taxels is not None and n_taxels not in self.expected_taxels
         ) or _crc(data[pos + 2 : crc_end], CRC_INIT) != data[crc_end] << 8 | data[crc_end + 1]:
             return None
-        last_sequence, stats = self._last_sequence, self.stats
-        last = last_sequence.get((board, sensor))
-        if last is not None and (jump := (sequence - last) % SEQUENCE_MODULO) > 1:
-            stats.gaps += jump - 1
-        last_sequence[(board, sensor)] = sequence
-        stats.frames += 1
         return _new_tuple(UskinFrame, (board, sensor, sequence, data, pos))  # no keyword parsing
 
     def _accept_run(self, buf: bytearray, view: memoryview, start: int, n_taxels: int,
@@ -256,19 +253,30 @@ class UskinParser:
         run = bytes(view[start:offset])  # the frames outlive the buffer they came in
         frames = [_new_tuple(UskinFrame, (run[o + 2], run[o + 3], run[o + 4] << 8 | run[o + 5], run, o))
                   for o in range(0, offset - start, size)]
-        self._count_gaps(frames)
         out.extend(frames)
         return offset
 
-    def _count_gaps(self, frames: list[UskinFrame]) -> None:
-        """Add the frames missing between consecutive sequence numbers of each (board, sensor)."""
-        last_sequence = self._last_sequence
-        gaps = 0
-        for board, sensor, sequence, _, _ in frames:
-            last = last_sequence.get((board, sensor))
+    def _in_order(self, frames: list[UskinFrame]) -> list[UskinFrame]:
+        """The frames whose sequence number moves on, per (board, sensor), counted in ``frames``;
+        a jump of k > 1 counts k - 1 lost frames (``gaps``). A repeat of the newest number
+        (``duplicates``) or one up to :data:`REORDER_WINDOW` behind it (``late``) is dropped, so
+        an old reading never replaces a newer one."""
+        last_sequence, stats = self._last_sequence, self.stats
+        kept = []
+        for frame in frames:
+            key = (frame[0], frame[1])
+            sequence = frame[2]
+            last = last_sequence.get(key)
             if last is not None:
                 jump = (sequence - last) % SEQUENCE_MODULO
-                if jump > 1:  # a repeated sequence number (jump 0) is not a gap
-                    gaps += jump - 1
-            last_sequence[(board, sensor)] = sequence
-        self.stats.gaps += gaps
+                if jump == 0:
+                    stats.duplicates += 1
+                    continue
+                if jump >= SEQUENCE_MODULO - REORDER_WINDOW:
+                    stats.late += 1
+                    continue
+                stats.gaps += jump - 1
+            last_sequence[key] = sequence
+            kept.append(frame)
+        stats.frames += len(kept)
+        return kept

@@ -7,7 +7,8 @@ shared with the driver so both ends use one table). Counts come from any callabl
 
 Frames go out either from a background thread at ``rate_hz`` (:meth:`start`) or one period at a time
 (:meth:`emit`), which keeps tests deterministic. Faults are queued and applied to the next frames:
-noise bytes, bad checksums, truncated frames, skipped sequence numbers, stalls and unplug/replug.
+noise bytes, bad checksums, truncated frames, skipped sequence numbers, duplicated and late frames,
+stalls and unplug/replug.
 
 >>> import numpy as np
 >>> board = UskinBoardEmulator({0: lambda: np.full((24, 3), 30000.0)})
@@ -69,6 +70,9 @@ class UskinBoardEmulator:
         self._bad_checksum = 0
         self._truncate = 0
         self._skip = 0
+        self._repeat = 0
+        self._late = 0
+        self._sent: dict[int, list[bytes]] = {sensor: [] for sensor in self.sensors}  # recent frames
         self._noise: list[int] = []
         self._stall_until = 0.0
         self._stop = threading.Event()
@@ -100,6 +104,17 @@ class UskinBoardEmulator:
         with self._lock:
             self._skip += n_frames
 
+    def inject_duplicate(self, n_frames: int = 1) -> None:
+        """Send each sensor's previous frame again, as is, after each of the next ``n_frames``."""
+        with self._lock:
+            self._repeat += n_frames
+
+    def inject_late(self, frames_behind: int = 3) -> None:
+        """After the next frame of each sensor, send again the one ``frames_behind`` before it
+        (an old reading arriving late)."""
+        with self._lock:
+            self._late = frames_behind
+
     def stall(self, seconds: float) -> None:
         """Send nothing for ``seconds`` (background mode), as a board whose firmware hangs."""
         self._stall_until = time.monotonic() + seconds
@@ -127,7 +142,7 @@ class UskinBoardEmulator:
             for key in self._sequence:
                 self._sequence[key] = (self._sequence[key] + self._skip) % SEQUENCE_MODULO
             self._skip = 0
-        frame = encode_frame(self.board_id, sensor, self._sequence[sensor], source())
+        frame = clean = encode_frame(self.board_id, sensor, self._sequence[sensor], source())
         self._sequence[sensor] = (self._sequence[sensor] + 1) % SEQUENCE_MODULO
         prefix = b"".join(self._rng.bytes(n) for n in self._noise)
         self._noise.clear()
@@ -139,7 +154,17 @@ class UskinBoardEmulator:
         elif self._truncate:
             self._truncate -= 1
             frame = frame[: len(frame) // 2]
-        return prefix + frame
+        sent = self._sent.setdefault(sensor, [])
+        sent.append(clean)
+        del sent[:-64]
+        suffix = b""
+        if self._repeat:
+            self._repeat -= 1
+            suffix = clean
+        elif self._late and len(sent) > self._late:
+            suffix = sent[-1 - self._late]
+            self._late = 0
+        return prefix + frame + suffix
 
     def start(self) -> None:
         """Stream in a background thread at ``rate_hz``."""
