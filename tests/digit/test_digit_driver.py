@@ -331,3 +331,17 @@ def test_the_driver_closes_a_loop_around_the_simulated_digit() -> None:
         server.faults.disconnect(refuse_for=0.1)
         _until(lambda: camera.stats.bad_frames > 0)  # live frames are sent at the wrong size too
     bench.close()
+
+
+def test_on_a_simulated_rigs_clock_frames_are_stamped_with_it_and_stalls_are_still_wall_time(
+        server: DigitStreamEmulator) -> None:
+    class SimClock:  # a rig's simulated time that nobody ticks
+        def now(self) -> float:
+            return 12.5
+
+    with DigitCamera("thumb", _config(server), clock=SimClock()) as camera:
+        assert camera.wait_for_frame().timestamp == 12.5
+        server.faults.stall = True
+        time.sleep(0.7)
+        with pytest.raises((DeviceTimeoutError, DeviceNotFoundError)):
+            camera.read()

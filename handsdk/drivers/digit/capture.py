@@ -2,11 +2,12 @@
 
 :class:`FrameGrabber` owns one ``cv2.VideoCapture`` (or anything with its ``read``/``get``/
 ``set``/``release``) and reads it continuously, so a reader always gets the newest frame rather
-than one that queued in the driver's buffers. Per frame it keeps the arrival time (the rig's
-clock), a running frame number and the frames that went missing before it: a gap of more than
+than one that queued in the driver's buffers. Per frame it keeps the arrival time (stamped on the
+rig's clock), a running frame number and the frames that went missing before it: a gap of more than
 1.5 frame periods counts ``round(gap x fps) - 1`` dropped frames and skips their numbers. The
 gap is measured on the source's own timestamps where they are trustworthy (a V4L2 device's
-buffer times, a file's presentation times), else on arrival times.
+buffer times, a file's presentation times), else on arrival times; gaps and stalls are wall time
+whatever the rig's clock (a real camera in a simulated rig still streams in real time).
 
 When the source fails (a read error, end of stream: an unplugged camera, a dropped connection)
 the capture is released and reopened every ``reconnect_interval`` s; frames then go on with
@@ -96,7 +97,7 @@ class FrameGrabber:
         self._cap_lock = threading.Lock()
         self._new = threading.Condition()
         self._newest: Grabbed | None = None
-        self._last_arrival = -np.inf
+        self._last_wall = -np.inf  # time.monotonic() of the newest frame
         self._gone: str | None = None
         self._bad: str | None = None
         self._frames = self._dropped = self._bad_frames = self._reconnects = 0
@@ -112,7 +113,7 @@ class FrameGrabber:
         if cap is None:
             raise DeviceNotFoundError(f"{self.label}: cannot open the video source")
         self._cap = cap
-        self._last_arrival = self.clock.now()
+        self._last_wall = time.monotonic()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name=f"grab:{self.label}", daemon=True)
         self._thread.start()
@@ -142,7 +143,7 @@ class FrameGrabber:
             self.shape, self.fps = shape, float(fps)
             self._last_source_time = None
             self._newest = None
-            self._last_arrival = self.clock.now()
+            self._last_wall = time.monotonic()
 
     # -- reading ----------------------------------------------------------------------------
     @property
@@ -174,7 +175,7 @@ class FrameGrabber:
         if self._gone is not None:
             raise DeviceNotFoundError(f"{self.label}: {self._gone}; reconnecting every "
                                       f"{self.reconnect_interval:.1f} s")
-        silent = self.clock.now() - self._last_arrival
+        silent = time.monotonic() - self._last_wall
         if silent > self.stall_timeout or self._newest is None:
             if self._newest is None and silent <= self.stall_timeout:
                 raise DeviceTimeoutError(f"{self.label}: no frame yet")
@@ -191,7 +192,6 @@ class FrameGrabber:
                 cap = self._cap
                 ok, frame = cap.read() if cap is not None else (False, None)
                 source_ms = cap.get(cv2.CAP_PROP_POS_MSEC) if ok and self.device_timestamps and cap else 0.0
-            arrival = self.clock.now()
             if not ok or frame is None:
                 if not (self.loop and self._restart()):
                     self._lose("the video source stopped sending (unplugged, or the stream ended)")
@@ -199,10 +199,10 @@ class FrameGrabber:
             if self.pace:
                 next_due = max(next_due + 1.0 / self.fps, time.monotonic())
                 self._stop.wait(max(0.0, next_due - time.monotonic()))
-                arrival = self.clock.now()
-            self._accept(frame, arrival, source_ms / 1e3 if self.device_timestamps else arrival)
+            wall = time.monotonic()
+            self._accept(frame, wall, source_ms / 1e3 if self.device_timestamps else wall)
 
-    def _accept(self, frame: Any, arrival: float, source_time: float) -> None:
+    def _accept(self, frame: Any, wall: float, source_time: float) -> None:
         rows, cols = frame.shape[:2]
         with self._new:
             self._gone = None
@@ -222,8 +222,8 @@ class FrameGrabber:
             self._dropped += missed
             self._number += 1 + missed
             self._frames += 1
-            self._newest = Grabbed(self._convert(frame), arrival, self._number)
-            self._last_arrival = arrival
+            self._newest = Grabbed(self._convert(frame), self.clock.now(), self._number)
+            self._last_wall = wall
             self._new.notify_all()
 
     def _lose(self, reason: str) -> None:
