@@ -8,17 +8,25 @@ the same number of physics steps, with nothing else. Both run in this process, i
 of 100 (so a busy machine slows both alike), on one core.
 
     python benchmarks/bench_sim_rig.py [N]
+    python benchmarks/bench_sim_rig.py --save-trajectory before.npz     # then change the rig loop, and
+    python benchmarks/bench_sim_rig.py --check-trajectory before.npz    # IDENTICAL, or what differs
+
+The trajectory options record a twist-like motion from an off-centre grasp (the physics state and
+every observed sample, every sensor effect on) and compare it bit for bit: work on the rig loop
+must leave the physics and the samples exactly as they were.
 """
 
 from __future__ import annotations
 
+import argparse
 import copy
-import sys
 import time
 
 import mujoco
+import numpy as np
 
 from handsdk.config import seed_rig_config
+from handsdk.control.interpolation import interpolate
 from handsdk.interfaces import JointTarget
 from handsdk.rig import Rig
 from handsdk.sim.tasks import place_and_grasp, world_of
@@ -62,5 +70,44 @@ def main(n: int = 5000) -> None:
     print(f"real-time factor: full rig step {simulated / full:.1f}x, raw mj_step {simulated / raw:.1f}x")
 
 
+def trajectory(n: int = 400) -> dict[str, np.ndarray]:
+    """Physics state and every observed sample over ``n`` control steps of a twist-like motion."""
+    postures = load_postures("sphere_40")
+    rows: dict[str, list[np.ndarray]] = {}
+
+    def keep(**values: object) -> None:
+        for key, value in values.items():
+            rows.setdefault(key, []).append(np.array(value))
+
+    with Rig.from_config(seed_rig_config()) as rig:
+        world = world_of(rig)
+        start = place_and_grasp(rig, postures, (0.001, -0.0005, 0.0))
+        goal = postures.goal(-1.0)
+        for k in range(n):
+            obs = rig.observe()
+            sent = rig.hand.command(JointTarget(interpolate(start, goal, k / (0.75 * n))))
+            rig.tick()
+            keep(time=obs.time, qpos=world.data.qpos, qvel=world.data.qvel, sent=sent.positions,
+                 positions=obs.hand.positions, velocities=obs.hand.velocities, torques=obs.hand.torques)
+            for name, frame in obs.tactile.items():
+                keep(**{f"{name}_counts": frame.counts, f"{name}_forces": frame.forces})
+            for name, wrench in obs.wrenches.items():
+                keep(**{f"{name}_wrench": wrench.vector})
+    return {key: np.stack(values) for key, values in rows.items()}
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 5000)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("n", nargs="?", type=int, default=5000, help="control steps of each kind")
+    parser.add_argument("--save-trajectory", metavar="FILE", help="record the trajectory to FILE (.npz)")
+    parser.add_argument("--check-trajectory", metavar="FILE", help="compare the trajectory to FILE's")
+    args = parser.parse_args()
+    if args.save_trajectory:
+        np.savez(args.save_trajectory, **trajectory())
+    elif args.check_trajectory:
+        reference, now = np.load(args.check_trajectory), trajectory()
+        differ = sorted(k for k in set(reference.files) | set(now) if k not in reference.files or k not in now
+                        or not np.array_equal(reference[k], now[k]))
+        print("IDENTICAL" if not differ else f"DIFFERENT: {', '.join(differ)}")
+    else:
+        main(args.n)

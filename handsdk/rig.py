@@ -80,6 +80,10 @@ class Rig:
         self._by_role: dict[str, dict[str, Any]] = {
             role: {name: dev for (r, name), dev in self._devices.items() if r == role}
             for role in ("tactile", "force_torque", "camera")}
+        # observe() runs every control step: its devices, looked up once
+        self._hand: Hand | None = self._devices.get(("hand", ""))  # type: ignore[assignment]
+        self._tactile_items = tuple(self._by_role["tactile"].items())
+        self._wrench_items = tuple(self._by_role["force_torque"].items())
 
     @classmethod
     def from_config(cls, config: RigConfig | Mapping[str, Any] | str | Path) -> Rig:
@@ -143,12 +147,9 @@ class Rig:
 
     def observe(self) -> Observation:
         """Read the hand, every tactile array and every F/T sensor."""
-        return Observation(
-            time=self.time,
-            hand=self.hand.read(),
-            tactile={name: arr.read() for name, arr in self._by_role["tactile"].items()},
-            wrenches={name: ft.read() for name, ft in self._by_role["force_torque"].items()},
-        )
+        hand = self._hand if self._hand is not None else self.hand  # the latter raises
+        return Observation(self.timebase.now(), hand.read(), {name: arr.read() for name, arr in self._tactile_items},
+                           {name: ft.read() for name, ft in self._wrench_items})
 
     # -- lifecycle --------------------------------------------------------------------------
     def connect(self) -> Self:

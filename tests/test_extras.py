@@ -89,9 +89,10 @@ def test_devices_and_record_run_without_extras(tmp_path: Path) -> None:
     assert list((tmp_path / "rec").glob("episode_*.h5"))
 
 
-@pytest.mark.parametrize("module", ["handsdk.models", "handsdk.models.card", "handsdk.skills.learned",
-                                    "handsdk.training.run", "handsdk.data.datasets"])
-def test_learned_features_name_their_extra(module: str, tmp_path: Path) -> None:
+@pytest.mark.parametrize(("module", "extra"), [
+    ("handsdk.models", "learn"), ("handsdk.models.card", "learn"), ("handsdk.skills.learned", "learn"),
+    ("handsdk.training.run", "learn"), ("handsdk.data.datasets", "learn"), ("handsdk.gym", "gym")])
+def test_optional_features_name_their_extra(module: str, extra: str, tmp_path: Path) -> None:
     result = run_without_extras(f"""
         import importlib
         from handsdk.interfaces.errors import ConfigurationError
@@ -100,10 +101,10 @@ def test_learned_features_name_their_extra(module: str, tmp_path: Path) -> None:
         except ConfigurationError as err:
             print(err)
         else:
-            sys.exit("imported without torch")
+            sys.exit("imported without its extra")
         """, tmp_path)
     assert result.returncode == 0, result.stderr
-    assert "pip install 'handsdk[learn]'" in result.stdout
+    assert f"pip install 'handsdk[{extra}]'" in result.stdout
 
 
 def test_a_learned_controller_on_the_command_line_names_its_extra(tmp_path: Path) -> None:

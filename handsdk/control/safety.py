@@ -103,6 +103,6 @@ class TargetGuard:
             self._previous = now
         limited = np.minimum(np.maximum(positions, np.maximum(lower, ref - step)),
                              np.minimum(upper, ref + step))
-        if not np.array_equal(limited, positions):
+        if logger.isEnabledFor(logging.DEBUG) and not np.array_equal(limited, positions):
             logger.debug("target clamped by %.4f rad at most", float(np.max(np.abs(limited - positions))))
         return JointTarget(limited, timestamp=target.timestamp)

@@ -11,7 +11,7 @@ on it.
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TypeVar
@@ -24,6 +24,12 @@ SampleT = TypeVar("SampleT")
 
 
 def _frozen(array: npt.ArrayLike, dtype: type = np.float64) -> FloatArray:
+    """``array`` as a read-only array of its own: a copy, unless it is one already (read-only, of
+    ``dtype``, and not a view of memory another array may write), which is shared as it is."""
+    if type(array) is np.ndarray and array.dtype == dtype and not array.flags.writeable:
+        base = array.base
+        if base is None or (isinstance(base, np.ndarray) and not base.flags.writeable and base.base is None):
+            return array
     out: FloatArray = np.array(array, dtype=dtype, copy=True)
     out.setflags(write=False)
     return out
@@ -36,9 +42,19 @@ def stamped(sample: SampleT, now: float) -> SampleT:
     so the age goes on a shallow copy of its own. The copy shares the (read-only) arrays, so it
     costs no array copy on the hot path.
     """
-    fresh = copy.copy(sample)
+    cls = type(sample)
+    names = _FIELDS.get(cls)
+    if names is None:
+        names = _FIELDS[cls] = tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
+    # What copy.copy does, without its reduce protocol: a tenth of the time, on every read.
+    fresh = object.__new__(cls)
+    for name in names:
+        object.__setattr__(fresh, name, getattr(sample, name))
     object.__setattr__(fresh, "age", max(0.0, now - fresh.timestamp))  # type: ignore[attr-defined]
     return fresh
+
+
+_FIELDS: dict[type, tuple[str, ...]] = {}  # stamped(): each sample class's fields, looked up once
 
 
 @dataclass(frozen=True, slots=True)

@@ -85,7 +85,10 @@ class TactileArray(Device):
         if raw.counts.shape != expected:
             raise ProtocolError(f"{self.label} returned counts {raw.counts.shape}, expected {expected}")
         counts = np.asarray(raw.counts, dtype=np.float64)
-        forces = raw.forces if raw.forces is not None else self.calibration.to_newtons(counts)
+        forces = raw.forces
+        if forces is None:
+            forces = self.calibration.to_newtons(counts)
+            forces.setflags(write=False)  # a fresh array: the frame keeps it rather than a copy
         return TactileFrame(
             timestamp=raw.timestamp,
             source=self.name,

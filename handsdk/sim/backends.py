@@ -33,6 +33,12 @@ from handsdk.sim.world import World
 WORLD_KEY = "mujoco.world"
 
 
+def _sealed(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only: a sample takes a read-only array as it is (no copy)."""
+    array.setflags(write=False)
+    return array
+
+
 def shared_world(resources: RigResources) -> World:
     """The rig's one world, created on first use and made the rig's clock and timebase."""
 
@@ -70,7 +76,9 @@ class MujocoHand(Hand):
 
     def _read(self) -> HandState:
         w = self.world
-        return HandState(w.time, self.name, w.hand_positions(), w.hand_velocities(), w.hand_torques())
+        # fresh arrays, sealed so that the state keeps them rather than copies
+        return HandState(w.time, self.name, _sealed(w.hand_positions()), _sealed(w.hand_velocities()),
+                         _sealed(w.hand_torques()))
 
     def _send(self, target: JointTarget) -> JointTarget:
         self.world.set_hand_targets(target.positions)
@@ -98,13 +106,14 @@ class MujocoTactileArray(TactileArray):
         super().__init__(name, world.tactile_layout(fingertip), clock=world)
         self.world = world
         self.fingertip = fingertip
+        self._counts = world.counts_reader(fingertip)
 
     @classmethod
     def from_config(cls, name: str, config: _FingertipConfig, resources: RigResources) -> MujocoTactileArray:
         return cls(name, shared_world(resources), config.fingertip)
 
     def _read(self) -> RawTactile:
-        return RawTactile(self.world.time, self.world.taxel_counts(self.fingertip))
+        return RawTactile(self.world.time, self._counts())  # the frame copies the counts
 
     def _wait_next(self) -> None:
         self.world.step_control()
@@ -117,18 +126,19 @@ class MujocoForceTorque(ForceTorque):
     Config = _FingertipConfig
 
     def __init__(self, name: str, world: World, fingertip: str) -> None:
-        world.force_torque_sensors(fingertip)  # ConfigurationError if that fingertip has none
+        self._reading = world.wrench_reader(fingertip)  # ConfigurationError if that fingertip has none
         super().__init__(name, clock=world)
         self.world = world
         self.fingertip = fingertip
+        self._frame = f"{fingertip}_ft"
 
     @classmethod
     def from_config(cls, name: str, config: _FingertipConfig, resources: RigResources) -> MujocoForceTorque:
         return cls(name, shared_world(resources), config.fingertip)
 
     def _read(self) -> Wrench:
-        force, torque = self.world.wrench(self.fingertip)
-        return Wrench(self.world.time, self.name, force, torque, frame=f"{self.fingertip}_ft")
+        reading = self._reading()  # the wrench copies its force and torque
+        return Wrench(self.world.time, self.name, reading[:3], reading[3:], self._frame)
 
 
 class MujocoStageConfig(DeviceConfig):

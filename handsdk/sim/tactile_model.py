@@ -60,6 +60,9 @@ class TaxelModel:
         linear[:, 2, 0] = k
         self._linear = linear.reshape(n * 3, 3 * cells).T.copy()
         self._drift = np.zeros((n_arrays, layout.n_taxels, 3))
+        self._drifts = effects.drift and effects.drift_counts_per_s > 0
+        self._noisy = effects.noise and effects.noise_counts > 0
+        self._drift_step: dict[float, float] = {}  # counts per unit draw, by readout period
 
     def reset(self) -> None:
         self._drift[:] = 0.0
@@ -74,20 +77,33 @@ class TaxelModel:
         flat = binned.reshape(self.n_arrays, -1) @ self._linear
         return np.asarray(flat.reshape(self.n_arrays, self.layout.n_taxels, 3))
 
-    def counts(self, taxel_forces: np.ndarray, dt: float) -> np.ndarray:
-        """Raw counts, same shape as ``taxel_forces``, with the configured effects."""
+    @property
+    def n_draws(self) -> int:
+        """How many standard normal numbers one :meth:`counts` call uses."""
+        return 2 * self._drift.size if self._drifts or self._noisy else 0
+
+    def counts(self, taxel_forces: np.ndarray, dt: float, draws: np.ndarray | None = None) -> np.ndarray:
+        """Raw counts, same shape as ``taxel_forces``, with the configured effects.
+
+        ``draws``: :attr:`n_draws` standard normal numbers (the world draws every sensor's in one
+        call), or None to draw them from ``rng`` here.
+        """
         fx = self.effects
         counts = taxel_forces * self.layout.counts_per_newton
         counts += self.layout.rest_counts
-        drift = fx.drift and fx.drift_counts_per_s > 0
-        noise = fx.noise and fx.noise_counts > 0
-        if drift or noise:
-            draws = self.rng.standard_normal((2,) + counts.shape)  # one call for both effects
-            if drift:
-                self._drift += draws[0] * (fx.drift_counts_per_s * np.sqrt(dt))
+        if self._drifts or self._noisy:
+            shape = (2, *counts.shape)  # one draw for both effects
+            draws = self.rng.standard_normal(shape) if draws is None else draws.reshape(shape)
+            if self._drifts:
+                step = self._drift_step.get(dt)
+                if step is None:
+                    step = self._drift_step[dt] = fx.drift_counts_per_s * float(np.sqrt(dt))
+                draws[0] *= step
+                self._drift += draws[0]
                 counts += self._drift
-            if noise:
-                counts += draws[1] * fx.noise_counts
+            if self._noisy:
+                draws[1] *= fx.noise_counts
+                counts += draws[1]
         if fx.quantise:
             np.rint(counts, out=counts)
         if fx.saturate:

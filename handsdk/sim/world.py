@@ -16,7 +16,7 @@ Determinism: every random effect draws from one ``np.random.Generator`` seeded b
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -92,6 +92,12 @@ def compose(config: SimConfig) -> Scene:
 def build_spec(config: SimConfig) -> mujoco.MjSpec:
     """The configured scene as an MjSpec (not compiled)."""
     return compose(config).spec
+
+
+def _slices(sizes: list[int]) -> list[slice]:
+    """Consecutive slices of these sizes."""
+    ends = np.cumsum(sizes, dtype=int).tolist()
+    return [slice(end - size, end) for size, end in zip(sizes, ends)]
 
 
 @dataclass(frozen=True)
@@ -174,9 +180,19 @@ class World:
         self._ft_row = {f: i for i, f in enumerate(self.ft_fingers)}
         self._ft_index = np.array([m.sensor_adr[self._id(mujoco.mjtObj.mjOBJ_SENSOR, name)] + axis for f in self.ft_fingers
                                    for name in self.force_torque_sensors(f) for axis in range(3)], dtype=int)
+        s = self.config.sensors
+        self._ft_noise = (np.array([s.ft_noise_force] * 3 + [s.ft_noise_torque] * 3)
+                          if s.ft_noise and self.ft_fingers else None)
         self.rng = np.random.default_rng(self.config.seed)
         self._taxel_groups = self._group_taxels()
         self.tactile_fingers = tuple(f for f in self.fingertips if self.fingertips[f].taxels)
+        # One gather of every sensor's outputs per step (the F/T rows, then each taxel group's),
+        # and one draw of every sensor's noise: the F/T's, then each group's, in the seeds' order.
+        self._sensor_index = np.concatenate([self._ft_index, *(g.sensordata for g in self._taxel_groups)])
+        self._sensor_parts = _slices([self._ft_index.size] + [g.sensordata.size for g in self._taxel_groups])
+        self._draw_parts = _slices([0 if self._ft_noise is None else self._ft_index.size]
+                                   + [g.model.n_draws for g in self._taxel_groups])
+        self._n_draws = self._draw_parts[-1].stop
         self._taxel_row = {f: (g, group.fingers.index(f))
                            for g, group in enumerate(self._taxel_groups) for f in group.fingers}
         self._cache_step = -1
@@ -188,6 +204,7 @@ class World:
         self.stage_speed = 0.02  # m/s, holder travel speed
         self._stage_target: np.ndarray | None = None
         self._encoder_offsets = np.zeros(len(hand.joints))  # rad, link minus reading
+        self._act_offsets = self._encoder_offsets[self._act_joint]  # the same, per actuator
         self._encoders_exact = False  # within exact_encoders()
         self.reset()
 
@@ -299,7 +316,7 @@ class World:
         mujoco.mj_resetData(self.model, self.data)
         pos = np.asarray(object_position if object_position is not None else
                          self.model.body_pos[self._object_body], dtype=float)
-        self._encoder_offsets = self._draw_encoder_offsets(pos)
+        self._set_encoder_offsets(self._draw_encoder_offsets(pos))
         q = np.asarray(self.hand.home if hand_posture is None else hand_posture, dtype=float)
         self.data.qpos[self._qadr] = q + self._encoder_offsets  # the encoders read ``q``
         if self.config.hand_drive == "pd":
@@ -315,6 +332,12 @@ class World:
         self._steps = 0
         self._cache_step = -1
 
+    def reseed(self, seed: int) -> None:
+        """Restart every random effect's draws (the one generator they share) from ``seed``, as a
+        world built with ``SimConfig(seed=seed)`` would draw them: an environment's ``reset(seed=...)``."""
+        self.rng.bit_generator.state = np.random.default_rng(seed).bit_generator.state
+        self._cache_step = -1
+
     def _draw_encoder_offsets(self, object_position: np.ndarray) -> np.ndarray:
         """``SensorEffects.encoder_error``'s draw for one placement. Its generator is seeded by
         the world's seed and the object's start (to the micrometre), not the world's: every try
@@ -327,6 +350,10 @@ class World:
         place = np.rint(np.asarray(object_position) * 1e6).astype(np.int64) & 0xFFFFFFFF
         rng = np.random.default_rng([self.config.seed & 0xFFFFFFFF, *place.tolist()])
         return rng.uniform(-bound, bound, n)
+
+    def _set_encoder_offsets(self, offsets: np.ndarray) -> None:
+        self._encoder_offsets = offsets
+        self._act_offsets = offsets[self._act_joint]
 
     @contextmanager
     def exact_encoders(self) -> Iterator[None]:
@@ -364,17 +391,20 @@ class World:
         for group, drift in zip(self._taxel_groups, snap.drift, strict=True):
             group.model._drift[:] = drift
         self._steps = snap.steps
-        self._encoder_offsets = snap.encoder_offsets.copy()
+        self._set_encoder_offsets(snap.encoder_offsets.copy())
         self._cache_step = -1
 
     # -- hand -------------------------------------------------------------------------------
     def hand_positions(self) -> np.ndarray:
         """What the encoders read, rad (n_joints,): quantised, and off the links by :attr:`encoder_offsets`."""
-        q = self.link_positions() - self._encoder_offsets
+        q: np.ndarray = self.data.qpos[self._qadr]  # fancy indexing: a copy, worked on in place
+        q -= self._encoder_offsets
         resolution = self.hand.encoder_resolution
         if self.config.sensors.encoder_quantise and resolution is not None:
-            q = np.rint(q * (1.0 / resolution)) * resolution
-        return np.asarray(q, dtype=np.float64)
+            q *= 1.0 / resolution
+            np.rint(q, out=q)
+            q *= resolution
+        return q
 
     def link_positions(self) -> np.ndarray:
         """Where the links are, rad (n_joints,): ground truth, as :meth:`object_position` is."""
@@ -390,7 +420,7 @@ class World:
     def set_hand_targets(self, positions: npt.ArrayLike) -> None:
         """Position targets, rad, one per actuator (``hand_drive="pd"``)."""
         self._require_drive("pd")
-        self.data.ctrl[self._act] = np.asarray(positions, dtype=float) + self._encoder_offsets[self._act_joint]
+        self.data.ctrl[self._act] = np.asarray(positions, dtype=float) + self._act_offsets
 
     def set_hand_torques(self, torques: npt.ArrayLike) -> None:
         """Joint torques, N*m, clamped by the model to the published limits (``hand_drive="torque"``)."""
@@ -479,22 +509,39 @@ class World:
 
     def _readouts(self) -> _Readout:
         """Taxel forces, counts and wrenches of every sensing fingertip, computed once per
-        physics step however often read (a sample read twice is the same sample, noise included)."""
+        physics step however often read (a sample read twice is the same sample, noise included),
+        all fingertips at once. The arrays are read-only: readers may hand out views of them."""
         if self._cache is None or self._cache_step != self._steps:
-            wrench = np.array(self.data.sensordata[self._ft_index]).reshape(len(self.ft_fingers), 6)
-            s = self.config.sensors
-            if s.ft_noise and self.ft_fingers:
-                scale = np.array([s.ft_noise_force] * 3 + [s.ft_noise_torque] * 3)
-                wrench += self.rng.normal(0.0, 1.0, wrench.shape) * scale
+            outputs = self.data.sensordata[self._sensor_index]
+            noise = self.rng.standard_normal(self._n_draws)
+            parts, draws = self._sensor_parts, self._draw_parts
+            wrench = outputs[parts[0]].reshape(len(self.ft_fingers), 6)
+            if self._ft_noise is not None:
+                wrench += noise[draws[0]].reshape(wrench.shape) * self._ft_noise
+            wrench.setflags(write=False)
             forces, counts = [], []
-            for group in self._taxel_groups:  # after the F/T noise: the draws' order is the seeds' runs'
-                rows, cols = group.layout.grid_shape
-                binned = self.data.sensordata[group.sensordata].reshape(len(group.fingers), 3, rows, cols)
-                forces.append(group.model.forces(binned))
-                counts.append(group.model.counts(forces[-1], self.config.control_period))
+            for g, group in enumerate(self._taxel_groups, start=1):
+                forces.append(group.model.forces(outputs[parts[g]]))
+                counts.append(group.model.counts(forces[-1], self.config.control_period, noise[draws[g]]))
+                forces[-1].setflags(write=False)
+                counts[-1].setflags(write=False)
             self._cache = _Readout(forces, counts, wrench)
             self._cache_step = self._steps
         return self._cache
+
+    def counts_reader(self, finger: str) -> Callable[[], np.ndarray]:
+        """A function that returns ``finger``'s raw counts (n, 3) of the current step, read-only and
+        not copied (:meth:`taxel_counts` copies): for a backend that copies them into its sample."""
+        g, row = self._taxel(finger)
+        return lambda: self._readouts().counts[g][row]
+
+    def wrench_reader(self, finger: str) -> Callable[[], np.ndarray]:
+        """A function that returns ``finger``'s F/T reading (6,) (force N, torque N*m) of the
+        current step, read-only and not copied (:meth:`wrench` copies)."""
+        row = self._ft_row.get(finger)
+        if row is None:
+            raise self._no_force_torque(finger)
+        return lambda: self._readouts().wrench[row]
 
     def taxel_forces(self, finger: str) -> np.ndarray:
         """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects."""
