@@ -28,6 +28,9 @@ case $kind in twist_push|translate) ;; *) echo "unknown controller $kind: twist_
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 handsdk=${HANDSDK:-handsdk}
 mkdir -p "$out"
+# The shipped weights' demonstrations and rollouts started from the solved start grasp, without
+# the contact-guarded close that is today's default (0.05 N).
+g="--grasp-force-n 0"
 
 # step FOLDER COMMAND...: run COMMAND with --out FOLDER.partial unless FOLDER exists, then move it.
 step() {
@@ -43,14 +46,14 @@ step() {
 case $kind in
   twist_push)
     arch=seed002-III tasks="twist push" target=correction expert=pretrained-map
-    step "$out/demos/near" "$handsdk" collect --tasks twist push --trials 150 --seed 10 --quiet
-    step "$out/demos/wide" "$handsdk" collect --tasks twist push --trials 80 --offset-mm 7.5 --seed 12 --quiet
-    step "$out/demos/s50" "$handsdk" collect --tasks twist push --trials 60 --object sphere_50 --seed 14 --quiet
+    step "$out/demos/near" "$handsdk" collect --tasks twist push --trials 150 --seed 10 $g --quiet
+    step "$out/demos/wide" "$handsdk" collect --tasks twist push --trials 80 --offset-mm 7.5 --seed 12 $g --quiet
+    step "$out/demos/s50" "$handsdk" collect --tasks twist push --trials 60 --object sphere_50 --seed 14 $g --quiet
     ;;
   translate)
     arch=seed001-V tasks=translate target=goal_correction expert=""
-    step "$out/demos/s40" "$handsdk" collect --tasks translate --trials 150 --seed 10 --quiet
-    step "$out/demos/cyl40" "$handsdk" collect --tasks translate --object cylinder_40 --trials 100 --seed 11 --quiet
+    step "$out/demos/s40" "$handsdk" collect --tasks translate --trials 150 --seed 10 $g --quiet
+    step "$out/demos/cyl40" "$handsdk" collect --tasks translate --object cylinder_40 --trials 100 --seed 11 $g --quiet
     [ -e "$out/maps/sphere.json" ] || { mkdir -p "$out/maps"; "$handsdk" ceiling --data "$out/demos/s40" \
       --tasks translate --save "$out/maps/sphere"; }
     [ -e "$out/maps/cylinder.json" ] || "$handsdk" ceiling --data "$out/demos/cyl40" --tasks translate \
@@ -66,14 +69,14 @@ for r in $(seq 1 "$rounds"); do
   seed=$((100 * r))
   if [ "$kind" = twist_push ]; then
     step "$out/rollouts$r/near" "$handsdk" rollouts --controller "$learner" --expert "$expert" \
-      --tasks $tasks --trials 150 --seed "$seed" --quiet
+      --tasks $tasks --trials 150 --seed "$seed" $g --quiet
     step "$out/rollouts$r/wide" "$handsdk" rollouts --controller "$learner" --expert "$expert" \
-      --tasks $tasks --trials 100 --offset-mm 7.5 --mix 0.3 --seed $((seed + 1)) --quiet
+      --tasks $tasks --trials 100 --offset-mm 7.5 --mix 0.3 --seed $((seed + 1)) $g --quiet
   else
     step "$out/rollouts$r/s40" "$handsdk" rollouts --controller "$learner" --expert "$out/maps/sphere" \
-      --tasks translate --trials 150 --seed "$seed" --quiet
+      --tasks translate --trials 150 --seed "$seed" $g --quiet
     step "$out/rollouts$r/cyl40" "$handsdk" rollouts --controller "$learner" --expert "$out/maps/cylinder" \
-      --object cylinder_40 --tasks translate --trials 100 --seed $((seed + 1)) --quiet
+      --object cylinder_40 --tasks translate --trials 100 --seed $((seed + 1)) $g --quiet
   fi
   data+=("$out/rollouts$r")
   step "$out/round$r" "${train[@]}" --data "${data[@]}" --init "$learner" --lr 3e-4 --val-fraction 0.25 \
