@@ -7,7 +7,7 @@
 3. The driver's capture path (its thread, colour order, orientation, numbering) against a bare
    ``cv2.VideoCapture.read`` loop over the same MJPEG file.
 
-Everything runs on one core (OpenCV and Mesa's llvmpipe held to one thread); rates and times are
+Everything runs on one core (OpenCV on one thread, Mesa's llvmpipe rasterising in the calling thread); rates and times are
 this process's CPU time (``time.process_time``), so other work on a shared machine does not
 count against them (wall-clock rates are printed beside).
 
@@ -24,7 +24,7 @@ import tempfile
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("LP_NUM_THREADS", "1")  # Mesa's software rasteriser on one core
+os.environ.setdefault("LP_NUM_THREADS", "0")  # Mesa's software rasteriser in the calling thread
 
 import cv2
 import numpy as np
