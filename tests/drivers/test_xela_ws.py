@@ -228,9 +228,9 @@ def test_a_reader_that_dies_is_a_fault_not_stale_data(server, monkeypatch):
         monkeypatch.setattr(connection_module, "connect", broken)
         server.drop_clients()  # the reader reconnects, and dies on the injected bug
         assert wait_until(lambda: module.connection.failure is not None)
-        with pytest.raises(DeviceFaultError, match="reader thread died"):
+        with pytest.raises(DeviceFaultError, match="reader thread .* died"):
             module.read()
-        with pytest.raises(DeviceFaultError, match="reader thread died"):
+        with pytest.raises(DeviceFaultError, match="reader thread .* died"):
             module.tare(1)
 
 

@@ -1,7 +1,7 @@
 """``AllegroCanHand``: the Allegro Hand V4 over any python-can bus, with its 333 Hz control thread.
 
 Owns the lifecycle on the wire (reference/allegro.md §1.6), the control thread (§2.1: wait for the
-four FINGER_POSE frames of a cycle, estimate velocities, PD plus optional gravity feed-forward,
+four FINGER_POSE frames of a cycle, taking all frames queued, estimate velocities, PD plus optional gravity feed-forward,
 clamp to the per-joint PWM limits of §1.5, send the four SET_TORQUE frames) and the safety below
 the API (watchdogs, fault bits, bus errors, servo off on every exit path). Frame layouts come from
 :mod:`.protocol` only; the bus from :mod:`handsdk.drivers._can`.
@@ -22,7 +22,7 @@ import threading
 import time
 import weakref
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import can
 import numpy as np
@@ -49,6 +49,7 @@ from handsdk.interfaces.specs import HandSpec
 logger = logging.getLogger(__name__)
 
 _OPEN_HANDS: weakref.WeakSet[AllegroCanHand] = weakref.WeakSet()
+_Reply = TypeVar("_Reply", protocol.HandInfo, protocol.SerialNumber)
 
 
 def _close_open_hands() -> None:
@@ -197,8 +198,7 @@ class AllegroCanHand(Hand):
         _can.drain(bus)
         self._refuse_foreign_torques(time.monotonic() + cfg.foreign_listen_s)
         self._transmit(protocol.servo_off(cfg.hand_id))
-        info = self._ask("HAND_INFO")
-        assert isinstance(info, protocol.HandInfo)
+        info = self._ask("HAND_INFO", protocol.HandInfo)
         if info.is_left != (cfg.side == "left"):
             raise ConfigurationError(
                 f"{self.label}: config says side={cfg.side!r} but the hand reports a "
@@ -207,8 +207,7 @@ class AllegroCanHand(Hand):
             logger.warning("%s reports hardware version %#06x, not a V4 (§1.4); continuing",
                            self.label, info.hardware_version)
         try:
-            serial = self._ask("SERIAL")
-            assert isinstance(serial, protocol.SerialNumber)
+            serial = self._ask("SERIAL", protocol.SerialNumber)
             self.diagnostics.serial = serial.full
         except DeviceNotFoundError:  # identity is nice to have; HAND_INFO already proved the hand
             logger.warning("%s answers HAND_INFO but not SERIAL; continuing", self.label)
@@ -235,8 +234,8 @@ class AllegroCanHand(Hand):
         return (kind is not None and kind.name == "SET_TORQUE" and hand_id == self.config.hand_id
                 and not rx.is_remote)
 
-    def _ask(self, name: str) -> protocol.Message:
-        """RTR ``name`` and wait for its reply (other frames are ignored here)."""
+    def _ask(self, name: str, kind: type[_Reply]) -> _Reply:
+        """RTR ``name`` and wait for its reply, a ``kind`` (other frames are ignored here)."""
         cfg, bus = self.config, self._require_bus()
         self._transmit(protocol.request(name, 0, cfg.hand_id))
         wanted = protocol.can_id(protocol.BY_NAME[name].command_id, cfg.hand_id)
@@ -244,9 +243,12 @@ class AllegroCanHand(Hand):
         while (rx := _can.receive_until(bus, deadline)) is not None:
             if rx.arbitration_id == wanted and not rx.is_remote:
                 try:
-                    return protocol.decode(rx, cfg.temperature_layout)
+                    reply = protocol.decode(rx, cfg.temperature_layout)
                 except ProtocolError as err:
                     raise ProtocolError(f"{self.label}: bad {name} reply: {err}") from err
+                if not isinstance(reply, kind):
+                    raise ProtocolError(f"{self.label}: the {name} reply decodes as {type(reply).__name__}")
+                return reply
         raise DeviceNotFoundError(
             f"{self.label}: no reply to {name} within {cfg.connect_timeout_s} s. Is the hand "
             f"powered, the bus at 1 Mbit/s, and the hand id {cfg.hand_id} right?")

@@ -443,8 +443,8 @@ def _build(name: str, index: int, values: tuple[object, ...]) -> Message:
         return ImuReading(*values)  # type: ignore[arg-type]
     if name == "SERIAL":
         raw = values[0]
-        assert isinstance(raw, bytes)
-        return SerialNumber(raw.decode("ascii", errors="replace"))
+        text = raw.decode("ascii", errors="replace") if isinstance(raw, bytes) else str(raw)
+        return SerialNumber(text)
     hw, fw, hand_type, temp, status = values
     return HandInfo(int(hw), int(fw), hand_type != 0, int(temp), HandStatus.from_byte(int(status)))  # type: ignore[call-overload]
 

@@ -19,12 +19,11 @@ port). An unplugged cable does not stop the process: the port reopens with backo
 
 from __future__ import annotations
 
-import logging
-import threading
 from typing import Any, ClassVar
 
 import numpy as np
 
+from handsdk.drivers._reader import SharedReader
 from handsdk.drivers._serial import ReconnectingPort
 from handsdk.drivers.uskin_serial.config import UskinSerialConfig
 from handsdk.drivers.uskin_serial.protocol import ParserStats, UskinFrame, UskinParser
@@ -39,58 +38,40 @@ from handsdk.interfaces.errors import (
 from handsdk.interfaces.tactile import RawTactile, TactileArray
 from handsdk.layouts import load_layout
 
-logger = logging.getLogger(__name__)
 
-
-class UskinBoardLink:
+class UskinBoardLink(SharedReader):
     """One serial port, its reader thread and the newest frame of each (board, sensor).
 
-    Reference-counted: :meth:`acquire` starts the thread on first use, :meth:`release` stops it
-    on last. If the thread dies anyway, ``failure`` says why, and the modules' ``read()`` raise
-    :class:`DeviceFaultError` rather than serve their last frame forever.
+    Reference-counted (:class:`~handsdk.drivers._reader.SharedReader`): if the thread dies
+    anyway, ``failure`` says why, and the modules' ``read()`` raise :class:`DeviceFaultError`
+    rather than serve their last frame forever.
     """
 
     def __init__(self, config: UskinSerialConfig, clock: Clock | None = None) -> None:
+        super().__init__(f"uskin-reader {config.port}")
         self.clock: Clock = clock if clock is not None else MonotonicClock()
         self.port = ReconnectingPort(config.port, config.baudrate, timeout=0.02,
                                      backoff_initial=config.backoff_initial,
                                      backoff_max=config.backoff_max)
         self.parser = UskinParser()
         self._latest: dict[tuple[int, int], tuple[float, UskinFrame]] = {}
-        self._new_frame = threading.Condition()
-        self._users = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self.failure: str | None = None
 
     @property
     def stats(self) -> ParserStats:
         return self.parser.stats
 
-    def acquire(self) -> None:
-        if self._users == 0:
-            with self._new_frame:
-                self._latest.clear()  # frames of an earlier session are not this one's
-                self.failure = None
-            self.parser.reset()
-            self.port.open()
-            self._stop.clear()
-            self._thread = threading.Thread(target=self._run, name=f"uskin-reader {self.port.url}",
-                                            daemon=True)
-            self._thread.start()
-        self._users += 1
+    def _on_start(self) -> None:
+        with self._new:
+            self._latest.clear()  # frames of an earlier session are not this one's
+        self.parser.reset()
+        self.port.open()
 
-    def release(self) -> None:
-        self._users = max(0, self._users - 1)
-        if self._users == 0 and self._thread is not None:
-            self._stop.set()
-            self._thread.join(timeout=2.0)
-            self._thread = None
-            self.port.close()
+    def _on_stop(self) -> None:
+        self.port.close()
 
     def latest(self, board: int | None, sensor: int) -> tuple[float, UskinFrame] | None:
         """(receive time, frame) of the newest frame from that sensor, or None."""
-        with self._new_frame:
+        with self._new:
             if board is not None:
                 return self._latest.get((board, sensor))
             found = [item for (b, s), item in self._latest.items() if s == sensor]
@@ -99,21 +80,12 @@ class UskinBoardLink:
     def wait_newer(self, board: int | None, sensor: int, than: float, timeout: float) -> bool:
         """Block until a frame of that sensor received after ``than`` arrives (or the thread
         dies); False on timeout."""
-        with self._new_frame:
-            return self._new_frame.wait_for(
+        with self._new:
+            return self._new.wait_for(
                 lambda: self.failure is not None
                 or ((item := self.latest(board, sensor)) is not None and item[0] > than), timeout)
 
-    def _run(self) -> None:
-        try:
-            self._read_frames()
-        except BaseException as err:  # anything, so that no module serves stale frames silently
-            logger.exception("uskin reader of %s died", self.port.url)
-            with self._new_frame:
-                self.failure = f"the reader thread of {self.port.url} died: {err!r}"
-                self._new_frame.notify_all()
-
-    def _read_frames(self) -> None:
+    def _read_until_stopped(self) -> None:
         failures = self.port.failures
         while not self._stop.is_set():
             # the first byte of a period's frames wakes the read; the rest arrived with it, and
@@ -129,10 +101,10 @@ class UskinBoardLink:
             frames = self.parser.feed(data)
             if frames:
                 now = self.clock.now()
-                with self._new_frame:
+                with self._new:
                     for frame in frames:
                         self._latest[(frame.board, frame.sensor)] = (now, frame)
-                    self._new_frame.notify_all()
+                    self._new.notify_all()
 
 
 class UskinSerialTactileArray(TactileArray):

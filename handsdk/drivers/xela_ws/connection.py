@@ -13,15 +13,13 @@ What the thread promises:
   (more than :data:`REORDER_WINDOW`) is taken as the server's counter restarting;
 * the server going away is retried with exponential backoff (``stats.reconnects``);
 * if the thread dies anyway, ``failure`` says why and every module's ``read()`` raises
-  :class:`DeviceFaultError` instead of serving its last reading forever.
-
-Reference-counted: :meth:`acquire` starts the thread on first use, :meth:`release` stops it on last.
+  :class:`DeviceFaultError` instead of serving its last reading forever
+  (:class:`~handsdk.drivers._reader.SharedReader`, reference-counted like a serial port's reader).
 """
 
 from __future__ import annotations
 
 import logging
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,6 +28,7 @@ from typing import Any, NamedTuple
 from websockets.exceptions import WebSocketException
 from websockets.sync.client import connect
 
+from handsdk.drivers._reader import SharedReader
 from handsdk.drivers.xela_ws.protocol import XelaSensorReading, parse_message
 from handsdk.interfaces.device import Clock, MonotonicClock
 from handsdk.interfaces.errors import ProtocolError
@@ -65,7 +64,7 @@ class XelaStats:
     reconnects: int = 0
 
 
-class XelaConnection:
+class XelaConnection(SharedReader):
     """The websocket to ``url`` and the newest reading of every module on it.
 
     Args:
@@ -77,6 +76,7 @@ class XelaConnection:
 
     def __init__(self, url: str, *, open_timeout: float = 2.0, backoff_initial: float = 0.1,
                  backoff_max: float = 5.0, clock: Clock | None = None) -> None:
+        super().__init__(f"xela-ws {url}")
         self.url = url
         self.open_timeout = open_timeout
         self.backoff_initial = backoff_initial
@@ -85,37 +85,12 @@ class XelaConnection:
         self.stats = XelaStats()
         self._latest: dict[int, Received] = {}
         self._newest_number: int | None = None
-        self._failure: str | None = None
-        self._new = threading.Condition()
-        self._users = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
         self._warned = -10.0
 
-    @property
-    def failure(self) -> str | None:
-        """Why the reader thread died, or None while it runs (or before it started)."""
-        return self._failure
-
-    def acquire(self) -> None:
-        """Start the reader thread on first use (readings of an earlier session are dropped)."""
-        if self._users == 0:
-            with self._new:
-                self._latest.clear()
-                self._newest_number = None
-                self._failure = None
-            self._stop.clear()
-            self._thread = threading.Thread(target=self._run, name=f"xela-ws {self.url}", daemon=True)
-            self._thread.start()
-        self._users += 1
-
-    def release(self) -> None:
-        """Stop the thread when the last user leaves."""
-        self._users = max(0, self._users - 1)
-        if self._users == 0 and self._thread is not None:
-            self._stop.set()
-            self._thread.join(timeout=3.0)
-            self._thread = None
+    def _on_start(self) -> None:
+        with self._new:
+            self._latest.clear()  # readings of an earlier session are not this one's
+            self._newest_number = None
 
     def latest(self, sensor: int) -> Received | None:
         with self._new:
@@ -125,20 +100,11 @@ class XelaConnection:
         """Block until ``predicate()`` or a thread failure, at most ``timeout`` s; the predicate's
         value (it runs under the connection's lock, so it may call :meth:`latest`)."""
         with self._new:
-            self._new.wait_for(lambda: predicate() or self._failure is not None, timeout)
+            self._new.wait_for(lambda: predicate() or self.failure is not None, timeout)
             return predicate()
 
     # -- the reader thread --------------------------------------------------------------------
-    def _run(self) -> None:
-        try:
-            self._serve()
-        except BaseException as err:  # anything, so that no module serves stale data silently
-            logger.exception("xela-ws reader of %s died", self.url)
-            with self._new:
-                self._failure = f"the reader thread died: {err!r}"
-                self._new.notify_all()
-
-    def _serve(self) -> None:
+    def _read_until_stopped(self) -> None:
         backoff = self.backoff_initial
         first = True
         while not self._stop.is_set():

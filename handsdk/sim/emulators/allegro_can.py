@@ -36,7 +36,7 @@ import numpy as np
 from handsdk.drivers import _can
 from handsdk.drivers.allegro_can import protocol
 from handsdk.hands import allegro
-from handsdk.interfaces.errors import ProtocolError
+from handsdk.interfaces.errors import DeviceTimeoutError, ProtocolError
 from handsdk.interfaces.samples import FloatArray
 
 logger = logging.getLogger(__name__)
@@ -344,7 +344,7 @@ class AllegroCanEmulator:
             deadline = time.monotonic() + timeout
             while self.torque_frames < wanted:
                 if time.monotonic() > deadline:
-                    raise TimeoutError(f"no torque reply within {timeout} s in lockstep")
+                    raise DeviceTimeoutError(f"no torque reply within {timeout} s in lockstep")
                 message = self.bus.recv(timeout=timeout)
                 if message is not None:
                     self._handle(_can.from_message(message))
@@ -391,7 +391,7 @@ class LockstepTimebase:
             before = self.hand.diagnostics.cycles
             self.emulator.tick()
             if self.emulator.position_period_ms and not self.hand.wait_cycle(self.timeout, after=before):
-                raise TimeoutError(f"the driver did not answer an emulator cycle within {self.timeout} s")
+                raise DeviceTimeoutError(f"the driver did not answer an emulator cycle within {self.timeout} s")
         self.emulator.service()
 
 
