@@ -258,7 +258,8 @@ class ReplayTactileCamera(_ReplayDevice, TactileCamera):
     """A tactile camera serving the recorded images at their own rate.
 
     The recorded stream mode is the only one it can serve; asking for another, or for new LED
-    intensities, is logged in ``commands`` and changes nothing in the images.
+    intensities, is logged in ``commands`` and changes nothing in the images (a mode of another
+    resolution is refused: the recorded frames could not have its shape).
     """
 
     def __init__(self, name: str, source: ReplaySource, stream: str | None = None) -> None:
@@ -285,6 +286,9 @@ class ReplayTactileCamera(_ReplayDevice, TactileCamera):
 
     def _set_stream_mode(self, mode: StreamMode) -> None:
         self.commands.append((self._source.timebase.step, "set_stream_mode", mode.name))
+        if (mode.width, mode.height) != (self.stream_mode.width, self.stream_mode.height):
+            raise ConfigurationError(f"{self.label} replays {self.stream_mode.name} frames; it cannot "
+                                     f"serve {mode.name}")
 
     def _set_led_intensity(self, rgb: tuple[int, int, int]) -> None:
         self.commands.append((self._source.timebase.step, "set_led_intensity", rgb))

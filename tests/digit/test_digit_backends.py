@@ -137,6 +137,12 @@ def test_the_kit_passes_on_a_recorded_episodes_camera(tmp_path: Path) -> None:
 
     replayed = make()
     assert replayed.orientation == "raw" and replayed.stream_mode.fps == 30
+    with replayed:
+        replayed.set_stream_mode("QVGA_60")  # logged; the frames stay the recorded ones
+        assert replayed.read().image.shape == (240, 320, 3)
+        with pytest.raises(ConfigurationError, match="cannot serve VGA_30"):
+            replayed.set_stream_mode("VGA_30")
+        assert [c[1:] for c in replayed.commands] == [("set_stream_mode", "QVGA_60"), ("set_stream_mode", "VGA_30")]
     check_camera(make, advance=lambda: latest[-1].timebase.tick(0.01))  # type: ignore[union-attr]
 
 
