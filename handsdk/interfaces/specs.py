@@ -171,6 +171,14 @@ class HandSpec:
         """Every joint, the motors' where they are the joints."""
         return self.joint_names if self.transmission is None else self.transmission.joint_names
 
+    def spring_displacements(self, state: HandState) -> FloatArray:
+        """(n_springs,) rad of a state: empty on a hand without springs."""
+        if self.n_springs == 0:
+            return np.zeros(0)
+        if state.spring_displacements is None:
+            raise ProtocolError(f"{self.name}: a state without the spring displacements its springs need")
+        return state.spring_displacements
+
     def joint_angles(self, state: HandState) -> FloatArray:
         """The joints of a state: its ``joint_angles`` where motors and joints differ, else its
         positions. Code that needs joints, not motors, asks here and runs on every hand."""

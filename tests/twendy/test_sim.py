@@ -121,3 +121,22 @@ def test_the_skin_has_241_sensors_over_the_links_and_the_fingertips_are_densest(
     tips = np.mean(density.pop("fingertip"))
     assert all(tips > np.mean(v) for v in density.values())
     assert sum(1 for k, _, _ in cells if patches[k]["link"].endswith("fingertip")) == 4 * 36
+
+
+def test_the_spec_serves_springs_and_joints_for_any_hand():
+    from handsdk.hands.allegro import allegro_spec
+    from handsdk.interfaces import HandState, ProtocolError
+
+    allegro = allegro_spec()
+    state = HandState(0.0, "h", np.zeros(16), np.zeros(16))
+    assert allegro.spring_displacements(state).shape == (0,)
+    assert allegro.joint_angles(state) is state.positions
+    twendy = t1.twendy_one_spec()
+    bare = HandState(0.0, "h", np.full(13, 0.5), np.zeros(13))
+    with pytest.raises(ProtocolError):
+        twendy.spring_displacements(bare)
+    sprung = HandState(0.0, "h", np.full(13, 0.5), np.zeros(13), spring_displacements=np.full(6, 0.1))
+    joints = twendy.joint_angles(sprung)
+    assert joints[t1.JOINT_NAMES.index("index_mp1")] == pytest.approx(0.4)
+    assert joints[t1.JOINT_NAMES.index("index_pip")] == pytest.approx(0.5)
+    assert joints[t1.JOINT_NAMES.index("thumb_ip")] == pytest.approx(0.5)

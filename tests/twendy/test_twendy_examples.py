@@ -21,3 +21,12 @@ def test_glove_teleoperation_gathers_varied_demonstrations_as_episodes(tmp_path)
         assert a["streams/hand/spring_displacements"].shape[1] == 6
         assert a["steps/action"].shape != b["steps/action"].shape or \
             (a["steps/action"][-1] != b["steps/action"][-1]).any()  # no two human trials alike
+
+
+def test_the_bridge_example_moves_the_motor_and_reports_springs_and_joints():
+    result = subprocess.run([sys.executable, str(EXAMPLES / "twendy_bridge_loop.py"), "1.5"],
+                            capture_output=True, text=True, timeout=120, check=True)
+    lines = result.stdout.splitlines()
+    motors = [float(line.split()[4]) for line in lines if line.startswith("t ")]
+    assert len(motors) == 3 and max(motors) - min(motors) > 0.1
+    assert lines[-1].endswith("0 bad")
