@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from pydantic import BaseModel
 
     from handsdk.skills.postures.cache import ObjectSpec
+    from handsdk.sweeps import SweepOptions
 
 M = TypeVar("M", bound="BaseModel")
 
@@ -181,13 +182,33 @@ def trial_fields(args: argparse.Namespace) -> dict[str, Any]:
     half_width, centre = offset_square(args)
     return {"tasks": tuple(map(task_or_number, args.tasks)), "object": args.object.name,
             "postures": tuple(args.postures), "grasp_force": args.grasp_force, "half_width": half_width,
-            "centre": centre, "seed": args.seed, "encoder_error": args.encoder_error, "quiet": args.quiet}
+            "centre": centre, "seed": args.seed, "encoder_error": args.encoder_error, "quiet": args.quiet,
+            "sweep": sweep_options(args, args.out)}
+
+
+def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
+    """``--workers``, ``--ray-address``, ``--resume``: where the trials run (:mod:`handsdk.sweeps`)."""
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="run the trials as Ray tasks on a local pool of N processes (default 1: in this one)")
+    p.add_argument("--ray-address", default=None, metavar="ADDRESS",
+                   help="run the trials on this running Ray cluster (ray://HOST:10001, auto)")
+    p.add_argument("--resume", action="store_true",
+                   help="take the trials a stopped run finished from OUT/sweep.jsonl instead of running them")
+
+
+def sweep_options(args: argparse.Namespace, out: Path) -> SweepOptions:
+    """The sweep of :func:`add_sweep_arguments`, finished trials kept in ``out/sweep.jsonl``."""
+    from handsdk.sweeps import RESUME_FILE, SweepOptions
+
+    return validated(SweepOptions, workers=args.workers, address=args.ray_address, resume_file=out / RESUME_FILE,
+                     resume=args.resume)
 
 
 def add_trial_options(p: argparse.ArgumentParser) -> None:
     """The options of the commands that run trials in simulation (eval, collect, rollouts): the
-    offsets' square, the postures and grasp force, the encoder error, the threads."""
+    offsets' square, the postures and grasp force, the encoder error, the threads, the sweep."""
     add_offset_arguments(p)
     add_postures_arguments(p)
     add_encoder_error_argument(p)
     add_threads_argument(p)
+    add_sweep_arguments(p)

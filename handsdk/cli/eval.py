@@ -72,7 +72,14 @@ def register(sub: argparse._SubParsersAction[Any]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from handsdk.cli._options import apply_threads, objects_of, offset_square, task_or_number, validated
+    from handsdk.cli._options import (
+        apply_threads,
+        objects_of,
+        offset_square,
+        sweep_options,
+        task_or_number,
+        validated,
+    )
     from handsdk.evaluation.protocols import SWEEP, EvalConfig
     from handsdk.evaluation.run import EvaluationRun, default_postures_cache, evaluate
 
@@ -88,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
         EvaluationRun, controllers=tuple(args.controller or ["pretrained"]), baseline=not args.no_baseline,
         baseline_from=args.baseline_from, keep_squeeze=args.keep_squeeze, soft_start=args.soft_start,
         grip_floor=args.grip_reflex, protocol=protocol, postures=tuple(args.postures), grasp_force=args.grasp_force,
-        postures_cache=args.postures_cache or default_postures_cache(), out=args.out, quiet=args.quiet)
+        postures_cache=args.postures_cache or default_postures_cache(), out=args.out, quiet=args.quiet,
+        sweep=sweep_options(args, args.out))
     evaluation = evaluate(config)
     if evaluation.unused_postures:
         print(f"handsdk eval: warning: --postures named {', '.join(evaluation.unused_postures)}, which no trial"

@@ -13,8 +13,10 @@ given as files, or designed) before any episode is written.
 
 from __future__ import annotations
 
+import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Literal
+from typing import Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -24,8 +26,10 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.config import MAX_ENCODER_ERROR
 from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.postures import Postures
+from handsdk.sweeps import SweepCodec, SweepOptions, run_sweep
 
 Task = str | float  # twist, push, translate, or a task parameter in [-1, 1]
+R = TypeVar("R")
 
 
 class _TrialsRun(BaseModel):
@@ -44,6 +48,8 @@ class _TrialsRun(BaseModel):
     seed: int = Field(0, description="task k draws its offsets from seed + 1000 k")
     encoder_error: float = Field(0.0, ge=0, le=MAX_ENCODER_ERROR, description="rad, simulated encoder error")
     quiet: bool = Field(False, description="no progress bar")
+    sweep: SweepOptions = Field(default_factory=SweepOptions, description="where the tasks run (Ray workers, a"
+                                " cluster) and the file that resumes a stopped run")
 
     @field_validator("object")
     @classmethod
@@ -100,6 +106,17 @@ def _keep(out: Path, postures: dict[Task, Postures]) -> None:
         keep_postures(out, kept)
 
 
+def _task_codec(run: _TrialsRun, report: Callable[..., R]) -> SweepCodec[tuple[int, Task], R]:
+    """A collection's tasks as a sweep's trials, named by task and seed (a task's trials depend on
+    each other: the adaptive demonstrator starts from earlier successes, and a task runs until
+    enough succeed). A resumed run keeps the episodes of the tasks it finished."""
+    def key(job: tuple[int, Task]) -> str:
+        k, task = job
+        return json.dumps([str(task), run.seed + 1000 * k, run.object])
+
+    return SweepCodec(key=key, encode=lambda r: dict(vars(r)), decode=lambda fields: report(**fields))
+
+
 def collect(run: CollectRun) -> list[CollectionReport]:
     """Record demonstrations of every task (one folder each under ``run.out``).
 
@@ -118,11 +135,17 @@ def collect(run: CollectRun) -> list[CollectionReport]:
     postures = _postures(run)
     _keep(run.out, postures)
     obj = ObjectSpec.parse(run.object).config()
-    reports = [collect_task(run.out / str(task), postures[task], str(task), obj, trials=run.trials,
+    bars = False if run.quiet or run.sweep.uses_ray else None
+
+    def one_task(job: tuple[int, Task]) -> CollectionReport:
+        k, task = job
+        return collect_task(run.out / str(task), postures[task], str(task), obj, trials=run.trials,
                             seed=run.seed + 1000 * k, half_width=run.half_width, centre=run.centre,
-                            keep_failures=run.keep_failures, progress=False if run.quiet else None,
-                            demonstrator=run.demonstrator, learner=learner, encoder_error=run.encoder_error)
-               for k, task in enumerate(run.tasks)]
+                            keep_failures=run.keep_failures, progress=bars, demonstrator=run.demonstrator,
+                            learner=learner, encoder_error=run.encoder_error)
+
+    reports = run_sweep(list(enumerate(run.tasks)), one_task, _task_codec(run, CollectionReport), run.sweep,
+                        desc="handsdk collect", unit="tasks", quiet=run.quiet)
     write_reports(run.out / "collection.json", [r.__dict__ for r in reports])
     return reports
 
@@ -149,11 +172,17 @@ def rollouts(run: RolloutsRun) -> list[RolloutReport]:
     postures = _postures(run)
     _keep(run.out, postures)
     obj = ObjectSpec.parse(run.object).config()
-    reports = [collect_rollouts(run.out / str(task), postures[task], str(task), obj, learner,
+    bars = False if run.quiet or run.sweep.uses_ray else None
+
+    def one_task(job: tuple[int, Task]) -> RolloutReport:
+        k, task = job
+        return collect_rollouts(run.out / str(task), postures[task], str(task), obj, learner,
                                 maps[task_parameter(task)], trials=run.trials, seed=run.seed + 1000 * k,
-                                mix=run.mix, progress=False if run.quiet else None, half_width=run.half_width,
-                                centre=run.centre, encoder_error=run.encoder_error)
-               for k, task in enumerate(run.tasks)]
+                                mix=run.mix, progress=bars, half_width=run.half_width, centre=run.centre,
+                                encoder_error=run.encoder_error)
+
+    reports = run_sweep(list(enumerate(run.tasks)), one_task, _task_codec(run, RolloutReport), run.sweep,
+                        desc="handsdk rollouts", unit="tasks", quiet=run.quiet)
     write_reports(run.out / "rollouts.json",
                   [{**r.__dict__, "learner": run.controller, "expert": run.expert} for r in reports])
     return reports

@@ -44,9 +44,9 @@ from handsdk.controllers import (  # noqa: F401  (the names evaluations and thei
     saved_controller,
 )
 from handsdk.evaluation.baseline import reuse_baseline
+from handsdk.evaluation.sweep import TrialRunner
 from handsdk.evaluation.trials import BASELINE, TaskSpec, Trial, task_label
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.progress import progress
 from handsdk.rig import Rig
 from handsdk.sim.config import MAX_ENCODER_ERROR
 from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
@@ -54,6 +54,7 @@ from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
 from handsdk.skills.postures import Postures, postures_name
 from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 from handsdk.skills.postures.design import PostureDesignError
+from handsdk.sweeps import SweepOptions, run_sweep
 
 logger = logging.getLogger(__name__)
 
@@ -180,10 +181,14 @@ def _xyz(v: npt.ArrayLike) -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
-def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec, encoder_error: float = 0.0) -> Outcome:
+def run_trial(trial: Trial, skill: Skill, postures: Postures, obj: ObjectSpec, encoder_error: float = 0.0,
+              watch: Callable[[Rig], None] | None = None) -> Outcome:
     """One episode on a fresh rig seeded with ``trial.seed`` (with ``encoder_error``, rad, as
-    :class:`EvalConfig`'s); the outcome carries the trial's protocol, object and seed in ``extra``."""
+    :class:`EvalConfig`'s); the outcome carries the trial's protocol, object and seed in ``extra``.
+    ``watch`` sees the rig before the episode (a live view, :mod:`handsdk.viz`)."""
     with Rig.from_config(trial_rig_config(trial.seed, obj.config(), encoder_error)) as rig:
+        if watch is not None:
+            watch(rig)
         outcome = run_episode(rig, skill, postures, trial.task, trial.offset)
     # extra["task"] names the task as planned (select() matches it before Outcome.task, which is
     # the task parameter: 0 for translate and for the sweep's midpoint alike)
@@ -211,6 +216,8 @@ def evaluate(
     baseline: Sequence[Outcome] | None = None,
     quiet: bool = False,
     on_outcome: Callable[[Outcome], None] | None = None,
+    sweep: SweepOptions | None = None,
+    watch: Callable[[Rig], None] | None = None,
 ) -> Results:
     """Run the configured protocols for every controller.
 
@@ -224,6 +231,9 @@ def evaluate(
             (checked before any episode runs).
         quiet: no progress bar (it is also off when stderr is not a terminal).
         on_outcome: called after every episode run (a log line, a live table).
+        sweep: where the trials run (Ray workers, a cluster) and the file that resumes a
+            stopped run (:mod:`handsdk.sweeps`; default: in this process, no file).
+        watch: sees every trial's rig before its episode (a live view; in this process only).
 
     Raises:
         ConfigurationError: ``baseline`` lacks a planned trial or ran it on other postures, or
@@ -269,19 +279,10 @@ def evaluate(
                                 config.encoder_error)
         results.outcomes += reused.values()
         runnable = [t for t in runnable if t not in reused]
-    bar = progress(len(runnable), "handsdk eval", "episodes", quiet=quiet)
-    try:
-        skills: dict[tuple[str, str], Skill] = {}
-        for trial in runnable:
-            p = usable[postures_name(trial.object, trial.task)]
-            key = (trial.controller, p.name)
-            if key not in skills:
-                skills[key] = by_label[trial.controller].make_skill(p)
-            outcome = run_trial(trial, skills[key], p, objects[trial.object], config.encoder_error)
-            results.outcomes.append(outcome)
-            if on_outcome is not None:
-                on_outcome(outcome)
-            bar.update()
-    finally:
-        bar.close()
+    if watch is not None and sweep is not None and sweep.uses_ray:
+        raise ConfigurationError("a watched evaluation (--view) runs in this process: leave out --workers"
+                                 " and --ray-address")
+    runner = TrialRunner(run_trial, by_label, usable, objects, config.encoder_error, watch)
+    results.outcomes += run_sweep(runnable, runner, runner.codec(), sweep, desc="handsdk eval", unit="episodes",
+                                  quiet=quiet, on_result=on_outcome)
     return results

@@ -16,7 +16,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -29,6 +29,10 @@ from handsdk.sim.tasks import Outcome
 from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.grip_reflex import GRIP_FLOOR
 from handsdk.skills.postures.cache import PostureCache
+from handsdk.sweeps import SweepOptions
+
+if TYPE_CHECKING:
+    from handsdk.rig import Rig
 
 
 def default_postures_cache() -> Path:
@@ -59,6 +63,8 @@ class EvaluationRun(BaseModel):
                                         description="folder of designed postures (None: designed every run)")
     out: Path | None = Field(None, description="write report.md, results.json, outcomes.jsonl, grid_*.png here")
     quiet: bool = Field(False, description="no progress bar")
+    sweep: SweepOptions = Field(default_factory=SweepOptions, description="where the trials run (Ray workers, a"
+                                " cluster) and the file that resumes a stopped run")
 
 
 @dataclass(frozen=True)
@@ -70,8 +76,10 @@ class Evaluation:
     unused_postures: list[str]  # postures files' names no trial ran on (a file for another object)
 
 
-def evaluate(run: EvaluationRun, on_outcome: Callable[[Outcome], None] | None = None) -> Evaluation:
-    """Resolve the controllers, run the protocols, write the report where ``run.out`` says.
+def evaluate(run: EvaluationRun, on_outcome: Callable[[Outcome], None] | None = None,
+             watch: Callable[[Rig], None] | None = None) -> Evaluation:
+    """Resolve the controllers, run the protocols, write the report where ``run.out`` says;
+    ``watch`` sees every trial's rig (a live view, :mod:`handsdk.viz`).
 
     Raises:
         ConfigurationError: an unknown controller name, a baseline to reuse that contradicts the
@@ -96,7 +104,7 @@ def evaluate(run: EvaluationRun, on_outcome: Callable[[Outcome], None] | None = 
     baseline = None if run.baseline_from is None else load_baseline(run.baseline_from)
     postures = PostureCache(run.postures_cache, files=run.postures, grasp_force=run.grasp_force)
     results = run_protocols(controllers, run.protocol, postures=postures, baseline=baseline, quiet=run.quiet,
-                            on_outcome=on_outcome)
+                            on_outcome=on_outcome, sweep=run.sweep, watch=watch)
     written = [] if run.out is None else write_report(results, run.out)
     return Evaluation(results, written, postures.unused)
 

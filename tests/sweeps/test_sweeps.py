@@ -1,0 +1,85 @@
+"""Trials as Ray tasks (handsdk.sweeps): the same outcomes on 1 and 2 workers, and a stopped sweep
+resumed without running its finished trials again."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from handsdk.evaluation import protocols
+from handsdk.evaluation.protocols import EvalConfig, evaluate
+from handsdk.evaluation.report import outcome_record
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.skills.base import PUSH
+from handsdk.sweeps import SweepCodec, SweepError, SweepOptions, run_sweep
+
+ray = pytest.importorskip("ray")
+ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers cannot import a test module
+
+CONFIG = EvalConfig(tasks=(PUSH,), objects=("sphere_40",), trials=3, half_width=0.006, seed=4)
+SQUARES: SweepCodec[int, int] = SweepCodec(key=str, encode=lambda r: r, decode=int)
+
+
+def _records(workers: int, resume_file: Path | None = None) -> list[dict[str, object]]:
+    results = evaluate([protocols.interpolation_controller()], CONFIG, quiet=True,
+                       sweep=SweepOptions(workers=workers, resume_file=resume_file))
+    return [outcome_record(o) for o in results.outcomes]
+
+
+def test_one_and_two_ray_workers_give_the_same_outcomes(tmp_path: Path) -> None:
+    alone = _records(1)
+    pooled = _records(2, tmp_path / "trials.jsonl")
+    assert pooled == alone
+    assert len({json.dumps(r["offset"]) for r in alone}) == CONFIG.trials  # different trials, not one thrice
+    kept = [json.loads(line) for line in (tmp_path / "trials.jsonl").read_text().splitlines()]
+    assert sorted(k["result"]["extra"]["seed"] for k in kept) == sorted(r["extra"]["seed"] for r in alone)
+
+
+def test_a_resumed_evaluation_runs_only_the_unfinished_trials(tmp_path: Path) -> None:
+    log = tmp_path / "trials.jsonl"
+    full = _records(1, log)
+    lines = log.read_text().splitlines()
+    log.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])  # stopped while writing the second
+    ran: list[object] = []
+    again = evaluate([protocols.interpolation_controller()], CONFIG, quiet=True, on_outcome=ran.append,
+                     sweep=SweepOptions(resume_file=log))
+    assert [outcome_record(o) for o in again.outcomes] == full
+    assert len(log.read_text().splitlines()) == 1 + 1 + 2  # the kept line, the cut one, two run again
+    assert len(ran) == 3  # the resumed one is reported too
+
+
+def _square(n: int) -> int:
+    return n * n
+
+
+def _fail_on_two(n: int) -> int:
+    if n == 2:
+        raise ZeroDivisionError("two")
+    return n
+
+
+def _bad_setting(n: int) -> int:
+    raise ConfigurationError(f"setting {n}")
+
+
+def test_ray_keeps_the_trials_order_and_names_a_failed_trial(tmp_path: Path) -> None:
+    options = SweepOptions(workers=2)
+    assert run_sweep(list(range(6)), _square, SQUARES, options, quiet=True) == [n * n for n in range(6)]
+    with pytest.raises(SweepError, match="trial 2 failed.*two"):
+        run_sweep([1, 2, 3], _fail_on_two, SQUARES, options, quiet=True)
+    with pytest.raises(ConfigurationError, match="setting"):  # a handsdk error stays itself
+        run_sweep([1], _bad_setting, SQUARES, options, quiet=True)
+
+
+def test_a_fresh_start_discards_the_file_and_keys_must_be_unique(tmp_path: Path) -> None:
+    log = tmp_path / "t.jsonl"
+    run_sweep([1, 2], _square, SQUARES, SweepOptions(resume_file=log), quiet=True)
+    calls: list[int] = []
+    run_sweep([1, 2], lambda n: calls.append(n) or n, SQUARES, SweepOptions(resume_file=log, resume=False),
+              quiet=True)
+    assert calls == [1, 2]
+    with pytest.raises(ConfigurationError, match="share a key"):
+        run_sweep([1, 1], _square, SQUARES, quiet=True)
