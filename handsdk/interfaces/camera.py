@@ -100,6 +100,11 @@ class TactileCamera(Device):
         return self._led
 
     @property
+    def mm_per_pixel(self) -> float | None:
+        """The gel's scale in the current stream mode's frames, where the backend knows it."""
+        return None
+
+    @property
     def dropped_frames(self) -> int:
         """Frames the source produced that never arrived, since connecting."""
         return self._dropped

@@ -91,6 +91,11 @@ class MujocoTactileCamera(TactileCamera):
         """The camera of a Digit bench scene."""
         return cls(name, bench, "digit_camera", "gel", optics=bench.optics, **kwargs)  # type: ignore[arg-type]
 
+    @property
+    def mm_per_pixel(self) -> float:
+        mode = self.stream_mode
+        return self._optics.at_resolution(mode.width, mode.height).geometry.mm_per_pixel
+
     # -- rendering --------------------------------------------------------------------------
     def _connect(self) -> None:
         self._renderer = self._make_renderer(self.stream_mode, self.led_intensity)

@@ -31,13 +31,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from handsdk.interfaces.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from handsdk.interfaces.camera import TactileCamera
 
 GRASP_STRENGTH = 1.8  # seed 003 Sec. 3.2: s above it is a grasp
 PIXEL_THRESHOLD = 12.0  # Stick Roller: channel mean of |diff| (0-255) marking a contact pixel
@@ -137,6 +140,15 @@ class DigitContactEstimator:
         self._stretch = min(h, w) / 4.0  # px either side of the centre along a cut contact
         self._diff = np.empty_like(reference)
         self._third = np.full((1, 3), 1.0 / 3.0, np.float32)
+
+    @classmethod
+    def for_camera(cls, camera: TactileCamera, **options: Any) -> DigitContactEstimator:
+        """An estimator against ``camera``'s reference frame, at its gel scale (a real Digit's
+        where the camera does not know it)."""
+        reference = np.array(camera.reference.image)
+        scale = camera.mm_per_pixel
+        geometry = GelGeometry(scale) if scale is not None else GelGeometry.real_digit(reference.shape)
+        return cls(reference, geometry, **options)
 
     def _smooth(self, image: Image) -> Image:
         return image if self._ksize[0] == 1 else np.asarray(cv2.blur(image, self._ksize), dtype=np.uint8)

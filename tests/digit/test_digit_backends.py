@@ -36,12 +36,14 @@ def test_the_sim_camera_numbers_frames_on_sim_time_and_sees_the_press(bench: Dig
         assert camera.read().frame_number == first.frame_number  # no time passed: the same frame
         bench.tick(1 / 30)
         assert camera.read().frame_number == first.frame_number + 1
-        estimator = DigitContactEstimator(np.array(camera.reference.image), bench.optics.geometry)
+        estimator = DigitContactEstimator.for_camera(camera)
+        assert estimator.geometry == bench.optics.geometry
         bench.press(0.001, 0.0, 0.2, 2.0)
         contact = estimator.estimate(np.array(camera.read().image))
         assert contact.grasped and abs(contact.angle - 0.2) < 0.02
         camera.set_stream_mode("VGA_30")
         assert camera.read().image.shape == (640, 480, 3) == camera.reference.image.shape
+        assert camera.mm_per_pixel == pytest.approx(bench.optics.geometry.mm_per_pixel / 2)
         camera.set_led_intensity((0, 0, 0))
         bench.press(force=0.0)
         assert camera.read().image.mean() < 60  # LEDs off: only the ambient light

@@ -261,6 +261,7 @@ def test_a_digit_gets_resolution_before_rate_and_its_leds(tmp_path: Path) -> Non
         assert fake.sets[-3:] == [(cv2.CAP_PROP_FRAME_WIDTH, 640), (cv2.CAP_PROP_FRAME_HEIGHT, 480),
                                   (cv2.CAP_PROP_FPS, 15)]
         assert camera.wait_for_frame(2.0).image.shape == (640, 480, 3)
+        assert camera.mm_per_pixel == pytest.approx(0.0487 / 2)  # the real Digit's scale at VGA
         assert camera.reference.image.shape == (640, 480, 3)
         camera.set_led_intensity((15, 0, 7))
         assert fake.sets[-1] == (cv2.CAP_PROP_ZOOM, 0xF07)

@@ -8,6 +8,7 @@ from pydantic import Field, model_validator
 
 from handsdk.config import DeviceConfig
 from handsdk.interfaces.camera import DIGIT_STREAMS
+from handsdk.tactile.digit_contact import DIGIT_QVGA_MM_PER_PIXEL
 
 
 class DigitConfig(DeviceConfig):
@@ -29,6 +30,8 @@ class DigitConfig(DeviceConfig):
     firmware_revision: int | None = Field(
         None, description="override the revision read from sysfs (200 = 2.00: per-LED intensity); "
         "a source given as a node or URL is taken as >= 200")
+    mm_per_pixel: float = Field(DIGIT_QVGA_MM_PER_PIXEL, gt=0, description="the gel's scale at QVGA (the Stick Roller's "
+                                "Digit, reference/tactile.md §3.1); perception's x, y are in mm by it")
     reference_frames: int = Field(5, ge=1, le=100, description="frames whose per-pixel median is the "
                                   "reference at connect (a 5-frame median, as the Stick Roller code)")
     connect_timeout: float = Field(5.0, gt=0, description="s to wait for the first frames")

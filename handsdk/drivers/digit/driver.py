@@ -150,6 +150,11 @@ class DigitCamera(TactileCamera):
         return self.info.revision if self.info is not None else PER_LED_REVISION
 
     @property
+    def mm_per_pixel(self) -> float:
+        """``mm_per_pixel`` of the configuration (at QVGA), scaled to the stream mode."""
+        return self.config.mm_per_pixel * 320.0 / self.stream_mode.width
+
+    @property
     def stats(self) -> GrabberStats:
         """Frames presented, dropped, of the wrong size, and reconnections since connecting."""
         if self._grabber is None:
