@@ -5,7 +5,8 @@ model), and the full step a skill loop makes every 10 ms: ``rig.observe()`` (han
 arrays, two F/T sensors, with every sensor effect on), ``rig.hand.command()`` through the safety
 layer, and ``rig.tick()``. The baseline steps the same compiled model from the same grasped state by
 the same number of physics steps, with nothing else. Both run in this process, in interleaved blocks
-of 100 (so a busy machine slows both alike), on one core.
+of 100 (so a busy machine slows both alike), on one core. Each ratio is given in wall time and in
+this process's CPU time (``time.process_time``), which a shared machine's other work disturbs less.
 
     python benchmarks/bench_sim_rig.py [N]
     python benchmarks/bench_sim_rig.py --save-trajectory before.npz     # then change the rig loop, and
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import os
 import time
 
 import mujoco
@@ -43,31 +45,38 @@ def main(n: int = 5000) -> None:
         target = JointTarget(postures.start)
 
         # Interleave short blocks of each, so a busy machine slows them alike.
-        raw = tick = full = 0.0
+        raw, tick, full = np.zeros(2), np.zeros(2), np.zeros(2)  # (wall, CPU) s
         block = 100
         for _ in range(n // block):
-            t0 = time.perf_counter()
+            t0 = _now()
             for _ in range(block):
                 mujoco.mj_step(model, data, nstep=substeps)
-            t1 = time.perf_counter()
+            t1 = _now()
             for _ in range(block):
                 rig.tick()
-            t2 = time.perf_counter()
+            t2 = _now()
             for _ in range(block):
                 rig.observe()
                 rig.hand.command(target)
                 rig.tick()
-            t3 = time.perf_counter()
+            t3 = _now()
             raw, tick, full = raw + t1 - t0, tick + t2 - t1, full + t3 - t2
         n = (n // block) * block
         assert not world.is_dropped()
 
     simulated = n * rig.period
-    print(f"rig.tick vs raw mj_step x{substeps}: {n / tick:,.0f} vs {n / raw:,.0f} control steps/s, "
-          f"cost ratio {tick / raw:.2f} (N={n})")
+    (wall_raw, cpu_raw), (wall_tick, cpu_tick), (wall_full, cpu_full) = raw, tick, full
+    print(f"rig.tick vs raw mj_step x{substeps}: {n / wall_tick:,.0f} vs {n / wall_raw:,.0f} control steps/s, "
+          f"cost ratio {wall_tick / wall_raw:.2f} (CPU time {cpu_tick / cpu_raw:.2f}) (N={n})")
     print(f"rig step (observe 5 devices + command + tick) vs raw mj_step x{substeps}: "
-          f"{n / full:,.0f} vs {n / raw:,.0f} control steps/s, cost ratio {full / raw:.2f} (N={n})")
-    print(f"real-time factor: full rig step {simulated / full:.1f}x, raw mj_step {simulated / raw:.1f}x")
+          f"{n / wall_full:,.0f} vs {n / wall_raw:,.0f} control steps/s, cost ratio {wall_full / wall_raw:.2f} "
+          f"(CPU time {cpu_full / cpu_raw:.2f}; goal <= 1.3, 1.1) (N={n})")
+    print(f"real-time factor: full rig step {simulated / wall_full:.1f}x, raw mj_step {simulated / wall_raw:.1f}x;"
+          f" load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+
+
+def _now() -> np.ndarray:
+    return np.array([time.perf_counter(), time.process_time()])
 
 
 def trajectory(n: int = 400) -> dict[str, np.ndarray]:

@@ -65,9 +65,9 @@ class TargetGuard:
                 f"joint target for {self.spec.name} has shape {positions.shape}, "
                 f"expected ({self.spec.n_joints},); nothing was sent"
             )
-        bad = ~np.isfinite(positions)
-        if bad.any():
-            names = [self.spec.joint_names[i] for i in np.flatnonzero(bad)]
+        finite = np.isfinite(positions)
+        if not finite.all():
+            names = [self.spec.joint_names[i] for i in np.flatnonzero(~finite)]
             raise SafetyLimitError(
                 f"joint target for {self.spec.name} has non-finite values at {names}; nothing was sent"
             )

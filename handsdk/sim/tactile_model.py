@@ -74,8 +74,8 @@ class TaxelModel:
             binned: (n_arrays, 3, rows, cols) touch-grid output: normal, shear along the
                 grid's columns (around the finger), shear along its rows (towards the base).
         """
-        flat = binned.reshape(self.n_arrays, -1) @ self._linear
-        return np.asarray(flat.reshape(self.n_arrays, self.layout.n_taxels, 3))
+        flat: np.ndarray = binned.reshape(self.n_arrays, -1) @ self._linear
+        return flat.reshape(self.n_arrays, -1, 3)
 
     @property
     def n_draws(self) -> int:
