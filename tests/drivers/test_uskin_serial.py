@@ -213,21 +213,25 @@ def test_a_reader_that_dies_is_a_fault_not_stale_frames(board, monkeypatch):
 
 
 def test_duplicated_and_late_frames_never_replace_the_newest_reading():
-    readings = iter(range(1, 10_000))
-    emulator = UskinBoardEmulator({0: lambda: np.full((24, 3), 30000.0 + next(readings))})
+    sent = [0]  # how many frames the board has made; each reads 30000 + its number
+
+    def rising() -> np.ndarray:
+        sent[0] += 1
+        return np.full((24, 3), 30000.0 + sent[0])
+
+    emulator = UskinBoardEmulator({0: rising})
     emulator.start()
     try:
         with UskinSerialTactileArray("index", _config(emulator)) as tip:
             emulator.stop()  # from here on, frames go out one emit() at a time
             for _ in range(5):
                 emulator.emit()
-            assert wait_until(lambda: tip.stats.frames >= 6)
-            newest = tip.read().counts[0, 0]
+            assert wait_until(lambda: tip.read().counts[0, 0] == 30000.0 + sent[0])
             emulator.inject_duplicate()
             emulator.inject_late(3)
             emulator.emit()  # the next frame, then its duplicate
             emulator.emit()  # the next frame, then the one three before it
             assert wait_until(lambda: tip.stats.duplicates == 1 and tip.stats.late == 1)
-            assert tip.read().counts[0, 0] == newest + 2 and tip.stats.gaps == 0
+            assert tip.read().counts[0, 0] == 30000.0 + sent[0] and tip.stats.gaps == 0
     finally:
         emulator.close()
