@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import cv2
+import h5py
 import numpy as np
 import pytest
 
@@ -175,3 +176,35 @@ def test_in_the_composed_world_the_thumbs_image_shows_the_objects_penetration() 
         assert float(indentation.max()) == pytest.approx(max(depths), abs=1e-5)
         rows, cols = np.nonzero(indentation > 0)
         assert abs(cols.mean() - 119.5) < 3 and abs(rows.mean() - 159.5) < 3  # at the gel centre
+
+
+def test_the_simulated_digit_is_recorded_compressed_and_replayed(tmp_path: Path) -> None:
+    from handsdk.config import seed_rig_config
+    from handsdk.data import Recorder
+    from handsdk.data.episode import Episode
+    from handsdk.interfaces.hand import hold_target
+    from handsdk.replay.backends import ReplayConfig, ReplayTactileCamera, replay_rig_config
+    from handsdk.rig import Rig
+
+    config = seed_rig_config()
+    config["sim"] = {"fingertips": {"index": "uskin", "thumb": "digit"}}
+    for role in ("tactile", "force_torque"):
+        config[role].pop("thumb")
+    config["camera"] = {"thumb": {"backend": "mujoco", "stream_mode": "QVGA_30"}}
+    with Rig.from_config(config) as rig, Recorder(rig, tmp_path, progress=False) as recorder:
+        path = recorder.run_episode(lambda obs: hold_target(obs.hand), 50)
+    frames = Episode.open(path).stream("camera/thumb")
+    assert len(frames) == 15 and frames.fields["image"].shape[1:] == (320, 240, 3)  # 30 fps over 0.5 s
+    with h5py.File(path) as f:
+        assert f["streams/camera/thumb/image"].compression == "gzip"
+    with Rig.from_config(replay_rig_config(str(path))) as replay:
+        camera = replay.cameras["thumb"]
+        assert isinstance(camera, ReplayTactileCamera) and camera.orientation == "vendor"
+        np.testing.assert_array_equal(camera.read().image, frames.fields["image"][0])
+    latest: list[RigResources] = []
+
+    def make() -> ReplayTactileCamera:
+        latest.append(RigResources(config=None))
+        return ReplayTactileCamera.from_config("thumb", ReplayConfig(episode=str(path)), latest[-1])
+
+    check_camera(make, advance=lambda: latest[-1].timebase.tick(0.01))  # type: ignore[union-attr]
