@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Every architecture of the two papers on their own protocol, in simulation (docs/measurements.md,
-# item 24): 30 successful adaptive demonstrations per task and object, one training run each with
+# Every architecture of the two papers on their own protocol, in simulation (docs/results.md):
+# 30 successful adaptive demonstrations per task and object, one training run each with
 # the same recipe (no DAgger, the quick preset), then success from random offsets beside
 # interpolation control. Seed 002 Table II: architectures I-IV, twist and push, 40 mm sphere (II is
 # one network per task), with III's ablations without taxels and without touch. Seed 001 Table II:
@@ -23,7 +23,7 @@ cd "$out"
 wait_all() { local p; for p in "$@"; do wait "$p"; done; }
 
 collect() {  # OUT ARGS...: the demonstrations, unless already there (a stopped one starts again);
-  # on the solved start (--grasp-force-n 0), as item 24 recorded them
+  # on the solved start (--grasp-force-n 0), as the papers' protocol starts
   local dir=$1; shift
   [ -d "$dir" ] && return
   rm -rf "$dir.partial"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The held-out battery a twist/push candidate is measured on before it ships (docs/measurements.md,
-# items 9-13), two evaluations at a time on a 2-core machine (25 min measured on 2026-12-17,
+# The held-out battery a twist/push candidate is measured on before it ships (docs/results.md),
+# two evaluations at a time on a 2-core machine (25 min measured on 2026-12-17,
 # with the untrained objects' interpolation beside them; their second seed, added on 2026-12-18,
 # took 10 min on its own, so expect about 30):
 #

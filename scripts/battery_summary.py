@@ -13,7 +13,7 @@ controller is matched by its label, which names the file it was loaded from). ``
 matches the two controllers' grasped trials on the same object, task, seed and offset (from each
 folder's ``outcomes.jsonl``, so A and B may come from different evaluations of the same offsets)
 and gives, per task, the trials only one of them succeeds in and the sign test on those: the
-paired comparison of an ablation (docs/measurements.md item 21).
+paired comparison of an ablation (docs/results.md).
 """
 
 from __future__ import annotations

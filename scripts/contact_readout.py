@@ -8,7 +8,7 @@ random placements within +-5 mm, read the sensors and where the object touches e
 (``World.contact_location``: the height along the pad and the angle around it), fit a ridge
 read-out on three quarters of the placements and give the held-out RMSE per sensor group. A
 group that reads the contact better is one a network can lean on: this is why the ablation of
-docs/measurements.md items 21 and 22 comes out as it does. Placements the grasp does not hold
+docs/results.md items 21 and 22 comes out as it does. Placements the grasp does not hold
 are counted and left out.
 """
 

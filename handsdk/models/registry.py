@@ -46,9 +46,9 @@ ARCHITECTURES: dict[str, Architecture] = {
         "CNN-LSTM with parametric bias; taxels, joints, PB",
     ),
     # Not in seed 002: architecture III with the taxel input removed and all else kept, the
-    # ablation that asks what touch adds (docs/measurements.md item 21), and with the F/T
+    # ablation that asks what touch adds (docs/results.md), and with the F/T
     # removed as well: seed 001 counts both among the "tactile information" (its abstract), so
-    # this is III without any touch (item 22).
+    # this is III without any touch.
     "seed002-III-no-taxels": Architecture(
         Seed002Net, {"encoder": "none"}, "ablation of III: LSTM on F/T, joints, task; no taxels"
     ),
@@ -58,7 +58,7 @@ ARCHITECTURES: dict[str, Architecture] = {
     ),
 }
 
-DEFAULT_ARCHITECTURE = "seed002-III"  # one network for twist and push (issue 6, item 4)
+DEFAULT_ARCHITECTURE = "seed002-III"  # one network for twist and push, with the task parameter
 
 
 def architecture(name: str) -> Architecture:
