@@ -7,9 +7,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from handsdk.interfaces.errors import ConfigurationError, ProtocolError
 from handsdk.interfaces.samples import FloatArray, HandState
@@ -69,6 +71,14 @@ class Transmission:
     def spring_joints(self) -> tuple[int, ...]:
         return tuple(s.joint for s in self.springs)
 
+    @cached_property
+    def _drive_index(self) -> npt.NDArray[np.intp]:
+        return np.array(self.drive, dtype=np.intp)
+
+    @cached_property
+    def _spring_index(self) -> npt.NDArray[np.intp]:
+        return np.array(self.spring_joints, dtype=np.intp)
+
     def coupled(self) -> tuple[tuple[int, ...], ...]:
         """Groups of two or more joints driven by one motor."""
         groups: dict[int, list[int]] = {}
@@ -78,14 +88,13 @@ class Transmission:
 
     def driven_angles(self, motors: FloatArray) -> FloatArray:
         """(n_joints,) rad: where the motors drive each joint, before any spring gives."""
-        return np.asarray(self.ratio * np.asarray(motors, dtype=np.float64)[list(self.drive)],
-                          dtype=np.float64)
+        return np.asarray(self.ratio * np.asarray(motors, dtype=np.float64)[self._drive_index], dtype=np.float64)
 
     def joint_angles(self, motors: FloatArray, displacements: FloatArray) -> FloatArray:
         """(n_joints,) rad: the joints, the motor angles minus the spring displacements."""
         joints = self.driven_angles(motors)
         if self.springs:
-            joints[list(self.spring_joints)] -= np.asarray(displacements, dtype=np.float64)
+            joints[self._spring_index] -= np.asarray(displacements, dtype=np.float64)
         return joints
 
     def to_dict(self) -> dict[str, Any]:

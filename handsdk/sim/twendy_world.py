@@ -138,6 +138,7 @@ class TwendyWorld:
         self._weld = m.equality(STAGE_WELD).id
         self._tip = {f: m.body(f"{f}_fingertip").id for f in FT_FINGERS}
         self.rng = np.random.default_rng(self.config.seed)
+        self._ft_noise_scale = np.array([self.params["ft_noise_force"]] * 3 + [self.params["ft_noise_torque"]] * 3)
         self._cache = _Cache()
         self._steps = 0
         self.stage_origin = np.array(m.body_pos[self._object_body])
@@ -231,15 +232,15 @@ class TwendyWorld:
             normal = np.array(self.data.sensordata[self._skin])
             wrench = np.array(self.data.sensordata[self._ft]).reshape(len(FT_FINGERS), 6)
             counts = normal * self.params["skin_counts_per_newton"]
-            if self.config.noise:
-                counts += self.rng.normal(0.0, self.params["skin_noise_counts"], counts.shape)
-                scale = np.array([self.params["ft_noise_force"]] * 3 + [self.params["ft_noise_torque"]] * 3)
-                wrench += self.rng.normal(0.0, 1.0, wrench.shape) * scale
+            if self.config.noise:  # one draw for every sensor: the skin's, then the F/T's
+                noise = self.rng.standard_normal(counts.size + wrench.size)
+                counts += noise[:counts.size] * self.params["skin_noise_counts"]
+                wrench += noise[counts.size:].reshape(wrench.shape) * self._ft_noise_scale
             if self.config.quantise:
                 counts = np.rint(counts)
             top = float(2**t1.SKIN_BITS - 1)
             skin = np.zeros((t1.N_SKIN_SENSORS, 3))
-            skin[:, 2] = np.clip(counts, 0.0, top)
+            skin[:, 2] = np.minimum(np.maximum(counts, 0.0), top)  # np.clip's overhead, 241 values a step
             self._cache = _Cache(self._steps, {"skin_forces": normal, "skin_counts": skin, "wrench": wrench})
         return self._cache.values
 

@@ -179,6 +179,8 @@ class TwendyBridgeEmulator:
 
     # -- sending -----------------------------------------------------------------------------
     def _reply(self, addr: tuple[str, int], kind: p.MsgType, payload: bytes) -> None:
+        if self.faults.disconnect:  # a cut cable: nothing goes out
+            return
         self._seq += 1
         raw = p.encode(p.Datagram(kind, self._session, self._seq, self.world.time, payload))
         try:
