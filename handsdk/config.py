@@ -139,22 +139,6 @@ def read_rig_file(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def rig_config_of(spec: str | Path, **sim: Any) -> RigConfig:
-    """The rig a command names: ``seed`` (the seeds' MuJoCo rig, with ``sim`` settings such as
-    ``object``), a recorded episode ``.h5`` (served by the replay backends) or a rig JSON file.
-
-    Raises:
-        ConfigurationError: a file that does not read or does not validate.
-    """
-    if str(spec) == "seed":
-        return parse_rig_config(seed_rig_config(**sim))
-    if str(spec).endswith(".h5"):
-        from handsdk.replay import replay_rig_config
-
-        return parse_rig_config(replay_rig_config(str(spec)))
-    return parse_rig_config(spec)
-
-
 def seed_rig_config(**sim: Any) -> dict[str, Any]:
     """The seeds' setup on MuJoCo: Allegro right hand, uSkin + F/T on index and thumb, stage."""
     return {

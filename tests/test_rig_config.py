@@ -79,7 +79,7 @@ def test_find_device_picks_one_device_of_a_role_and_backend():
 
 
 def test_rigs_are_named_as_the_commands_name_them(tmp_path):
-    from handsdk.config import rig_config_of
+    from handsdk.named_rigs import rig_config_of
 
     assert rig_config_of("seed", object={"shape": "cube", "size": 0.03}).sim.object.shape == "cube"
     path = tmp_path / "rig.json"

@@ -73,10 +73,10 @@ def controller_skill(args: argparse.Namespace, rig: Any, task: str | float) -> S
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from handsdk.config import rig_config_of
     from handsdk.controllers import as_policy, check_name
     from handsdk.data import Recorder
     from handsdk.data.recorder import check_lengths
+    from handsdk.named_rigs import rig_config_of
     from handsdk.rig import Rig
     from handsdk.skills.base import TASKS
 

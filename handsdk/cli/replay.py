@@ -36,9 +36,9 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.cli.record import controller_skill
-    from handsdk.config import rig_config_of
     from handsdk.controllers import check_name
     from handsdk.data import Episode
+    from handsdk.named_rigs import rig_config_of
     from handsdk.replay import ReplayHand
     from handsdk.rig import Rig
 
