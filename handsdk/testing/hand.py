@@ -6,8 +6,9 @@ public ``Hand`` interface is used, so the same kit runs on the MuJoCo hand, a re
 driver against its emulator, and real hardware (``handsdk check allegro``). Moves are gentle: a
 few hundredths of a radian on the chosen joints, always towards the middle of their range.
 
->>> from handsdk.testing.fakes import FakeHand
->>> report = check_hand(FakeHand(), advance=lambda: None)
+>>> from handsdk.testing.fakes import FakeHand, ManualClock
+>>> clock = ManualClock()  # time passes when the kit advances it, not with the machine's speed
+>>> report = check_hand(FakeHand(clock=clock), advance=clock.tick)
 >>> report.passed, len(report.results)
 (True, 13)
 
