@@ -1,7 +1,9 @@
-"""``handsdk dataset info``: what a folder of episodes holds, and a plot of one.
+"""``handsdk dataset info``: what a folder of episodes holds, and a plot of one;
+``handsdk dataset export``: episodes in LeRobot's dataset layout (:mod:`handsdk.data.export_lerobot`).
 
     handsdk dataset info runs/twist                       # episodes, durations, rates, outcomes
     handsdk dataset info runs/twist --plot ep3.png --episode 3
+    handsdk dataset export --format lerobot runs/twist runs/push --out lerobot/pinch
 """
 
 from __future__ import annotations
@@ -20,6 +22,15 @@ def register(subparsers: Any) -> None:
     info.add_argument("--plot", type=Path, help="write a PNG of one episode's joints, forces, taxels")
     info.add_argument("--episode", type=int, default=0, help="which episode to plot (position in the list)")
     info.set_defaults(handler=run_info)
+    export = sub.add_parser("export", help="write episodes in another tool's dataset layout (LeRobot)",
+                            description="Write episodes as a LeRobot dataset (v3.0: parquet frames, H.264 videos,"
+                                        " meta/info.json with each feature's dtype, shape and names) at one frame"
+                                        " rate; each frame holds every stream's newest sample at or before it.")
+    export.add_argument("episodes", type=Path, nargs="+", metavar="EPISODES", help="episode files or folders of them")
+    export.add_argument("--format", required=True, choices=["lerobot"], help="the dataset layout")
+    export.add_argument("--out", required=True, type=Path, help="a new folder for the dataset")
+    export.add_argument("--fps", type=int, default=None, help="frame rate (default: the control rate)")
+    export.set_defaults(handler=run_export)
 
 
 def run_info(args: argparse.Namespace) -> int:
@@ -52,3 +63,17 @@ def run_info(args: argparse.Namespace) -> int:
         chosen = Episode.open(paths[args.episode]).require_steps("plot")
         print(f"plot: {plot_episode(chosen, args.plot)}")
     return 1 if unreadable else 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from handsdk.data import episode_paths
+    from handsdk.data.export_lerobot import export_lerobot
+    from handsdk.interfaces.errors import ConfigurationError
+
+    paths = [p for given in args.episodes for p in episode_paths(given, include_partial=False)]
+    if not paths:
+        raise ConfigurationError(f"no finished episodes in {', '.join(map(str, args.episodes))}")
+    done = export_lerobot(paths, args.out, fps=args.fps)
+    print(f"wrote {done.episodes} episodes, {done.frames} frames at {done.fps} fps ({len(done.features)} features)"
+          f" as a LeRobot dataset in {done.root}")
+    return 0
