@@ -41,10 +41,10 @@ if TYPE_CHECKING:
     from handsdk.rig import Rig
 
 # N each pad is pressed to before the stage lets go, where the postures set no force of their
-# own (``Postures.pressing_to``). The evaluations and the demo close so; collecting training
-# data does not unless asked, so that the commands on the shipped network's card record what it
-# was trained on (docs/skills.md). At 0.05 N the close holds the 40 mm sphere at 48 of the push
-# grid's 49 positions and flexes none within +-2.5 mm of the centre.
+# own (``Postures.pressing_to``): enough to hold a grasp towards a pad's edge, too little to flex
+# on from a centred one. The evaluations and the demo close so; collecting training data does
+# not unless asked, so that the commands on the shipped network's card record what it was
+# trained on (docs/skills.md).
 GRASP_FORCE = 0.05
 
 # The contact-guarded close: small steps, each given time to press, to at most 0.04 rad.

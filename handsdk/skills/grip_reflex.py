@@ -5,11 +5,9 @@ joints (index j1 and thumb j2, :data:`~handsdk.hands.allegro.CLOSING_JOINTS`) fl
 ``rate`` rad per control step; what the reflex has added stays for the rest of the motion, up to
 ``most`` rad. It reads only the tactile arrays, as a controller on the hardware can.
 
-Why: a grasp towards the base of the index pad (stage x = -7.5 mm on the 40 mm sphere) is pressed
-half as hard as a centred one, and the push's motion loosens it until the object drops; the
-demonstrator squeezes there while it corrects, the networks do not learn to. With the reflex
-(0.1 N) the shipped network drops the sphere at none of the push grid's positions
-(docs/measurements.md item 19). Not in the seeds.
+Why: a grasp towards the base of the index pad is pressed less hard than a centred one, and the
+push's motion loosens it until the object drops; the demonstrator squeezes there while it
+corrects, the networks do not learn to. Not in the seeds.
 
 >>> import numpy as np
 >>> reflex = GripReflex(floor=0.1)

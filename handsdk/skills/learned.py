@@ -76,9 +76,8 @@ DEFAULT_OBJECT = "sphere_40"  # the postures a skill runs on unless given others
 ACTIVE_JOINTS = allegro.INDEX + allegro.THUMB  # the 8 joints the seeds' networks read and predict
 # s over which a correction controller's targets fade in from the designed motion. The
 # demonstrations' corrections start from zero (the motion starts at the grasp), but a network
-# run from a zero LSTM state predicts 0.01-0.03 rad at once: enough to drop a weak start grasp
-# (the 40 mm sphere's push from the -x, -y corner: 6 of 30 without, 24 of 30 with 0.3 s, 29 with
-# 0.5 s; 0.3 s keeps the 40 mm cylinder's twist, docs/measurements.md item 9).
+# run from a zero LSTM state predicts a few hundredths of a radian at once: enough to drop a
+# weak start grasp. Longer fades hold more such grasps and correct the early motion less.
 SOFT_START = 0.3
 
 

@@ -68,15 +68,13 @@ class TaskDesign:
     joint_margin: float = 0.3
     pregrasp_open: float = 0.25  # rad each on index j1 and thumb j2
     # rad the start grasp flexes index j1 and thumb j2 past the solved pinch (pregrasp with it;
-    # the goals stay those solved from the pinch). The solved squeeze holds the 40 mm sphere at
-    # only 38 of the push grid's 49 positions (+-7.5 mm): towards the base of the index pad (stage
-    # x = -7.5 mm) it slips out as the stage lets go. 0.01 rad holds 44, 0.02 all 49
-    # (docs/measurements.md item 17). The shipped postures use 0: the shipped network and the
-    # correction map were trained on the solved start.
+    # the goals stay those solved from the pinch): the solved squeeze lets an object placed
+    # towards the base of the index pad slip out as the stage lets go, a firmer start holds it.
+    # The shipped postures use 0: the shipped network and the correction map were trained on
+    # the solved start.
     start_flex: float = 0.0
     # N each pad is pressed to before the stage lets go (Postures.grasp_force: the close flexes
-    # on only where the pads do not press yet); None: the start as solved, as shipped. 0.05 N
-    # holds 48 of the push grid's 49 positions and changes nothing within +-2.5 mm (item 19).
+    # on only where the pads do not press yet); None: the start as solved, as shipped.
     grasp_force: float | None = None
     duration: float = 4.0  # s; seed 002: 400 steps at 100 Hz
 
