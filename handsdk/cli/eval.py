@@ -63,6 +63,10 @@ def register(sub: argparse._SubParsersAction[Any]) -> None:
     p.add_argument("--sweep", action="store_true", help="task-parameter sweep -1, -0.5, 0, 0.5, 1")
     p.add_argument("--sweep-trials", type=int, default=10)
     p.add_argument("--seed", type=int, default=0, help="offsets and simulation seeds")
+    p.add_argument("--judge", choices=["full", "contacts"], default="full",
+                   help="success: 'full' = held, contacts where the task leaves them and the fingertips arranged"
+                        " as in the centred reference grasp (pinch axis, pad opposition, no joint on a limit);"
+                        " 'contacts' = held and the contacts alone. The report shows both")
     p.add_argument("--postures-cache", type=Path, default=None,
                    help="folder of designed postures (default $XDG_CACHE_HOME/handsdk/postures)")
     add_trial_options(p)
@@ -90,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         trials=args.trials, half_width=half_width, centre=centre,
         grid_half_width=None if args.grid is None else args.grid / 1000, grid_repeats=args.grid_repeats,
         sweep=SWEEP if args.sweep else (), sweep_trials=args.sweep_trials, seed=args.seed,
-        encoder_error=args.encoder_error)
+        encoder_error=args.encoder_error, judge=args.judge)
     config = validated(
         EvaluationRun, controllers=tuple(args.controller or ["pretrained"]), baseline=not args.no_baseline,
         baseline_from=args.baseline_from, keep_squeeze=args.keep_squeeze, soft_start=args.soft_start,

@@ -49,7 +49,7 @@ from handsdk.evaluation.trials import BASELINE, TaskSpec, Trial, task_label
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.config import MAX_ENCODER_ERROR
-from handsdk.sim.tasks import Outcome, run_episode, trial_rig_config
+from handsdk.sim.tasks import JudgeName, Outcome, rejudge, run_episode, trial_rig_config
 from handsdk.skills.base import PUSH, TWIST, Skill, task_parameter
 from handsdk.skills.postures import Postures, postures_name
 from handsdk.skills.postures.cache import ObjectSpec, PostureCache
@@ -97,6 +97,8 @@ class EvalConfig(BaseModel):
     seed: int = Field(0, description="draws the offsets and seeds every trial's simulation")
     encoder_error: float = Field(0.0, ge=0, le=MAX_ENCODER_ERROR, description="rad: the simulated joints' links "
                                  "miss their encoders by up to this (SensorEffects.encoder_error)")
+    judge: JudgeName = Field("full", description="whose verdict is success: 'full' (contacts and the fingertips'"
+                             " arrangement, handsdk.sim.tasks.grasp_judge) or 'contacts'; the report shows both")
 
     @property
     def square(self) -> str:
@@ -277,12 +279,13 @@ def evaluate(
                    for o, task in unrunnable if unrunnable[o, task] is None}  # once per postures, not per trial
         reused = reuse_baseline([t for t in runnable if t.controller == BASELINE], baseline, digests,
                                 config.encoder_error)
-        results.outcomes += reused.values()
+        results.outcomes += [rejudge(o, config.judge) for o in reused.values()]  # raises before any episode
         runnable = [t for t in runnable if t not in reused]
     if watch is not None and sweep is not None and sweep.uses_ray:
         raise ConfigurationError("a watched evaluation (--view) runs in this process: leave out --workers"
                                  " and --ray-address")
     runner = TrialRunner(run_trial, by_label, usable, objects, config.encoder_error, watch)
-    results.outcomes += run_sweep(runnable, runner, runner.codec(), sweep, desc="handsdk eval", unit="episodes",
-                                  quiet=quiet, on_result=on_outcome)
+    outcomes = run_sweep(runnable, runner, runner.codec(), sweep, desc="handsdk eval", unit="episodes",
+                         quiet=quiet, on_result=on_outcome)
+    results.outcomes += [rejudge(o, config.judge) for o in outcomes]  # the episodes judge with the default
     return results

@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.evaluation.intervals import interval_text, wilson_interval
+from handsdk.evaluation.judges import judge_rows, report_section
 from handsdk.evaluation.protocols import Results, grid_axis
 from handsdk.evaluation.trials import BASELINE, task_label
 from handsdk.sim.tasks import Outcome
@@ -321,14 +322,16 @@ def write_report(results: Results, out: Path) -> list[Path]:
     hard = hard_summary(results)
     written = []
     report = out / "report.md"
-    report.write_text(render_markdown(results, success, grids, sweep, hard))
+    judged = judge_rows(results.outcomes)
+    report.write_text(render_markdown(results, success, grids, sweep, hard)
+                      + report_section(judged, results.config.judge))
     written.append(report)
     data = {
         "config": results.config.model_dump(),
         "grasp_force_n": results.grasp_force,
         "controllers": [{"label": c.label, "reads_task": c.reads_task, "trained_tasks": list(c.trained_tasks),
                          "trained_objects": list(c.trained_objects)} for c in results.controllers],
-        "success": success, "grid": grids, "sweep": sweep, "where_interpolation_fails": hard,
+        "success": success, "grid": grids, "sweep": sweep, "where_interpolation_fails": hard, "judges": judged,
         "skipped": results.skipped,
     }
     summary = out / "results.json"

@@ -54,12 +54,13 @@ def place_and_grasp(rig: Rig, postures: Postures, offset: npt.ArrayLike) -> npt.
     return Grasp(postures).run(rig)
 
 
-def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = "twist",
+def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float | PinchTask = "twist",
                 offset: npt.ArrayLike = (0.0, 0.0, 0.0), max_steps: int | None = None,
                 on_step: StepCallback | None = None,
                 on_start: Callable[[Observation], None] | None = None) -> Outcome:
     """Run one trial of the :class:`~handsdk.sim.tasks.pinch.PinchTask` ``task`` on
-    ``postures``; returns its outcome. The rig must be connected and active.
+    ``postures`` (or of ``task`` itself, a task made with its own judge); returns its outcome.
+    The rig must be connected and active.
 
     ``on_start`` sees the observation the skill is reset with; ``on_step`` each later one. With
     ``postures.grasp_force``, the outcome's ``extra["start"]`` (``REACHED_START``) is the start
@@ -68,7 +69,7 @@ def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float = 
     Raises:
         ConfigurationError: ``task`` does not run on ``postures``, or the rig is not simulated.
     """
-    pinch = PinchTask(postures, task)
+    pinch = task if isinstance(task, PinchTask) else PinchTask(postures, task)
     offset = np.asarray(offset, dtype=float)
     pinch.place(rig, offset)
     start = Grasp(postures).run(rig)

@@ -3,19 +3,20 @@
 
 Seed 001 Sec. V-A: success = the object was not dropped and the desired grasping posture was
 reached. Seed 002 Sec. V-A says what the grasping posture is: where the object ends on the
-fingertips (push, at the bottom of both fingertips; twist, at the side of the index fingertip and
-the middle of the thumb). We judge:
+fingertips (push, at the bottom of both fingertips, facing each other; twist, at the side of the
+index fingertip and the middle of the thumb). Every outcome carries the grasp's measures
+(:mod:`handsdk.sim.tasks.grasp_judge`: contact errors, pinch axis, pad opposition, joint margins,
+the object's height) in ``extra["grasp"]``, and its verdict is the task's judge's:
 
-* dropped: the object fell (its centre below :data:`DROP_HEIGHT`) or is no longer touched by
-  both pads;
-* contacts reached: each pad's final contact within ``contact_tolerance`` (m on the pad surface)
-  of where the task should leave it (the centred reference trial, stored with the postures).
+* ``"full"`` (the default): held, the contacts where the task should leave them, and the
+  fingertips arranged as in the centred reference trial, no index or thumb joint on a limit;
+* ``"contacts"``: held, and the contacts where the task should leave them.
 
-The joint angles are not part of success: a grasp is defined by where the object sits, and a
-controller that adapts to an off-centre object must end at other joint angles than the nominal
-goal (the adaptive demonstrator, :mod:`handsdk.demonstrations.demonstrator`, does exactly that).
-The largest index/thumb joint error from the nominal goal is still reported (``posture_error``),
-and ``posture_tolerance`` (rad) makes it a requirement again where a study wants one.
+The joint angles themselves are not part of success: a controller that adapts to an off-centre
+object must end at other joint angles than the nominal goal (the adaptive demonstrator,
+:mod:`handsdk.demonstrations.demonstrator`, does exactly that). The largest index/thumb joint
+error from the nominal goal is still reported (``posture_error``), and ``posture_tolerance``
+(rad) makes it a requirement again where a study wants one.
 """
 
 from __future__ import annotations
@@ -25,24 +26,27 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from handsdk.hands import allegro
 from handsdk.rig import Rig
-from handsdk.sim.entities.fingertip import PAD_SEMI_AXES
 from handsdk.sim.tasks.base import Task, world_of
+from handsdk.sim.tasks.grasp_judge import (
+    CONTACT_TOLERANCE,
+    DROP_HEIGHT,
+    GRASP,
+    Arrangement,
+    JudgeName,
+    Tolerances,
+    measure,
+    pad_distance,
+    verdict,
+)
 from handsdk.sim.tasks.outcome import ENCODER_ERROR, ENCODER_OFFSETS, Outcome
 from handsdk.sim.world import World
 from handsdk.skills.base import PUSH, TWIST, task_parameter
 from handsdk.skills.postures import Postures
 
-DROP_HEIGHT = 0.12  # m: an object whose centre falls below this was dropped
-CONTACT_TOLERANCE = 0.0025  # m on the pad surface: half a taxel pitch, i.e. the object ends on
-# the same taxel as in the reference trial
+__all__ = ["CONTACT_TOLERANCE", "DROP_HEIGHT", "GRASP", "PinchTask", "pad_distance", "world_extra"]
+
 OVERRUN = 1.0  # s a skill may run past the postures' duration before the episode ends
-
-
-def pad_distance(a: tuple[float, float], b: npt.NDArray[np.float64]) -> float:
-    """Approximate distance on the pad surface between two (height, angle) points, m."""
-    return float(np.hypot(a[0] - b[0], (a[1] - b[1]) * PAD_SEMI_AXES[1]))
 
 
 class PinchTask(Task):
@@ -54,19 +58,25 @@ class PinchTask(Task):
             parameter in [-1, 1].
         posture_tolerance: rad; None: the joints' error is reported, not judged.
         contact_tolerance: m on the pad surface.
+        judge: whose verdict ``success`` is (both can be applied again to ``extra["grasp"]``).
+        measure_reference: run the centred reference trial for the arrangement it compares with
+            (False: the outcome's measures lack it; the reference trial's own task).
 
     Raises:
         ConfigurationError: a task that does not run on ``postures``.
     """
 
     def __init__(self, postures: Postures, task: str | float = "twist", posture_tolerance: float | None = None,
-                 contact_tolerance: float = CONTACT_TOLERANCE) -> None:
+                 contact_tolerance: float = CONTACT_TOLERANCE, judge: JudgeName = "full",
+                 measure_reference: bool = True) -> None:
         postures.check_task(task)
         self.postures = postures
         self.parameter = task_parameter(task)
         self.name = task if isinstance(task, str) else {TWIST: "twist", PUSH: "push"}.get(task, f"{task:+.1f}")
         self.posture_tolerance = posture_tolerance
         self.contact_tolerance = contact_tolerance
+        self.judge_name: JudgeName = judge
+        self.measure_reference = measure_reference
 
     @classmethod
     def twist(cls, postures: Postures) -> PinchTask:
@@ -102,32 +112,27 @@ class PinchTask(Task):
     def judge_world(self, world: World, offset: npt.ArrayLike, steps: int, controller: str) -> Outcome:
         """:meth:`judge` on the world itself."""
         goal = self.postures.goal(self.parameter)
-        joints = world.hand_positions()
-        active = np.array(allegro.INDEX + allegro.THUMB)
-        posture_error = float(np.max(np.abs(joints[active] - goal[active])))
+        measures = measure(world, self.postures.final_contact(self.parameter), goal, self.reference(world))
+        tolerances = Tolerances(contact=self.contact_tolerance, posture=self.posture_tolerance)
+        judged = verdict(measures, self.judge_name, tolerances)
         contacts = (world.contact_location("index"), world.contact_location("thumb"))
-        expected = self.postures.final_contact(self.parameter)
-        position = world.object_position()
-        dropped = bool(position[2] < DROP_HEIGHT) or contacts[0] is None or contacts[1] is None
-        errors = tuple(pad_distance(c, e) if c is not None else float("inf") for c, e in zip(contacts, expected))
-        posture_ok = self.posture_tolerance is None or posture_error <= self.posture_tolerance
-        contacts_ok = all(e <= self.contact_tolerance for e in errors)
-        success = not dropped and posture_ok and contacts_ok
-        if dropped:
-            reason = "dropped"
-        elif not posture_ok:
-            reason = f"posture off by {posture_error:.2f} rad"
-        elif not contacts_ok:
-            reason = f"contacts off by {max(errors) * 1e3:.1f} mm"
-        else:
-            reason = "success"
+        errors = measures.contact_errors
         ox, oy, oz = (float(v) for v in np.asarray(offset, dtype=float))
-        px, py, pz = (float(v) for v in position)
-        return Outcome(task=self.parameter, offset=(ox, oy, oz), success=success, dropped=dropped,
-                       posture_reached=posture_ok, contacts_reached=contacts_ok, posture_error=posture_error,
-                       contact_errors=(errors[0], errors[1]), final_contacts=contacts, steps=steps,
-                       controller=controller, reason=reason, extra=world_extra(world),
-                       object_position=(px, py, pz), joint_positions=tuple(float(q) for q in joints))
+        px, py, pz = (float(v) for v in world.object_position())
+        return Outcome(task=self.parameter, offset=(ox, oy, oz), success=judged.success, dropped=measures.dropped,
+                       posture_reached=self.posture_tolerance is None or measures.posture_error <= self.posture_tolerance,
+                       contacts_reached=max(errors) <= self.contact_tolerance, posture_error=measures.posture_error,
+                       contact_errors=errors, final_contacts=contacts, steps=steps, controller=controller,
+                       reason=judged.reason, extra={**world_extra(world), GRASP: measures.to_dict()},
+                       object_position=(px, py, pz), joint_positions=tuple(float(q) for q in world.hand_positions()))
+
+    def reference(self, world: World) -> Arrangement | None:
+        """The centred reference trial's arrangement in this world (None: not measured)."""
+        if not self.measure_reference:
+            return None
+        from handsdk.sim.tasks.reference import reference_arrangement  # it runs episodes of this task
+
+        return reference_arrangement(self.postures, self.parameter, world.config)
 
 
 def world_extra(world: World) -> dict[str, Any]:
