@@ -23,7 +23,7 @@ import numpy as np
 from handsdk.config import seed_rig_config
 from handsdk.interfaces import ConfigurationError, JointTarget, Observation
 from handsdk.rig import Rig
-from handsdk.sim.tasks import Outcome, run_episode, world_of
+from handsdk.sim.tasks import Outcome, rejudge, run_episode, world_of
 from handsdk.skills.base import Skill
 from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.interpolation import InterpolationSkill
@@ -41,7 +41,11 @@ SNAPSHOTS = (0.0, 1.0, 2.0, 3.0, 4.0)  # s into the motion
 
 
 def cell(o: Outcome) -> str:
-    return "success" if o.success else o.reason
+    """The full judge's verdict (:mod:`handsdk.sim.tasks.grasp_judge`), and where only the
+    arrangement fails it, that the contacts alone would have passed."""
+    if o.success:
+        return "success"
+    return o.reason + (" (contacts ok)" if o.extra.get("grasp") and rejudge(o, "contacts").success else "")
 
 
 def table_head(labels: list[str]) -> str:
@@ -122,7 +126,7 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
     strips: list[np.ndarray] = []
     start = time.perf_counter()
     print(f"handsdk demo: {task} of {object_name} in MuJoCo by {', '.join(factories)};"
-          f" {len(offsets)} stage offsets")
+          f" {len(offsets)} stage offsets; judged by the full judge (contacts and the fingertips' arrangement)")
     head = table_head(list(factories))
     print(head)
     with Rig.from_config(seed_rig_config(seed=seed)) as rig:

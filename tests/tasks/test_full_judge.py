@@ -173,3 +173,13 @@ def test_the_reference_arrangement_follows_the_world() -> None:
     a = reference_arrangement(postures, 1.0, SimConfig())
     assert a is not None and reference_arrangement(postures, 1.0, SimConfig(seed=7)) == a  # seeds set aside
     assert np.isclose(np.linalg.norm(a.pinch_axis), 1.0) and 90.0 < a.opposition <= 180.0
+
+
+def test_the_demo_shows_the_full_verdict_and_where_the_contacts_alone_pass(
+        centred_and_off: tuple[Outcome, Outcome]) -> None:
+    from handsdk.demo import cell
+
+    centred, off = centred_and_off
+    assert cell(centred) == "success" and cell(off) == off.reason == "contacts off by 4.0 mm"
+    turned = dataclasses.replace(centred, success=False, reason="pinch axis off by 20.0 deg")
+    assert cell(turned) == "pinch axis off by 20.0 deg (contacts ok)"
