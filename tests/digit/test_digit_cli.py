@@ -24,7 +24,7 @@ def test_devices_lists_a_digit_by_serial_and_firmware(tmp_path: Path, capsys: py
 def test_emulate_digit_serves_what_the_driver_reads(capsys: pytest.CaptureFixture[str]) -> None:
     done: list[int] = []
     runner = threading.Thread(target=lambda: done.append(main(
-        ["emulate", "digit", "--source", "synthetic", "--frames", "10", "--port", "0", "--duration-s", "4"])))
+        ["emulate", "digit", "--source", "synthetic", "--frames", "10", "--port", "0", "--duration-s", "10"])))
     runner.start()
     url = ""
     deadline = time.monotonic() + 20

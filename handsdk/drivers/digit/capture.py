@@ -6,8 +6,10 @@ than one that queued in the driver's buffers. Per frame it keeps the arrival tim
 rig's clock), a running frame number and the frames that went missing before it: a gap of more than
 1.5 frame periods counts ``round(gap x fps) - 1`` dropped frames and skips their numbers. The
 gap is measured on the source's own timestamps where they are trustworthy (a V4L2 device's
-buffer times, a file's presentation times), else on arrival times; gaps and stalls are wall time
-whatever the rig's clock (a real camera in a simulated rig still streams in real time).
+buffer times, a file's presentation times), else on arrival times, whose jitter (a network
+stream delivered in bursts, a loaded machine) only gaps of more than 2.5 periods outlast; gaps
+and stalls are wall time whatever the rig's clock (a real camera in a simulated rig still
+streams in real time).
 
 When the source fails (a read error, end of stream: an unplugged camera, a dropped connection)
 the capture is released and reopened every ``reconnect_interval`` s; frames then go on with
@@ -36,6 +38,7 @@ from handsdk.interfaces.errors import DeviceNotFoundError, DeviceTimeoutError, P
 logger = logging.getLogger(__name__)
 
 Image = npt.NDArray[np.uint8]
+ARRIVAL_GAP_PERIODS = 2.5  # frame periods a gap between arrivals must exceed to count drops
 
 
 class Capture(Protocol):
@@ -216,7 +219,7 @@ class FrameGrabber:
             missed = 0
             if self._last_source_time is not None:
                 gap = source_time - self._last_source_time
-                if gap > 1.5 / self.fps:
+                if gap > (1.5 if self.device_timestamps else ARRIVAL_GAP_PERIODS) / self.fps:
                     missed = round(gap * self.fps) - 1
             self._last_source_time = source_time
             self._dropped += missed
