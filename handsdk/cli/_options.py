@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
     from handsdk.skills.postures.cache import ObjectSpec
     from handsdk.sweeps import SweepOptions
+    from handsdk.viz import LiveView
 
 M = TypeVar("M", bound="BaseModel")
 
@@ -202,6 +203,25 @@ def sweep_options(args: argparse.Namespace, out: Path) -> SweepOptions:
 
     return validated(SweepOptions, workers=args.workers, address=args.ray_address, resume_file=out / RESUME_FILE,
                      resume=args.resume)
+
+
+def add_view_arguments(p: argparse.ArgumentParser) -> None:
+    """``--view`` and ``--rerun``: watch the command's rigs live (:mod:`handsdk.viz`)."""
+    p.add_argument("--view", action="store_true",
+                   help="show the simulation in MuJoCo's viewer (where a display exists; else it says so and"
+                        " runs headless)")
+    p.add_argument("--rerun", nargs="?", const="spawn", default=None, metavar="FILE.rrd",
+                   help="log joints, taxels, F/T and cameras to rerun: into FILE.rrd, or (no file) to a rerun"
+                        " viewer it starts")
+
+
+def live_view(args: argparse.Namespace) -> LiveView:
+    """The :class:`~handsdk.viz.LiveView` of :func:`add_view_arguments` (inactive without them)."""
+    from handsdk.viz import LiveView
+
+    spawn = args.rerun == "spawn"
+    return LiveView(viewer=args.view, rerun_save=None if args.rerun is None or spawn else Path(args.rerun),
+                    rerun_spawn=spawn)
 
 
 def add_trial_options(p: argparse.ArgumentParser) -> None:

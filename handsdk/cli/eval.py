@@ -28,6 +28,7 @@ from handsdk.cli._options import (
     add_controller_argument,
     add_object_argument,
     add_trial_options,
+    add_view_arguments,
     newtons_or_off,
 )
 from handsdk.skills.grip_reflex import GRIP_FLOOR
@@ -72,12 +73,14 @@ def register(sub: argparse._SubParsersAction[Any]) -> None:
     add_trial_options(p)
     p.add_argument("--out", type=Path, default=Path("out/eval"), help="output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_view_arguments(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from handsdk.cli._options import (
         apply_threads,
+        live_view,
         objects_of,
         offset_square,
         sweep_options,
@@ -101,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
         grip_floor=args.grip_reflex, protocol=protocol, postures=tuple(args.postures), grasp_force=args.grasp_force,
         postures_cache=args.postures_cache or default_postures_cache(), out=args.out, quiet=args.quiet,
         sweep=sweep_options(args, args.out))
-    evaluation = evaluate(config)
+    with live_view(args) as view:
+        evaluation = evaluate(config, watch=view.watch if view.active else None)
     if evaluation.unused_postures:
         print(f"handsdk eval: warning: --postures named {', '.join(evaluation.unused_postures)}, which no trial"
               " ran on", file=sys.stderr)

@@ -28,6 +28,8 @@ from handsdk.cli._options import (
     add_controller_argument,
     add_object_argument,
     add_postures_arguments,
+    add_view_arguments,
+    live_view,
 )
 
 if TYPE_CHECKING:
@@ -55,6 +57,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--flush-every-s", "--flush-every", type=float, default=1.0, dest="flush_every",
                    help="s; the most a crash can lose")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_view_arguments(p)
     p.set_defaults(handler=run)
 
 
@@ -86,7 +89,9 @@ def run(args: argparse.Namespace) -> int:
     paths = []
     task = args.task if args.task in TASKS else args.task_parameter
     obj = None if args.object is None else args.object.config()
-    with Rig.from_config(rig_config_of(args.rig, **({} if obj is None else {"object": obj.model_dump()}))) as rig:
+    with live_view(args) as view, \
+            Rig.from_config(rig_config_of(args.rig, **({} if obj is None else {"object": obj.model_dump()}))) as rig:
+        view.watch(rig)
         n_steps = args.steps if args.steps is not None else max(1, round(args.seconds / rig.period))
         first = controller_skill(args, rig, task)  # one that does not resolve stops here, before any file
         with Recorder(rig, args.out, flush_every_s=args.flush_every, progress=show) as recorder:

@@ -19,7 +19,13 @@ from typing import Any
 
 import numpy as np
 
-from handsdk.cli._options import add_controller_argument, add_object_argument, add_postures_arguments
+from handsdk.cli._options import (
+    add_controller_argument,
+    add_object_argument,
+    add_postures_arguments,
+    add_view_arguments,
+    live_view,
+)
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.skills.base import TASKS
 
@@ -31,6 +37,7 @@ def register(subparsers: Any) -> None:
     add_controller_argument(p, "recorded")
     add_object_argument(p, None)
     add_postures_arguments(p)
+    add_view_arguments(p)
     p.set_defaults(handler=run)
 
 
@@ -46,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     recorded = Episode.open(args.episode).require_steps("replay")  # one line for any other file
     if recorded.is_partial:
         print(f"{args.episode.name}: {recorded.state}")
-    with Rig.from_config(rig_config_of(args.episode)) as rig:
+    with live_view(args) as view, Rig.from_config(rig_config_of(args.episode)) as rig:
+        view.watch(rig)
         hand = rig.hand
         if not isinstance(hand, ReplayHand):  # a replay rig config always serves one
             raise ConfigurationError(f"{args.episode}: its rig has no replayed hand")
