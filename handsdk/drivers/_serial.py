@@ -26,13 +26,19 @@ from handsdk.interfaces.errors import DeviceNotFoundError, DeviceTimeoutError
 logger = logging.getLogger(__name__)
 
 
+WRITE_TIMEOUT = 0.5  # s: the least time a write may block before the port counts as lost
+
+
 def open_serial(url: str, baudrate: int, timeout: float, *, dsrdtr_off: bool = False) -> serial.SerialBase:
     """Open ``url`` with pyserial.
 
     Args:
         url: device path or pyserial URL.
         baudrate: bit/s.
-        timeout: s, read timeout.
+        timeout: s, read timeout. Writes may block for longer (``WRITE_TIMEOUT`` at least): a
+            short read timeout keeps a reader responsive, but a write that waits a few tens of
+            ms for the far end to drain its buffer (a loaded host, a busy adapter) is not a
+            lost port.
         dsrdtr_off: open with DTR low, so an Arduino-based controller (GRBL) is not reset by the
             open (gnea/grbl issue #160). Ignored by URL handlers that have no DTR.
 
@@ -40,8 +46,8 @@ def open_serial(url: str, baudrate: int, timeout: float, *, dsrdtr_off: bool = F
         DeviceNotFoundError: nothing can be opened there.
     """
     try:
-        port = serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, write_timeout=timeout,
-                                     do_not_open=True)
+        port = serial.serial_for_url(url, baudrate=baudrate, timeout=timeout,
+                                     write_timeout=max(timeout, WRITE_TIMEOUT), do_not_open=True)
         if dsrdtr_off:
             try:
                 port.dtr = False
