@@ -6,7 +6,7 @@ them, as ``handsdk ceiling`` runs it.
 
 >>> run = EvaluationRun(controllers=("interpolation",), protocol={"tasks": ("push",), "trials": 1})
 >>> run.protocol.tasks, run.baseline
-(('push',), True)
+((1.0,), True)
 """
 
 from __future__ import annotations
