@@ -9,6 +9,7 @@ that learns nothing. The rest comes with an extra (``pyproject.toml``'s
     pip install 'handsdk[gym]'     # gymnasium: handsdk.gym's environments
     pip install 'handsdk[viz]'     # rerun-sdk: live viewing
     pip install 'handsdk[scale]'   # ray: sweeps over many workers
+    pip install 'handsdk[export]'  # pyarrow, av: LeRobot dataset export
     pip install 'handsdk[all]'     # all of them
 """
 
@@ -22,6 +23,8 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "gymnasium": ("gymnasium", "gym"),
     "rerun": ("rerun-sdk", "viz"),
     "ray": ("ray", "scale"),
+    "pyarrow": ("pyarrow", "export"),
+    "av": ("av", "export"),
 }
 
 

@@ -33,6 +33,7 @@ from typing import Any, Generic, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from handsdk.extras import missing_extra
 from handsdk.interfaces.errors import ConfigurationError, HandsdkError
 from handsdk.progress import progress
 
@@ -172,8 +173,7 @@ def _run_on_ray(jobs: Sequence[Job], keys: Sequence[str], todo: list[int], work:
     try:
         import ray
     except ImportError as err:
-        raise ConfigurationError("--workers above 1 and --ray-address run trials on Ray: pip install"
-                                 " 'handsdk[scale]' (or 'ray')") from err
+        raise missing_extra("ray", "sweeps on several workers (--workers, --ray-address)") from err
     started = not ray.is_initialized()
     if started:
         if options.address is None:

@@ -20,7 +20,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-SDK_COMMANDS = ("devices", "check", "emulate", "record", "replay", "dataset", "demo", "eval")
+SDK_COMMANDS = ("devices", "check", "emulate", "record", "replay", "view", "dataset", "demo", "eval")
 GROUPS = (("SDK commands (devices, backends, recordings)", True),
           ("research commands (demonstrations, training, studies)", False))
 

@@ -26,6 +26,7 @@ control rate.
 
 from __future__ import annotations
 
+import importlib
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.data.episode import Episode, Stream
+from handsdk.extras import missing_extra
 from handsdk.interfaces.errors import ConfigurationError
 
 __all__ = ["CODEBASE_VERSION", "RESAMPLING", "LeRobotExport", "export_lerobot"]
@@ -77,6 +79,11 @@ def export_lerobot(paths: Sequence[str | Path], out: str | Path, fps: int | None
         raise ConfigurationError("no episodes to export")
     if root.exists() and any(root.iterdir()):
         raise ConfigurationError(f"{root} is not empty; export into a new folder")
+    for module in ("pyarrow", "av"):
+        try:
+            importlib.import_module(module)
+        except ImportError as err:
+            raise missing_extra(module, "LeRobot exports") from err
     episodes = [Episode.open(p).require_steps("export") for p in paths]
     rate = fps if fps is not None else round(1.0 / float(np.median(np.diff(episodes[0].steps.time))))
     if rate < 1:

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from handsdk.extras import missing_extra
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.layout import TactileLayout
 
@@ -44,7 +45,7 @@ def _rerun() -> Any:
     try:
         import rerun
     except ImportError as err:
-        raise ConfigurationError("rerun logging needs rerun-sdk: pip install 'handsdk[viz]'") from err
+        raise missing_extra("rerun", "rerun recordings (--rerun, handsdk view)") from err
     return rerun
 
 

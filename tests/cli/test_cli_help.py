@@ -28,7 +28,7 @@ def test_help_groups_the_sdk_commands_apart_from_the_research_ones(capsys: pytes
     text = _help(capsys)
     sdk, research = text.split("SDK commands")[1].split("research commands")
     listed = {line.split()[0] for line in sdk.splitlines()[1:] if line.startswith("  ")}
-    assert listed == {"devices", "check", "emulate", "record", "replay", "dataset", "demo", "eval"} == set(SDK_COMMANDS)
+    assert listed == {"devices", "check", "emulate", "record", "replay", "view", "dataset", "demo", "eval"} == set(SDK_COMMANDS)
     others = {line.split()[0] for line in research.splitlines()[1:] if line.startswith("  ")}
     assert {"collect", "train", "rollouts", "average", "ceiling", "postures", "relabel"} <= others
     registered = set(build_parser()._subparsers._group_actions[0].choices)  # type: ignore[union-attr]

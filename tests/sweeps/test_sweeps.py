@@ -83,3 +83,10 @@ def test_a_fresh_start_discards_the_file_and_keys_must_be_unique(tmp_path: Path)
     assert calls == [1, 2]
     with pytest.raises(ConfigurationError, match="share a key"):
         run_sweep([1, 1], _square, SQUARES, quiet=True)
+
+
+def test_without_ray_a_pooled_sweep_names_its_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed: importing it fails
+    assert run_sweep([1, 2], _square, SQUARES, SweepOptions(workers=1), quiet=True) == [1, 4]  # no Ray needed
+    with pytest.raises(ConfigurationError, match=r"handsdk\[scale\]"):
+        run_sweep([1, 2], _square, SQUARES, SweepOptions(workers=2), quiet=True)

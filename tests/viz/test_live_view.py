@@ -76,3 +76,11 @@ def test_display_detection(monkeypatch: pytest.MonkeyPatch) -> None:
         monkeypatch.delenv("DISPLAY")
         assert not display_available()
     assert not LiveView().active
+
+
+def test_without_rerun_the_extra_is_named(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setitem(sys.modules, "rerun", None)  # as if not installed: importing it fails
+    assert main(["record", "--rig", "seed", "--out", str(tmp_path / "runs"), "--steps", "1", "--quiet",
+                 "--rerun", str(tmp_path / "r.rrd")]) == 2
+    assert "pip install 'handsdk[viz]'" in capsys.readouterr().err
