@@ -55,7 +55,7 @@ def test_record_on_mujoco_views_headless_and_logs(tmp_path: Path, monkeypatch: p
     assert main(["record", "--rig", "seed", "--out", str(tmp_path / "runs"), "--steps", "4", "--view",
                  "--rerun", str(saved), "--quiet"]) == 0
     assert "no display" in capsys.readouterr().err
-    assert RIG_ENTITIES <= entity_paths(saved)
+    assert entity_paths(saved) >= RIG_ENTITIES
     assert rows(saved, "/hand/position") == 5
 
 
