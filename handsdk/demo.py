@@ -112,10 +112,12 @@ def named_controllers(names: Sequence[str], postures: Postures) -> dict[str, Ski
 
 def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
              offsets: list[tuple[float, float]] = DEMO_OFFSETS, seed: int = 0,
-             learned: bool = True, controllers: Sequence[str] = ()) -> list[list[Outcome]]:
+             learned: bool = True, controllers: Sequence[str] = (),
+             watch: Callable[[Rig], None] | None = None) -> list[list[Outcome]]:
     """Run every controller from every offset; returns one row of outcomes per offset.
     ``controllers``: names of the controller vocabulary to run instead of the default ones
-    (interpolation, and with ``learned`` the shipped network and correction map)."""
+    (interpolation, and with ``learned`` the shipped network and correction map). ``watch``
+    sees the rig first (a live view, :mod:`handsdk.viz`)."""
     from handsdk.sim.render import Filmstrip, write_png
 
     out.mkdir(parents=True, exist_ok=True)
@@ -130,6 +132,8 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
     head = table_head(list(factories))
     print(head)
     with Rig.from_config(seed_rig_config(seed=seed)) as rig:
+        if watch is not None:
+            watch(rig)
         world = world_of(rig)
         try:
             film = Filmstrip(world)

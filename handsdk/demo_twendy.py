@@ -10,7 +10,7 @@ sphere: the scene with every skin sensor coloured by its reading, and the 241 se
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import mujoco
@@ -93,8 +93,10 @@ def cell(o: RegraspOutcome) -> str:
 
 def run_twendy_demo(out: Path, seed: int = 0, film: bool = True,
                     objects: Sequence[tuple[str, float]] = OBJECTS,
-                    offsets: Sequence[tuple[float, float, float]] = OFFSETS) -> list[list[RegraspOutcome]]:
-    """Every object at every offset by interpolation; a table on stdout and a filmstrip in ``out``."""
+                    offsets: Sequence[tuple[float, float, float]] = OFFSETS,
+                    watch: Callable[[Rig], None] | None = None) -> list[list[RegraspOutcome]]:
+    """Every object at every offset by interpolation; a table on stdout and a filmstrip in ``out``.
+    ``watch`` sees each object's rig first (a live view, :mod:`handsdk.viz`)."""
     out.mkdir(parents=True, exist_ok=True)
     labels = [f"x{o[0] * 1e3:+.0f} y{o[1] * 1e3:+.0f} mm" for o in offsets]
     print("handsdk demo: seed 000's regrasp (index fingertip bottom -> side) on the simulated TWENDY-ONE "
@@ -104,6 +106,8 @@ def run_twendy_demo(out: Path, seed: int = 0, film: bool = True,
     for shape, size in objects:
         postures = regrasp_postures(shape, size)
         with regrasp_rig(ObjectConfig(shape=shape, size=size, mass=0.02), seed=seed) as rig:
+            if watch is not None:
+                watch(rig)
             row = [run_regrasp_trial(rig, postures, offset, interpolation) for offset in offsets]
         rows.append(row)
         print(f"{shape + f' {size * 1e3:.0f}mm':14s}" + "".join(f"{cell(o):>20s}" for o in row))

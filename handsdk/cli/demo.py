@@ -7,7 +7,7 @@ import argparse
 import os
 from pathlib import Path
 
-from handsdk.cli._options import add_controller_argument
+from handsdk.cli._options import add_controller_argument, add_view_arguments, live_view
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -20,18 +20,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                             " (interpolation, the shipped network, the shipped correction map)")
     p.add_argument("--hand", default="allegro", choices=["allegro", "twendy-one"],
                    help="twendy-one: seed 000's regrasp by interpolation, with the skin drawn")
+    add_view_arguments(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless by default
-    if args.hand == "twendy-one":
-        from handsdk.demo_twendy import run_twendy_demo
+    with live_view(args) as view:
+        watch = view.watch if view.active else None
+        if args.hand == "twendy-one":
+            from handsdk.demo_twendy import run_twendy_demo
 
-        run_twendy_demo(args.out, seed=args.seed)
-        return 0
-    from handsdk.demo import run_demo
+            run_twendy_demo(args.out, seed=args.seed, watch=watch)
+            return 0
+        from handsdk.demo import run_demo
 
-    run_demo(args.out, task=args.task, seed=args.seed, learned=not args.no_learned,
-             controllers=tuple(args.controller or ()))
+        run_demo(args.out, task=args.task, seed=args.seed, learned=not args.no_learned,
+                 controllers=tuple(args.controller or ()), watch=watch)
     return 0

@@ -26,11 +26,13 @@ def display_available() -> bool:
 
 
 def world_of(rig: Rig) -> Any | None:
-    """The MuJoCo world a rig's simulated devices share, or None for a rig with none."""
-    from handsdk.sim.world import World
+    """The MuJoCo world (an object with ``model`` and ``data``: the Allegro world, TWENDY-ONE's)
+    a rig's simulated devices share, or None for a rig with none."""
+    import mujoco
 
     for candidate in (rig.resources.timebase, *rig.resources.shared.values()):
-        if isinstance(candidate, World):
+        if isinstance(getattr(candidate, "model", None), mujoco.MjModel) and isinstance(
+                getattr(candidate, "data", None), mujoco.MjData):
             return candidate
     return None
 

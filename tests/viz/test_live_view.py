@@ -84,3 +84,14 @@ def test_without_rerun_the_extra_is_named(monkeypatch: pytest.MonkeyPatch, tmp_p
     assert main(["record", "--rig", "seed", "--out", str(tmp_path / "runs"), "--steps", "1", "--quiet",
                  "--rerun", str(tmp_path / "r.rrd")]) == 2
     assert "pip install 'handsdk[viz]'" in capsys.readouterr().err
+
+
+def test_world_of_finds_the_simulated_world_only() -> None:
+    from handsdk.config import seed_rig_config
+    from handsdk.rig import Rig
+    from handsdk.viz.viewer import world_of
+
+    with Rig.from_config(seed_rig_config()) as rig:
+        assert world_of(rig) is rig.resources.timebase
+    with fake_rig() as rig:
+        assert world_of(rig) is None
