@@ -47,6 +47,7 @@ from handsdk.skills.grasp import GRASP_FORCE, Grasp
 from handsdk.skills.postures import Postures
 from handsdk.skills.postures.cache import ObjectSpec, PostureCache
 
+ACTION_SCALE = 0.01  # rad of target change per unit of action: 1 rad/s at 100 Hz, a fifth of the safety layer's limit
 SHAPING = 0.01  # the most a step's shaped reward takes away
 SHAPING_DISTANCE = 0.01  # m of contact error at which the shaped reward bottoms out
 DROP_REWARD = -1.0
@@ -73,7 +74,7 @@ class HandEnv(gym.Env[dict[str, Any], npt.NDArray[np.float32]]):
     metadata = {"render_modes": []}  # noqa: RUF012  (gymnasium's attribute; no rendering yet)
 
     def __init__(self, rig_config: dict[str, Any], task: Task, postures: Postures, offset_range: float = 0.0025,
-                 action_scale: float = 0.01) -> None:
+                 action_scale: float = ACTION_SCALE) -> None:
         if not offset_range >= 0:
             raise ConfigurationError(f"offset_range must be >= 0 m, got {offset_range}")
         self.task = task
@@ -81,13 +82,16 @@ class HandEnv(gym.Env[dict[str, Any], npt.NDArray[np.float32]]):
         self.offset_range = float(offset_range)
         self.rig = Rig.from_config(rig_config)
         self.rig.__enter__()  # connects and activates every device (closing them if one fails) until close()
-        self._world = world_of(self.rig)
-        spec = self.rig.hand.spec
-        self._active = np.array(spec.active_joints or range(spec.n_joints), dtype=int)
-        if not 0 < action_scale <= spec.max_step:
+        try:
+            self._world = world_of(self.rig)
+            spec = self.rig.hand.spec
+            if not 0 < action_scale <= spec.max_step:
+                raise ConfigurationError(f"action_scale must be in (0, {spec.max_step}] rad (the safety layer's"
+                                         f" max_step), got {action_scale}")
+        except ConfigurationError:
             self.rig.close()
-            raise ConfigurationError(f"action_scale must be in (0, {spec.max_step}] rad (the safety layer's max_step),"
-                                     f" got {action_scale}")
+            raise
+        self._active = np.array(spec.active_joints or range(spec.n_joints), dtype=int)
         self._scale = float(action_scale)
         self.observation_space = observation_space(self.rig)
         self.action_space = spaces.Box(-1.0, 1.0, (self._active.size,), dtype=np.float32)
@@ -163,7 +167,7 @@ class PinchEnv(HandEnv):
     """
 
     def __init__(self, task: str | float = "twist", object: str = "sphere_40", seed: int = 0,
-                 offset_range: float = 0.0025, action_scale: float = 0.01, grasp_force: float | None = None) -> None:
+                 offset_range: float = 0.0025, action_scale: float = ACTION_SCALE, grasp_force: float | None = None) -> None:
         spec = ObjectSpec.parse(object)
         postures = PostureCache(grasp_force=GRASP_FORCE if grasp_force is None else grasp_force).get(spec, task)
         super().__init__(trial_rig_config(seed, spec.config()), PinchTask(postures, task), postures,
