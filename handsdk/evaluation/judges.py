@@ -2,9 +2,10 @@
 (:mod:`handsdk.sim.tasks.grasp_judge`), and how each controller's failures under the full judge
 split into drops, wrong contacts, wrong arrangement and joints on a limit.
 
-Stored outcomes are judged again without running anything::
+Stored outcomes are judged again without running anything, and ``--map`` draws each grid's
+positions by the full judge's verdict::
 
-    python -m handsdk.evaluation.judges out/eval/outcomes.jsonl
+    python -m handsdk.evaluation.judges out/eval/outcomes.jsonl [--map]
 """
 
 from __future__ import annotations
@@ -66,6 +67,33 @@ def report_section(rows: Sequence[dict[str, Any]], judge: str) -> str:
         render(rows)]) + "\n"
 
 
+MAP_LETTERS = {None: "S", "dropped": "D", "contacts": "C", "arrangement": "A", "joint limit": "L", "no grasp": "-"}
+
+
+def failure_maps(outcomes: Sequence[Outcome]) -> str:
+    """Per controller and task of the grid protocol, its positions as letters (rows from +y at
+    the top to -y, columns from -x to +x): the full judge's first failed criterion at each
+    (S success, D dropped, C contacts, A arrangement, L joint limit, - no grasp; with repeats,
+    the most frequent)."""
+    grids: dict[tuple[str, str], dict[tuple[float, float], list[str | None]]] = {}
+    for o in outcomes:
+        if o.extra.get("protocol") == "grid" and (not o.grasped or measures_of(o) is not None):
+            key = (o.controller, task_label(o.extra.get("task", o.task)))
+            cell = (round(o.offset[0] * 1e3, 1), round(o.offset[1] * 1e3, 1))
+            grids.setdefault(key, {}).setdefault(cell, []).append(failure_of(o, "full"))
+    parts = []
+    for (controller, task), cells in grids.items():
+        xs, ys = sorted({x for x, _ in cells}), sorted({y for _, y in cells}, reverse=True)
+        lines = [f"{controller}, {task} (x {xs[0]:+g} .. {xs[-1]:+g} mm, y {ys[0]:+g} at the top):"]
+        lines += [" ".join(_letter(cells.get((x, y), [])) for x in xs) for y in ys]
+        parts.append("\n".join(lines))
+    return "\n\n".join(parts)
+
+
+def _letter(failures: list[str | None]) -> str:
+    return MAP_LETTERS[max(set(failures), key=failures.count)] if failures else " "
+
+
 def read_outcomes(path: Path) -> list[Outcome]:
     """The outcomes of an ``outcomes.jsonl`` (``handsdk eval --out``).
 
@@ -82,10 +110,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m handsdk.evaluation.judges", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("outcomes", type=Path, nargs="+", help="outcomes.jsonl files of handsdk eval --out")
+    parser.add_argument("--map", action="store_true", help="also draw each grid by the full judge's verdicts")
     args = parser.parse_args(argv)
     try:
         outcomes = [o for path in args.outcomes for o in read_outcomes(path)]
         print(render(judge_rows(outcomes)))
+        if args.map:
+            print("\n" + failure_maps(outcomes))
     except ConfigurationError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -183,3 +183,13 @@ def test_the_demo_shows_the_full_verdict_and_where_the_contacts_alone_pass(
     assert cell(centred) == "success" and cell(off) == off.reason == "contacts off by 4.0 mm"
     turned = dataclasses.replace(centred, success=False, reason="pinch axis off by 20.0 deg")
     assert cell(turned) == "pinch axis off by 20.0 deg (contacts ok)"
+
+
+def test_a_grid_is_drawn_by_the_full_judges_verdicts(centred_and_off: tuple[Outcome, Outcome]) -> None:
+    from handsdk.evaluation.judges import failure_maps
+
+    centred, off = centred_and_off
+    grid = [dataclasses.replace(o, extra={**o.extra, "protocol": "grid", "task": 1.0}) for o in (centred, off)]
+    drawn = failure_maps(grid).splitlines()
+    # rows from +y down, columns from -x: the centre at the top right, (-5, -5) mm at the bottom left
+    assert drawn[0].startswith("interpolation, push") and drawn[1:] == ["  S", "C  "]

@@ -1,0 +1,74 @@
+"""How far demonstrations meet the full judge (issue 39, item 4): at the offsets of the 2.5 mm
+grid's ring where interpolation control fails the full judge, the adaptive demonstrator with the
+contacts and grip as its objective (``arrangement_weight=0``, the objective before the full
+judge) against the one whose objective also holds the arrangement and the joint margins
+(:class:`handsdk.demonstrations.demonstrator.AdaptiveDemonstrator`'s default). Both see the true
+object position; each offset's returned try is judged by the full judge::
+
+    .venv/bin/python scripts/full_judge_demonstrations.py                 # ring of +-5 mm, twist and push
+    .venv/bin/python scripts/full_judge_demonstrations.py --ring-mm 2.5 --tries 6
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from handsdk.config import seed_rig_config
+from handsdk.demonstrations.demonstrator import AdaptiveDemonstrator
+from handsdk.rig import Rig
+from handsdk.sim.tasks import run_episode
+from handsdk.skills.base import PUSH, TWIST
+from handsdk.skills.grasp import GRASP_FORCE
+from handsdk.skills.interpolation import InterpolationSkill
+from handsdk.skills.postures import load_postures
+
+
+def ring(half_mm: float) -> list[tuple[float, float, float]]:
+    h = half_mm / 1000
+    return [(x * h, y * h, 0.0) for x in (-1, 0, 1) for y in (-1, 0, 1) if (x, y) != (0, 0)]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--tasks", nargs="+", default=["twist", "push"], choices=["twist", "push"])
+    parser.add_argument("--ring-mm", type=float, default=5.0)
+    parser.add_argument("--tries", type=int, default=8, help="tries per offset and demonstrator")
+    parser.add_argument("--out", type=Path, default=None, help="write demonstrations.json here")
+    args = parser.parse_args(argv)
+    postures = load_postures("sphere_40").pressing_to(GRASP_FORCE)
+    demonstrators = {"contacts and grip": AdaptiveDemonstrator(postures, tries=args.tries, arrangement_weight=0.0),
+                     "with arrangement": AdaptiveDemonstrator(postures, tries=args.tries)}
+    records = []
+    with Rig.from_config(seed_rig_config(seed=0)) as rig:
+        for name in args.tasks:
+            task = TWIST if name == "twist" else PUSH
+            for offset in ring(args.ring_mm):
+                plain = run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, offset)
+                if plain.success or not plain.grasped:
+                    continue
+                record = {"task": name, "offset_mm": [round(v * 1e3, 2) for v in offset[:2]],
+                          "interpolation": plain.reason}
+                for label, demonstrator in demonstrators.items():
+                    demo = demonstrator.demonstrate(rig, task, offset)
+                    record[label] = demo.outcome.reason
+                records.append(record)
+                print(json.dumps(record), flush=True)
+    print("| task | offsets where interpolation fails (full judge) | " + " | ".join(
+        f"{label}: passes the full judge" for label in demonstrators) + " |")
+    print("|---|---|" + "---|" * len(demonstrators))
+    for name in args.tasks:
+        got = [r for r in records if r["task"] == name]
+        print(f"| {name} | {len(got)} | " + " | ".join(
+            str(sum(r[label] == "success" for r in got)) for label in demonstrators) + " |")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "demonstrations.json").write_text(json.dumps(records, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
