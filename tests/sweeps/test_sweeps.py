@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from handsdk.demonstrations.run import CollectRun, collect
 from handsdk.evaluation import protocols
 from handsdk.evaluation.protocols import EvalConfig, evaluate
 from handsdk.evaluation.report import outcome_record
@@ -21,6 +23,14 @@ ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # workers canno
 
 CONFIG = EvalConfig(tasks=(PUSH,), objects=("sphere_40",), trials=3, half_width=0.006, seed=4)
 SQUARES: SweepCodec[int, int] = SweepCodec(key=str, encode=lambda r: r, decode=int)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ray_pool() -> Iterator[None]:
+    """One local pool of two workers for the module (a sweep uses a running one and leaves it up)."""
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
 
 
 def _records(workers: int, resume_file: Path | None = None) -> list[dict[str, object]]:
@@ -90,3 +100,17 @@ def test_without_ray_a_pooled_sweep_names_its_extra(monkeypatch: pytest.MonkeyPa
     assert run_sweep([1, 2], _square, SQUARES, SweepOptions(workers=1), quiet=True) == [1, 4]  # no Ray needed
     with pytest.raises(ConfigurationError, match=r"handsdk\[scale\]"):
         run_sweep([1, 2], _square, SQUARES, SweepOptions(workers=2), quiet=True)
+
+
+def test_collect_runs_its_tasks_on_workers_and_resumes_finished_ones(tmp_path: Path) -> None:
+    def run(out: Path, workers: int, resume: bool = False) -> list[dict[str, object]]:
+        config = CollectRun(out=out, tasks=("twist", "push"), trials=1, demonstrator="interpolation", quiet=True,
+                            sweep=SweepOptions(workers=workers, resume_file=out / "sweep.jsonl", resume=resume))
+        return [{**vars(r), "folder": Path(r.folder).name} for r in collect(config)]
+
+    alone = run(tmp_path / "one", 1)
+    assert run(tmp_path / "two", 2) == alone
+    episodes = sorted(p.name for p in (tmp_path / "two").rglob("episode_*.h5"))
+    assert episodes == sorted(p.name for p in (tmp_path / "one").rglob("episode_*.h5")) and episodes
+    assert run(tmp_path / "two", 2, resume=True) == alone  # both tasks taken from the file
+    assert sorted(p.name for p in (tmp_path / "two").rglob("episode_*.h5")) == episodes  # none recorded again
