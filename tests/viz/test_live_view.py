@@ -47,7 +47,7 @@ def test_a_live_rig_of_any_backend_is_logged_every_tick(tmp_path: Path) -> None:
     assert rows(saved, "/hand/position") == 6  # before the first tick and after each
 
 
-def test_record_on_mujoco_views_headless_and_logs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+def test_record_and_replay_view_headless_and_log(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
@@ -57,6 +57,10 @@ def test_record_on_mujoco_views_headless_and_logs(tmp_path: Path, monkeypatch: p
     assert "no display" in capsys.readouterr().err
     assert entity_paths(saved) >= RIG_ENTITIES
     assert rows(saved, "/hand/position") == 5
+    episode = next((tmp_path / "runs").glob("episode_*.h5"))
+    replayed = tmp_path / "replay.rrd"  # a replay rig, logged through the same interfaces
+    assert main(["replay", str(episode), "--rerun", str(replayed)]) == 0
+    assert entity_paths(replayed) >= RIG_ENTITIES and rows(replayed, "/hand/position") == 5
 
 
 def test_eval_logs_every_trial_and_a_watched_sweep_stays_here(tmp_path: Path) -> None:
