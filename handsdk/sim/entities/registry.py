@@ -20,7 +20,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Generic, TypeVar
 
 from handsdk.interfaces.errors import ConfigurationError
-from handsdk.sim.entities.base import FingertipModule, HandEntity
+from handsdk.sim.entities.base import FingertipModule, HandEntity, ScenePart
 
 if TYPE_CHECKING:
     from handsdk.sim.config import SimConfig
@@ -88,3 +88,4 @@ class Registry(Generic[T]):
 
 HANDS: Registry[HandEntity] = Registry("hand", "sim.hand")
 FINGERTIPS: Registry[FingertipModule] = Registry("fingertip module", "sim.fingertips")
+OBJECTS: Registry[ScenePart] = Registry("object", "object")  # free bodies named "object" (roll-stick's)
