@@ -58,7 +58,8 @@ class MujocoHandConfig(DeviceConfig):
 
 
 class MujocoHand(Hand):
-    """The world's hand (``SimConfig.hand``); targets go to the PD law running inside the physics."""
+    """The world's hand (``SimConfig.hand``); targets go to the PD law running inside the physics.
+    A hand with series springs reports their displacements and its joints besides its motors."""
 
     backend: ClassVar[str] = "mujoco"
     Config = MujocoHandConfig
@@ -69,6 +70,7 @@ class MujocoHand(Hand):
                                      "('torque' is for the CAN emulator)")
         super().__init__(name, world.hand.device_spec(max_step), clock=world)
         self.world = world
+        self._sprung = bool(world.hand.spring_joints)
 
     @classmethod
     def from_config(cls, name: str, config: MujocoHandConfig, resources: RigResources) -> MujocoHand:
@@ -77,6 +79,10 @@ class MujocoHand(Hand):
     def _read(self) -> HandState:
         w = self.world
         # fresh arrays, sealed so that the state keeps them rather than copies
+        if self._sprung:
+            return HandState(w.time, self.name, _sealed(w.hand_positions()), _sealed(w.hand_velocities()),
+                             _sealed(w.hand_torques()), spring_displacements=_sealed(w.spring_displacements()),
+                             joint_angles=_sealed(w.joint_angles()))
         return HandState(w.time, self.name, _sealed(w.hand_positions()), _sealed(w.hand_velocities()),
                          _sealed(w.hand_torques()))
 
@@ -93,11 +99,13 @@ class MujocoHand(Hand):
 class _FingertipConfig(DeviceConfig):
     backend: Literal["mujoco"] = "mujoco"
     fingertip: str = Field(description="which simulated fingertip: a finger of the world's hand "
-                           "whose fingertip module has the sensor (the seeds': index, thumb)")
+                           "whose fingertip has the sensor (the seeds': index, thumb), or for "
+                           "tactile a skin the hand declares (the TWENDY-ONE's: skin)")
 
 
 class MujocoTactileArray(TactileArray):
-    """The uSkin fingertip of the world: raw counts with noise, drift, quantisation, saturation."""
+    """A tactile source of the world: a fingertip module's taxels (the uSkin's: raw counts with
+    noise, drift, quantisation, saturation) or a skin of the hand's touch sensors."""
 
     backend: ClassVar[str] = "mujoco"
     Config = _FingertipConfig

@@ -63,6 +63,9 @@ class SimConfig(_Strict):
     """
 
     hand: str = Field("allegro", description="the hand entity")
+    hand_parameters: dict[str, float] = Field(
+        default_factory=dict, description="overrides of the hand entity's numbers by name (the "
+        "TWENDY-ONE's: handsdk.hands.twendy_one.FACTS); a hand that names none refuses any")
     fingertips: dict[str, str] = Field(
         default_factory=lambda: dict(SEED_FINGERTIPS),
         description="finger -> fingertip module; the fingers left out get the hand's bare tip")

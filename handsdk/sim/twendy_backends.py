@@ -1,8 +1,11 @@
-"""Sim backends of the TWENDY-ONE hand, its skin, its fingertip F/T sensors and the stage.
+"""The ``twendy_mujoco`` backends: the standard MuJoCo backends over a :class:`TwendyWorld`.
 
-All devices of a rig share one :class:`~handsdk.sim.twendy_world.TwendyWorld`, created by the
-first of them from the hand's ``sim`` section (model overrides, object, effects) and made the
-rig's clock and timebase, so ``rig.tick()`` steps the physics by one control period::
+The standard ``hand|tactile|force_torque|stage.mujoco`` backends serve the TWENDY-ONE of a rig
+whose ``sim`` section names it (``{"hand": "twendy_one", "fingertips": {}}``; the skin is the
+tactile source ``"skin"``). These aliases keep the hand's own configuration: the world comes from
+the hand's ``sim`` section (a :class:`TwendySimConfig`: model overrides, one noise switch, the
+2 ms step), and it is a :class:`TwendyWorld`, whose motor, spring and skin readouts the TWENDY-ONE's
+skills use. It is the rig's one world (the standard backends' key), its clock and timebase::
 
     {"backend": "twendy_mujoco", "control_period": 0.01,
      "hand": {"sim": {"model": {"dip_stiffness": 2.0}}}, "tactile": {"skin": {}},
@@ -17,11 +20,16 @@ from pydantic import Field
 
 from handsdk.backends import RigResources
 from handsdk.config import DeviceConfig
-from handsdk.interfaces import ForceTorque, Hand, HandState, JointTarget, RawTactile, TactileArray, Wrench
-from handsdk.sim.backends import MujocoStage, MujocoStageConfig
-from handsdk.sim.twendy_world import TwendySimConfig, TwendyWorld
-
-WORLD_KEY = "mujoco.twendy_world"
+from handsdk.interfaces.errors import ConfigurationError
+from handsdk.sim.backends import (
+    WORLD_KEY,
+    MujocoForceTorque,
+    MujocoHand,
+    MujocoStage,
+    MujocoStageConfig,
+    MujocoTactileArray,
+)
+from handsdk.sim.twendy_world import SKIN, TwendySimConfig, TwendyWorld
 
 
 def twendy_world(resources: RigResources) -> TwendyWorld:
@@ -40,7 +48,12 @@ def twendy_world(resources: RigResources) -> TwendyWorld:
         resources.timebase = world
         return world
 
-    return resources.get_or_create(WORLD_KEY, create)
+    world = resources.get_or_create(WORLD_KEY, create)
+    if not isinstance(world, TwendyWorld):
+        raise ConfigurationError("a twendy_mujoco device joined a rig whose MuJoCo world is not the TWENDY-ONE's: "
+                                 "use backend twendy_mujoco for all its simulated devices, or mujoco with "
+                                 "sim.hand twendy_one")
+    return world
 
 
 class TwendyHandConfig(DeviceConfig):
@@ -48,56 +61,40 @@ class TwendyHandConfig(DeviceConfig):
     sim: TwendySimConfig = Field(default_factory=TwendySimConfig, description="the TWENDY-ONE world")
 
 
-class TwendyMujocoHand(Hand):
+class TwendyMujocoHand(MujocoHand):
     """The simulated TWENDY-ONE: 13 motor targets in; motors, springs and 16 joints out."""
 
     backend: ClassVar[str] = "twendy_mujoco"
-    Config = TwendyHandConfig
+    Config = TwendyHandConfig  # type: ignore[assignment]
+    world: TwendyWorld
 
     def __init__(self, name: str, world: TwendyWorld) -> None:
-        super().__init__(name, world.hand_spec, clock=world)
-        self.world = world
+        super().__init__(name, world, max_step=world.params["max_step"])
 
     @classmethod
-    def from_config(cls, name: str, config: TwendyHandConfig, resources: RigResources) -> TwendyMujocoHand:
+    def from_config(cls, name: str, config: TwendyHandConfig,  # type: ignore[override]
+                    resources: RigResources) -> TwendyMujocoHand:
         return cls(name, twendy_world(resources))
-
-    def _read(self) -> HandState:
-        w = self.world
-        return HandState(w.time, self.name, w.motor_positions(), w.motor_velocities(), w.motor_torques(),
-                         spring_displacements=w.spring_displacements(), joint_angles=w.joint_angles())
-
-    def _send(self, target: JointTarget) -> JointTarget:
-        self.world.set_motor_targets(target.positions)
-        return target
-
-    def _deactivate(self) -> None:
-        self.world.set_motor_targets(self.world.motor_positions())
 
 
 class TwendySkinConfig(DeviceConfig):
     backend: Literal["twendy_mujoco"] = "twendy_mujoco"
 
 
-class TwendyMujocoSkin(TactileArray):
+class TwendyMujocoSkin(MujocoTactileArray):
     """The 241 skin sensors (pressure in the z channel, 8-bit counts), from MuJoCo touch sensors."""
 
     backend: ClassVar[str] = "twendy_mujoco"
-    Config = TwendySkinConfig
+    Config = TwendySkinConfig  # type: ignore[assignment]
+    world: TwendyWorld
 
     def __init__(self, name: str, world: TwendyWorld) -> None:
-        super().__init__(name, world.layout, clock=world)
-        self.world = world
+        super().__init__(name, world, SKIN)
 
     @classmethod
-    def from_config(cls, name: str, config: TwendySkinConfig, resources: RigResources) -> TwendyMujocoSkin:
+    def from_config(cls, name: str, config: TwendySkinConfig,  # type: ignore[override]
+                    resources: RigResources) -> TwendyMujocoSkin:
         return cls(name, twendy_world(resources))
-
-    def _read(self) -> RawTactile:
-        return RawTactile(self.world.time, self.world.skin_counts())
-
-    def _wait_next(self) -> None:
-        self.world.step_control()
 
 
 class TwendyFingertipConfig(DeviceConfig):
@@ -105,25 +102,17 @@ class TwendyFingertipConfig(DeviceConfig):
     fingertip: Literal["index", "middle", "little", "thumb"] = Field(description="which fingertip")
 
 
-class TwendyMujocoForceTorque(ForceTorque):
+class TwendyMujocoForceTorque(MujocoForceTorque):
     """The 6-axis F/T sensor in a TWENDY-ONE fingertip (fingertip frame)."""
 
     backend: ClassVar[str] = "twendy_mujoco"
-    Config = TwendyFingertipConfig
-
-    def __init__(self, name: str, world: TwendyWorld, fingertip: str) -> None:
-        super().__init__(name, clock=world)
-        self.world = world
-        self.fingertip = fingertip
+    Config = TwendyFingertipConfig  # type: ignore[assignment]
+    world: TwendyWorld
 
     @classmethod
-    def from_config(cls, name: str, config: TwendyFingertipConfig,
+    def from_config(cls, name: str, config: TwendyFingertipConfig,  # type: ignore[override]
                     resources: RigResources) -> TwendyMujocoForceTorque:
         return cls(name, twendy_world(resources), config.fingertip)
-
-    def _read(self) -> Wrench:
-        force, torque = self.world.wrench(self.fingertip)
-        return Wrench(self.world.time, self.name, force, torque, frame=f"{self.fingertip}_ft")
 
 
 class TwendyStageConfig(MujocoStageConfig):
@@ -131,16 +120,14 @@ class TwendyStageConfig(MujocoStageConfig):
 
 
 class TwendyMujocoStage(MujocoStage):
-    """The XYZ stage of the TWENDY-ONE world (seed 000 Fig. 2): the Allegro world's stage device
-    over this world, which offers the same stage readouts."""
+    """The XYZ stage of the TWENDY-ONE world (seed 000 Fig. 2)."""
 
     backend: ClassVar[str] = "twendy_mujoco"
     Config = TwendyStageConfig
 
     @classmethod
     def from_config(cls, name: str, config: MujocoStageConfig, resources: RigResources) -> TwendyMujocoStage:
-        world: Any = twendy_world(resources)  # the stage readouts MujocoStage uses
-        return cls(name, world, config.travel, config.resolution, config.max_speed)
+        return cls(name, twendy_world(resources), config.travel, config.resolution, config.max_speed)
 
 
 def twendy_rig_config(**sim: Any) -> dict[str, Any]:
@@ -152,5 +139,21 @@ def twendy_rig_config(**sim: Any) -> dict[str, Any]:
         "hand": {"sim": sim},
         "stage": {},
         "tactile": {"skin": {}},
+        "force_torque": {"index": {"fingertip": "index"}, "thumb": {"fingertip": "thumb"}},
+    }
+
+
+def twendy_one_mujoco_rig_config(**sim: Any) -> dict[str, Any]:
+    """The same set-up on the standard ``mujoco`` backends: ``sim`` is a :class:`SimConfig`'s
+    fields over the TWENDY-ONE's defaults (``TwendySimConfig().sim_config()``)."""
+    base = TwendySimConfig().sim_config().model_dump(mode="json")
+    return {
+        "name": "seed000_twendy_one",
+        "backend": "mujoco",
+        "control_period": 0.01,
+        "sim": {**base, **sim},
+        "hand": {},
+        "stage": {},
+        "tactile": {SKIN: {"fingertip": SKIN}},
         "force_torque": {"index": {"fingertip": "index"}, "thumb": {"fingertip": "thumb"}},
     }

@@ -4,7 +4,9 @@ Roles (after dm_control's composer): the parts in :mod:`handsdk.sim.entities` bu
 :func:`compose` puts them together: the table, the hand named by ``SimConfig.hand``, a fingertip
 module on each of its fingers (``SimConfig.fingertips``; the others get the hand's bare tip),
 attached at the finger's tip mount under the prefix ``"<finger>_"``, the object and the XYZ
-stage. The world steps the physics and offers named readouts, finding every name through what
+stage. A hand may instead build its own fingertips and a skin of touch sensors, and report
+motors whose joints follow through coupling and series springs (:mod:`handsdk.sim.entities.base`).
+The world steps the physics and offers named readouts, finding every name through what
 the parts declare (:mod:`handsdk.sim.entities.base`), so a new hand or fingertip is a new entity
 file and a configuration line. Sim backends read only through these readouts; skills never see
 MuJoCo.
@@ -29,7 +31,7 @@ from handsdk.interfaces.layout import TactileLayout
 from handsdk.sim.config import SimConfig
 from handsdk.sim.entities import registry
 from handsdk.sim.entities.allegro_hand import PALM_POS as PALM_POS  # the default hand's place
-from handsdk.sim.entities.base import FingertipModule, HandEntity, prefixed
+from handsdk.sim.entities.base import FingertipModule, HandEntity, TouchSkin, prefixed
 from handsdk.sim.entities.objects import GraspedObject
 from handsdk.sim.entities.stage import STAGE_HOLDER, STAGE_WELD, Stage
 from handsdk.sim.entities.table import Table
@@ -37,8 +39,8 @@ from handsdk.sim.tactile_model import TaxelModel
 
 logger = logging.getLogger(__name__)
 
-DROP_HEIGHT = 0.12  # m: an object whose centre falls below this was dropped
-OBJECT_START = (0.1, 0.0, 0.2)  # m: where the object and the stage's holder are built
+DROP_HEIGHT = HandEntity.drop_height  # m, the default hand's: an object below this was dropped
+OBJECT_START = HandEntity.object_start  # m, the default hand's: where the object and holder are built
 
 
 @dataclass(frozen=True)
@@ -57,8 +59,11 @@ def compose(config: SimConfig) -> Scene:
     if unknown:
         raise ConfigurationError(f"sim.fingertips names fingers {unknown} that the {config.hand!r} hand "
                                  f"does not have; its fingers: {', '.join(hand.fingers)}")
-    fingertips = {finger: registry.FINGERTIPS.create(config.fingertips.get(finger, hand.bare_fingertip), config)
-                  for finger in hand.fingers}
+    unknown = sorted(set(config.hand_parameters) - hand.parameter_names)
+    if unknown:
+        raise ConfigurationError(f"sim.hand_parameters names {unknown}, which the {config.hand!r} hand does not "
+                                 f"have; its parameters: {', '.join(sorted(hand.parameter_names)) or 'none'}")
+    fingertips = {finger: _fingertip_of(hand, finger, config) for finger in hand.fingers}
     spec = mujoco.MjSpec()
     spec.activate_plugin("mujoco.sensor.touch_grid")
     spec.modelname = "handsdk_scene"
@@ -73,9 +78,11 @@ def compose(config: SimConfig) -> Scene:
     Table().build(spec)
     hand.build(spec)
     for finger, module in fingertips.items():
-        mount = spec.site(hand.tip_mounts[finger])
+        if module is hand.built_in_tips.get(finger):
+            continue
+        mount = spec.site(hand.tip_mounts.get(finger, ""))
         if mount is None:
-            raise ConfigurationError(f"the {config.hand!r} hand declares tip mount {hand.tip_mounts[finger]!r} "
+            raise ConfigurationError(f"the {config.hand!r} hand declares tip mount {hand.tip_mounts.get(finger)!r} "
                                      f"for {finger!r} but builds no such site")
         spec.attach(module.build(), site=mount, prefix=prefixed(finger, ""))
     root = spec.body(hand.root)
@@ -84,9 +91,17 @@ def compose(config: SimConfig) -> Scene:
     if config.gravity_compensation:
         for body in [root, *root.find_all(mujoco.mjtObj.mjOBJ_BODY)]:
             body.gravcomp = 1.0
-    GraspedObject(config.object, OBJECT_START).build(spec)
-    Stage(OBJECT_START).build(spec)
+    GraspedObject(config.object, hand.object_start).build(spec)
+    Stage(hand.object_start).build(spec)
     return Scene(spec, hand, fingertips)
+
+
+def _fingertip_of(hand: HandEntity, finger: str, config: SimConfig) -> FingertipModule:
+    """The module ``config`` names for ``finger``, else the hand's own fingertip, else its bare one."""
+    name = config.fingertips.get(finger)
+    if name is None and finger in hand.built_in_tips:
+        return hand.built_in_tips[finger]
+    return registry.FINGERTIPS.create(name or hand.bare_fingertip, config)
 
 
 def build_spec(config: SimConfig) -> mujoco.MjSpec:
@@ -120,11 +135,13 @@ class Contact:
 
 @dataclass(frozen=True)
 class _Readout:
-    """One physics step's sensor readings, per taxel group and per F/T fingertip."""
+    """One physics step's sensor readings, per taxel group, per F/T fingertip and per skin."""
 
     taxel_forces: list[np.ndarray]  # (n_fingers, n_taxels, 3) N per group
     counts: list[np.ndarray]  # the same in counts, with the sensor effects
     wrench: np.ndarray  # (n_ft_fingers, 6) force N, torque N*m
+    skin_forces: list[np.ndarray]  # (n_sensors,) normal N per skin
+    skin_counts: list[np.ndarray]  # (n_sensors, 3) counts per skin
 
 
 @dataclass(frozen=True)
@@ -159,6 +176,12 @@ class World:
         self._dadr = np.array([m.jnt_dofadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in hand.joints])
         self._act = np.array([self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in hand.actuators])
         self._act_joint = np.array(hand.actuated_joints)
+        self._spring_qadr = np.array([m.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in hand.spring_joints],
+                                     dtype=int)
+        self._follower_qadr = np.array([m.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in hand.followers],
+                                       dtype=int)
+        self._leader_qadr = self._qadr[[hand.joints.index(leader) for leader, _ in hand.followers.values()]]
+        self._follower_ratio = np.array([ratio for _, ratio in hand.followers.values()])
         self._object_body = m.body("object").id
         self._object_geom = m.geom("object").id
         self._object_qadr = m.jnt_qposadr[m.joint("object_free").id]
@@ -186,11 +209,18 @@ class World:
         self.rng = np.random.default_rng(self.config.seed)
         self._taxel_groups = self._group_taxels()
         self.tactile_fingers = tuple(f for f in self.fingertips if self.fingertips[f].taxels)
-        # One gather of every sensor's outputs per step (the F/T rows, then each taxel group's),
-        # and one draw of every sensor's noise: the F/T's, then each group's, in the seeds' order.
-        self._sensor_index = np.concatenate([self._ft_index, *(g.sensordata for g in self._taxel_groups)])
-        self._sensor_parts = _slices([self._ft_index.size] + [g.sensordata.size for g in self._taxel_groups])
-        self._draw_parts = _slices([0 if self._ft_noise is None else self._ft_index.size]
+        self._skins: tuple[TouchSkin, ...] = tuple(hand.skins.values())
+        self._skin_row = {name: k for k, name in enumerate(hand.skins)}
+        skin_index = [np.array([m.sensor_adr[self._id(mujoco.mjtObj.mjOBJ_SENSOR, n)] for n in skin.sensors], dtype=int)
+                      for skin in self._skins]
+        # One gather of every sensor's outputs per step (the F/T rows, each taxel group's, each
+        # skin's), and one draw of every sensor's noise: each skin's, the F/T's, then each group's
+        # (the seeds' order for the Allegro's, which has no skin).
+        self._sensor_index = np.concatenate([self._ft_index, *(g.sensordata for g in self._taxel_groups), *skin_index])
+        self._sensor_parts = _slices([self._ft_index.size] + [g.sensordata.size for g in self._taxel_groups]
+                                     + [index.size for index in skin_index])
+        self._draw_parts = _slices([index.size if self.config.tactile.noise else 0 for index in skin_index]
+                                   + [0 if self._ft_noise is None else self._ft_index.size]
                                    + [g.model.n_draws for g in self._taxel_groups])
         self._n_draws = self._draw_parts[-1].stop
         self._taxel_row = {f: (g, group.fingers.index(f))
@@ -250,7 +280,9 @@ class World:
         return groups
 
     def tactile_layout(self, finger: str) -> TactileLayout:
-        """The layout of ``finger``'s taxels."""
+        """The layout of ``finger``'s taxels, or of the hand's skin of that name."""
+        if finger in self._skin_row:
+            return self._skins[self._skin_row[finger]].layout
         return self._taxel_groups[self._taxel(finger)[0]].layout
 
     def _taxel(self, finger: str) -> tuple[int, int]:
@@ -258,7 +290,7 @@ class World:
         where = self._taxel_row.get(finger)
         if where is None:
             raise ConfigurationError(f"the {finger} fingertip has no taxels; these have: "
-                                     f"{', '.join(self.tactile_fingers)}")
+                                     f"{', '.join(self.tactile_fingers + tuple(self._skin_row))}")
         return where
 
     @property
@@ -326,8 +358,10 @@ class World:
         self.data.mocap_pos[self._holder_mocap] = pos
         self.data.mocap_quat[self._holder_mocap] = [1, 0, 0, 0]
         self.data.eq_active[self._weld] = holding
+        self._couple_followers()
         self._stage_target = None
-        self.taxels.reset()
+        for group in self._taxel_groups:
+            group.model.reset()
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
         self._cache_step = -1
@@ -405,6 +439,24 @@ class World:
             np.rint(q, out=q)
             q *= resolution
         return q
+
+    def spring_displacements(self) -> np.ndarray:
+        """rad (n_springs,): each series spring's give, its hinge's angle negated (the hand's
+        ``spring_joints``; none on a hand without springs)."""
+        return np.asarray(-self.data.qpos[self._spring_qadr], dtype=np.float64)
+
+    def joint_angles(self) -> np.ndarray:
+        """rad: the hand's joints through its transmission (motor angles as :meth:`hand_positions`
+        reads them, minus the spring displacements); the positions where motors are joints."""
+        transmission = self.hand.transmission
+        if transmission is None:
+            return self.hand_positions()
+        return np.asarray(transmission.joint_angles(self.hand_positions(), self.spring_displacements()),
+                          dtype=np.float64)
+
+    def _couple_followers(self) -> None:
+        """Put every coupled passive joint where its leader's angle puts it."""
+        self.data.qpos[self._follower_qadr] = self._follower_ratio * self.data.qpos[self._leader_qadr]
 
     def link_positions(self) -> np.ndarray:
         """Where the links are, rad (n_joints,): ground truth, as :meth:`object_position` is."""
@@ -515,23 +567,34 @@ class World:
             outputs = self.data.sensordata[self._sensor_index]
             noise = self.rng.standard_normal(self._n_draws)
             parts, draws = self._sensor_parts, self._draw_parts
+            n_skins, n_groups = len(self._skins), len(self._taxel_groups)
             wrench = outputs[parts[0]].reshape(len(self.ft_fingers), 6)
             if self._ft_noise is not None:
-                wrench += noise[draws[0]].reshape(wrench.shape) * self._ft_noise
+                wrench += noise[draws[n_skins]].reshape(wrench.shape) * self._ft_noise
             wrench.setflags(write=False)
             forces, counts = [], []
             for g, group in enumerate(self._taxel_groups, start=1):
                 forces.append(group.model.forces(outputs[parts[g]]))
-                counts.append(group.model.counts(forces[-1], self.config.control_period, noise[draws[g]]))
+                counts.append(group.model.counts(forces[-1], self.config.control_period, noise[draws[n_skins + g]]))
                 forces[-1].setflags(write=False)
                 counts[-1].setflags(write=False)
-            self._cache = _Readout(forces, counts, wrench)
+            normals, skin_counts = [], []
+            for k, skin in enumerate(self._skins):
+                normals.append(outputs[parts[1 + n_groups + k]])
+                draw = noise[draws[k]]
+                skin_counts.append(skin.counts(normals[-1], draw if draw.size else None, self.config.tactile.quantise))
+                normals[-1].setflags(write=False)
+                skin_counts[-1].setflags(write=False)
+            self._cache = _Readout(forces, counts, wrench, normals, skin_counts)
             self._cache_step = self._steps
         return self._cache
 
     def counts_reader(self, finger: str) -> Callable[[], np.ndarray]:
         """A function that returns ``finger``'s raw counts (n, 3) of the current step, read-only and
         not copied (:meth:`taxel_counts` copies): for a backend that copies them into its sample."""
+        if finger in self._skin_row:
+            k = self._skin_row[finger]
+            return lambda: self._readouts().skin_counts[k]
         g, row = self._taxel(finger)
         return lambda: self._readouts().counts[g][row]
 
@@ -544,12 +607,19 @@ class World:
         return lambda: self._readouts().wrench[row]
 
     def taxel_forces(self, finger: str) -> np.ndarray:
-        """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects."""
+        """Ideal per-taxel forces (n, 3) N in taxel frames, before sensor effects (a skin's:
+        the normal force in z)."""
+        if finger in self._skin_row:
+            forces = np.zeros((len(self._skins[self._skin_row[finger]].sensors), 3))
+            forces[:, 2] = self._readouts().skin_forces[self._skin_row[finger]]
+            return forces
         g, row = self._taxel(finger)
         return np.array(self._readouts().taxel_forces[g][row], dtype=np.float64)
 
     def taxel_counts(self, finger: str) -> np.ndarray:
         """Raw counts (n, 3) as the skin's electronics would report them."""
+        if finger in self._skin_row:
+            return np.array(self._readouts().skin_counts[self._skin_row[finger]], dtype=np.float64)
         g, row = self._taxel(finger)
         return np.array(self._readouts().counts[g][row], dtype=np.float64)
 
@@ -572,7 +642,7 @@ class World:
         return np.array(self.data.qvel[self._object_dadr:self._object_dadr + 3])
 
     def is_dropped(self) -> bool:
-        return bool(self.object_position()[2] < DROP_HEIGHT)
+        return bool(self.object_position()[2] < self.hand.drop_height)
 
     @property
     def stage_holding(self) -> bool:
@@ -594,6 +664,7 @@ class World:
         upper, opposing = self.hand.pinch
         saved = self.data.qpos.copy()
         self.data.qpos[self._qadr] = grasp_posture
+        self._couple_followers()
         mujoco.mj_kinematics(self.model, self.data)
         top, bottom = self.pad_centre(upper), self.pad_centre(opposing)
         along = self.fingertip_pose(upper)[1][:, 2]

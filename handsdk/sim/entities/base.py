@@ -29,6 +29,16 @@ Adding a fingertip module
     leaves out gets the hand's :attr:`HandEntity.bare_fingertip`. A module defined outside the
     package (a plug-in, a test) registers the same way, once imported.
 
+Hands whose motors and joints differ
+    A hand may report motors (:attr:`HandEntity.joints`: the joints its actuators turn) while
+    its joints follow through a :class:`~handsdk.interfaces.specs.Transmission`
+    (:attr:`HandEntity.transmission`): passive joints coupled to a motor's joint by an equality
+    (:attr:`HandEntity.followers`, set with their leader on a reset), and passive spring hinges
+    in series (:attr:`HandEntity.spring_joints`, whose angle the world reads out as a
+    displacement). It may build its own fingertips (:attr:`HandEntity.built_in_tips`, declared
+    as modules are, under the finger's prefix, but never attached) and a skin of distributed
+    touch sensors (:attr:`HandEntity.skins`, a tactile source of the world by its name).
+
 Names a part declares are its own (unprefixed for a fingertip: ``"pad"``, not
 ``"index_pad"``); :func:`prefixed` gives the name in the composed model.
 """
@@ -37,6 +47,8 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
 
 import mujoco
 import numpy as np
@@ -44,7 +56,7 @@ import numpy as np
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.interfaces.layout import TactileLayout
 from handsdk.interfaces.samples import FloatArray
-from handsdk.interfaces.specs import HandSpec
+from handsdk.interfaces.specs import HandSpec, Transmission
 
 
 def new_spec() -> mujoco.MjSpec:
@@ -86,6 +98,15 @@ class HandEntity(ScenePart):
         home: rad (n_joints,), the posture a reset goes to by default.
         bare_fingertip: the fingertip module of a finger the configuration leaves out.
         encoder_resolution: rad per count of the joint encoders (None: not quantised).
+        transmission: how the hand's joints follow from :attr:`joints` (None: they are the joints).
+        spring_joints: passive hinges in series with a motor, in the order of
+            ``Transmission.springs``; a spring's displacement is its hinge's angle, negated.
+        followers: passive joint -> (the joint of :attr:`joints` it is coupled to, ratio).
+        built_in_tips: finger -> the fingertip the hand builds itself (no module is attached there).
+        skins: name -> a skin of touch sensors on the hand's links.
+        parameter_names: the names ``SimConfig.hand_parameters`` may override.
+        object_start: m, world: where the object and the stage's holder are built.
+        drop_height: m: an object whose centre falls below this was dropped.
 
     :meth:`build` honours ``SimConfig.hand_drive``: ``"pd"``, actuators whose control is a
     position target (rad, the hand's own servo law in the model); ``"torque"``, actuators that
@@ -102,6 +123,14 @@ class HandEntity(ScenePart):
     home: FloatArray
     bare_fingertip: str = "round"
     encoder_resolution: float | None = None
+    transmission: Transmission | None = None
+    spring_joints: tuple[str, ...] = ()
+    followers: Mapping[str, tuple[str, float]] = MappingProxyType({})
+    built_in_tips: Mapping[str, FingertipModule] = MappingProxyType({})
+    skins: Mapping[str, TouchSkin] = MappingProxyType({})
+    parameter_names: frozenset[str] = frozenset()
+    object_start: tuple[float, float, float] = (0.1, 0.0, 0.2)
+    drop_height: float = 0.12
 
     @property
     def actuated_joints(self) -> tuple[int, ...]:
@@ -145,3 +174,41 @@ class FingertipModule(ABC):
         positive towards the tip; angle rad around it, 0 = palmar)."""
         raise ConfigurationError(f"fingertip module {type(self).__name__} has no pad coordinates")
 
+
+
+class BuiltInFingertip(FingertipModule):
+    """A fingertip its hand builds (:attr:`HandEntity.built_in_tips`): the same declarations as
+    an attached module's, its names under the finger's prefix, but nothing of its own to build."""
+
+    def build(self) -> mujoco.MjSpec:
+        raise ConfigurationError(f"{type(self).__name__} is built by its hand, not attached")
+
+
+@dataclass(frozen=True)
+class TouchSkin:
+    """Distributed touch sensors a hand declares: one MuJoCo ``touch`` sensor per taxel (the
+    normal force, N, of the contacts in its site), in :attr:`layout`'s order, read out as counts
+    in the z channel of an ``(n, 3)`` frame, ``bits`` deep.
+
+    Attributes:
+        sensors: the touch sensors' names, one per taxel of :attr:`layout`.
+        counts_per_newton, noise_counts: gain, and the std of white noise in counts.
+    """
+
+    sensors: tuple[str, ...]
+    layout: TactileLayout
+    counts_per_newton: float
+    noise_counts: float
+    bits: int
+
+    def counts(self, normal: np.ndarray, noise: np.ndarray | None, quantise: bool) -> np.ndarray:
+        """(n, 3) counts of these normal forces (n,) N: with ``noise`` (n,) standard draws, rounded
+        if ``quantise``, within the sensor's range."""
+        counts = normal * self.counts_per_newton
+        if noise is not None:
+            counts += noise * self.noise_counts
+        if quantise:
+            counts = np.rint(counts)
+        out = np.zeros((len(self.sensors), 3))
+        out[:, 2] = np.minimum(np.maximum(counts, 0.0), float(2**self.bits - 1))  # np.clip's overhead
+        return out

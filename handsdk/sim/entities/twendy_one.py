@@ -16,22 +16,43 @@ model. The model:
   over its cell (positions from the layout's patches), summing the normal forces of contacts in
   it, inside ``mj_step``.
 
+:class:`TwendyOneHand` is the hand entity ``"twendy_one"`` of the composed world
+(:mod:`handsdk.sim.entities.base`): ``SimConfig(hand="twendy_one", fingertips={})`` puts it, its
+own fingertips (pad, nail, F/T) and its skin (the tactile source ``"skin"``) in the scene with the
+table, the object and the stage; ``SimConfig.hand_parameters`` overrides its numbers by name.
+
 Frame (hand): palm upright, palmar side +x, fingers along +z, the index towards +y; the thumb
 sits on the index side. Finger bodies: z along the finger, +x palmar, flexion about +y.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from importlib import resources
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
+from handsdk.hands import twendy_one as t1
 from handsdk.hands.twendy_one import COUPLED_FINGERS, MOTOR_NAMES, SPRING_JOINTS, TwendyParameters
 from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.specs import HandSpec, frozen_array
+from handsdk.layouts import load_layout
+from handsdk.sim.entities.base import BuiltInFingertip, HandEntity, TouchSkin
+from handsdk.sim.entities.registry import HANDS
 
+if TYPE_CHECKING:
+    from handsdk.sim.config import SimConfig
+
+SKIN_LAYOUT = "twendy_one_skin_241"
+PALM_POS = (0.0, 0.0, 0.15)  # m: the palm's base 15 cm above the floor
+OBJECT_START = (0.07, 0.03, 0.27)  # m, world: in front of the palm, between index and thumb
+DROP_HEIGHT = 0.05  # m above the floor: an object whose centre falls below this was dropped
 HAND_CONTYPE, HAND_CONAFFINITY = 2, 1  # hand geoms meet the object (contype 1) but not each other
 _SMALL_INERTIA = {"mass": 1e-4, "inertia": [1e-9, 1e-9, 1e-9]}
 _THUMB_QUAT = (0.5, -0.5, -0.5, -0.5)  # thumb frame: z along hand +y, x (curl) along hand +z
@@ -261,3 +282,66 @@ def _atlas_cells(patches: Sequence[Mapping[str, Any]]) -> list[tuple[int, int]]:
                   if (i, j) not in missing}
     return sorted(cells)
 
+
+
+def skin_patches() -> list[dict[str, Any]]:
+    """The skin layout's patches (which link each block of cells covers, and where)."""
+    text = resources.files("handsdk.layouts").joinpath(f"{SKIN_LAYOUT}.json").read_text()
+    patches: list[dict[str, Any]] = json.loads(text)["patches"]
+    return patches
+
+
+class TwendyFingertip(BuiltInFingertip):
+    """A TWENDY-ONE fingertip as :func:`build_twendy_hand` builds it: an ellipsoid pad and a nail
+    on the fingertip body, behind a 6-axis F/T sensor (names under the finger's prefix)."""
+
+    contact_geoms = ("pad", "nail")
+    force_torque = ("ft_force", "ft_torque")
+    pad_centre = "pad_centre"
+
+    def __init__(self, centre: np.ndarray, semi_axes: np.ndarray) -> None:
+        self.centre, self.semi_axes = centre, semi_axes
+
+    def pad_coordinates(self, point: np.ndarray) -> tuple[float, float]:
+        return (float(point[2] - self.centre[2]),
+                float(np.arctan2(point[1] / self.semi_axes[1], point[0] / self.semi_axes[0])))
+
+
+@HANDS.register("twendy_one")
+class TwendyOneHand(HandEntity):
+    """The TWENDY-ONE (left hand, seeds 000 and 004) upright at :data:`PALM_POS`: 13 motors
+    reported and commanded, 16 joints through the coupling and six series springs, its own
+    fingertips and the 241-sensor skin ``"skin"``."""
+
+    root = "palm"
+    joints = MOTOR_NAMES
+    actuators = tuple(f"{m}_act" for m in MOTOR_NAMES)
+    fingers = t1.FINGERS
+    tip_mounts = MappingProxyType({})  # the fingertips are the hand's own
+    pinch = ("index", "thumb")
+    home = frozen_array(t1.HOME)
+    spring_joints = tuple(f"{j}_spring" for j in SPRING_JOINTS)
+    parameter_names = frozenset(t1.FACTS)
+    object_start = OBJECT_START
+    drop_height = DROP_HEIGHT
+
+    def __init__(self, config: SimConfig) -> None:
+        if config.hand_drive != "pd":
+            raise ConfigurationError("the TWENDY-ONE model has position servos only: sim.hand_drive must be 'pd'")
+        self.params = t1.twendy_parameters(config.hand_parameters)
+        self.model_name = t1.twendy_one_spec(self.params).name
+        self.transmission = t1.twendy_transmission(self.params)
+        self.followers = MappingProxyType({f"{f}_dip_drive": (f"{f}_pip", self.params["dip_pip_ratio"])
+                                           for f in COUPLED_FINGERS})
+        self.built_in_tips = MappingProxyType({
+            f: TwendyFingertip(*pad_geometry(self.params.fingertip_length(f), self.params.link_radius(f, "distal")))
+            for f in self.fingers})
+        skin = TouchSkin(tuple(f"skin{n:03d}" for n in range(t1.N_SKIN_SENSORS)), load_layout(SKIN_LAYOUT),
+                         self.params["skin_counts_per_newton"], self.params["skin_noise_counts"], t1.SKIN_BITS)
+        self.skins = MappingProxyType({"skin": skin})
+
+    def build(self, spec: mujoco.MjSpec) -> None:
+        build_twendy_hand(spec, spec.worldbody, PALM_POS, (1.0, 0.0, 0.0, 0.0), self.params, skin_patches())
+
+    def device_spec(self, max_step: float) -> HandSpec:
+        return dataclasses.replace(t1.twendy_one_spec(self.params), max_step=max_step)
