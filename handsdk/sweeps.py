@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Generic, TypeVar
@@ -120,7 +120,8 @@ def run_sweep(
     if results:
         logger.info("%s: %d of %d trials taken from %s", desc, len(results), len(jobs), options.resume_file)
     bar = progress(len(todo), desc, unit, quiet=quiet)
-    finished = _run_on_ray(jobs, keys, todo, work, options) if options.uses_ray else ((i, work(jobs[i])) for i in todo)
+    finished: Generator[tuple[int, Result], None, None] = (
+        _run_on_ray(jobs, keys, todo, work, options) if options.uses_ray else ((i, work(jobs[i])) for i in todo))
     try:
         for i, result in finished:
             results[i] = result
@@ -129,6 +130,7 @@ def run_sweep(
                 on_result(result)
             bar.update()
     finally:
+        finished.close()  # a stopped sweep stops its pool now, not when the generator is collected
         bar.close()
     return [results[i] for i in range(len(jobs))]
 
@@ -168,7 +170,7 @@ def _call(work: Callable[[Job], Result], job: Job) -> Result:
 
 
 def _run_on_ray(jobs: Sequence[Job], keys: Sequence[str], todo: list[int], work: Callable[[Job], Result],
-                options: SweepOptions) -> Iterator[tuple[int, Result]]:
+                options: SweepOptions) -> Generator[tuple[int, Result], None, None]:
     """Each job of ``todo`` as a Ray task; yields (index, result) as they finish."""
     try:
         import ray
