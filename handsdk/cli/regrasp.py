@@ -29,10 +29,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     t.add_argument("--out", type=Path, required=True)
     t.add_argument("--preset", choices=("default", "paper"), default="default",
                    help="default: the seed's rates, short epochs; paper: the seed's epochs")
-    t.add_argument("--variants", nargs="+", default=None)
+    t.add_argument("--variants", nargs="+", default=None, help="controller variants (default: all)")
+    t.add_argument("--sae-features", nargs="*", type=int, default=None,
+                   help="Table I autoencoders to train (default: all; none with no values)")
     t.add_argument("--seed", type=int, default=0)
     e = cmds.add_parser("eval", help="trained variants (and interpolation) on one of the seed's protocols")
-    e.add_argument("--policies", type=Path, required=True, help="the train step's policies folder")
+    e.add_argument("--policies", type=Path, nargs="+", required=True,
+                   help="the train steps' policies folders (a variant is taken from the first that has it)")
     e.add_argument("--protocol", choices=("table2", "tactile", "untrained", "table3"), required=True)
     e.add_argument("--variants", nargs="+", required=True, help="policy names; 'interpolation' for the baseline")
     e.add_argument("--trials", type=int, default=5, help="random held-out placements per object")
@@ -60,12 +63,16 @@ def run(args: argparse.Namespace) -> int:
         import torch
 
         torch.set_num_threads(1)  # networks this small gain nothing from more threads
-        summary = ex.train_all(args.demos, args.out, args.preset, args.variants or tuple(ex.VARIANTS), seed=args.seed)
+        summary = ex.train_all(args.demos, args.out, args.preset, args.variants or tuple(ex.VARIANTS),
+                               args.sae_features, seed=args.seed)
         print(json.dumps(summary, indent=1))
     else:
         from handsdk.regrasp.policy import RegraspPolicy
 
-        policies = {v: None if v == "interpolation" else RegraspPolicy.load(args.policies / v) for v in args.variants}
+        def find(name: str) -> Path:
+            return next((d / name for d in args.policies if (d / f"{name}.json").is_file()), args.policies[0] / name)
+
+        policies = {v: None if v == "interpolation" else RegraspPolicy.load(find(v)) for v in args.variants}
         results = ex.evaluate(policies, args.protocol, args.trials, args.seed)
         print(f"{ex.PROTOCOLS[args.protocol][1]}; {args.trials} held-out placements per object")
         print(f"{'variant':14s} {'success':>8s} {'dropped':>8s} {'turn deg':>9s} {'max F N':>8s} {'size mm':>8s}")

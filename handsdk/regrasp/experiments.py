@@ -67,13 +67,16 @@ def size_table(demos: Path) -> list[SizeRow]:
 
 def train_all(demos: Path, out: Path, preset: str = "default", variants: Sequence[str] = tuple(VARIANTS),
               sae_features: Sequence[int] | None = None, seed: int = 0) -> dict[str, object]:
-    """Train the Table I autoencoders and every controller variant; policies under ``out/policies``,
-    Fig. 10 as ``out/fig10.png``, a summary in ``out/training.json`` (also returned)."""
+    """Train the Table I autoencoders (``sae_features``, default all; ``()`` none) and the
+    controller ``variants``; policies under ``out/policies``, Fig. 10 as ``out/fig10.png``, a
+    summary in ``out/training.json`` (also returned)."""
     controller, pretrain, finetune = PRESETS[preset]
     data = split(load_demonstrations(demos), seed)
-    saes = autoencoder_sweep(data, tuple(sae_features or TABLE_I), pretrain, finetune, seed)
+    wanted = tuple(TABLE_I) if sae_features is None else tuple(sae_features)
+    saes = autoencoder_sweep(data, wanted, pretrain, finetune, seed)
     errors = {n: (tr, te) for n, (_, tr, te) in saes.items()}
-    plot_fig10(errors, out / "fig10.png")
+    if errors:
+        plot_fig10(errors, out / "fig10.png")
     summary: dict[str, object] = {
         "preset": preset, "time_steps": len(data.all_steps), "trials": len(np.unique(data.all_steps.trial)),
         "supervised": len(data.supervised), "small": len(data.small), "autoencoder": len(data.autoencoder_rows),
@@ -89,7 +92,9 @@ def train_all(demos: Path, out: Path, preset: str = "default", variants: Sequenc
         elif inputs.features == "pca":
             encoder = fit_pca(data, samples, inputs.n_features)
         policy = fit_policy(data, inputs, samples, controller, encoder, seed)
-        policy.card.update({"variant": name, "preset": preset, "label": inputs.label})
+        policy.card.update({"variant": name, "preset": preset, "label": inputs.label,
+                            "data": {"demonstrations": str(demos), "trials": summary["trials"],
+                                     "time_steps": summary["time_steps"], "seed": seed}})
         policy.save(out / "policies" / name)
         summary["policies"][name] = {"samples": len(samples), "final_loss": policy.card["final_loss"]}  # type: ignore[index]
     (out / "training.json").write_text(json.dumps(summary, indent=1))

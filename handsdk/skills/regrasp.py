@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from handsdk.hands import twendy_one as t1
 from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.regrasp.dataset import STEP_PERIOD
 from handsdk.regrasp.features import MOTORS, observation_vector
@@ -27,6 +28,7 @@ from handsdk.skills.base import DoneReason, Skill, SkillInfo
 WEIGHTS = Path(__file__).resolve().parents[1] / "models" / "weights" / "regrasp"
 SETTLED_RAD = 0.004  # the network's targets moving less than this per time step count as stopped
 SETTLED_STEPS = 5  # time steps in a row
+LIMIT_MARGIN = 1e-5  # rad
 MIN_DURATION = 1.5  # s before a stop counts (the start of the motion may be slow)
 
 
@@ -49,6 +51,9 @@ class Regrasp(Skill):
         self.shape, self.period, self.max_duration = shape, period, max_duration
         self.stride = max(1, round(STEP_PERIOD / period))
         self.size_m = float("nan")
+        spec = t1.twendy_one_spec()
+        # inside the limits by a margin a float32 link cannot round across
+        self._lower, self._upper = np.asarray(spec.lower) + LIMIT_MARGIN, np.asarray(spec.upper) - LIMIT_MARGIN
         self._steps = 0
 
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
@@ -80,4 +85,5 @@ class Regrasp(Skill):
             reason = DoneReason.TIMEOUT
         self._info = dataclasses.replace(self._info, steps=self._steps, reason=reason,
                                          progress=min(1.0, elapsed / self.max_duration))
-        return JointTarget(target, timestamp=obs.time)
+        # a motor pressed a hair past its limit reads outside it: never send that back
+        return JointTarget(np.clip(target, self._lower, self._upper), timestamp=obs.time)
