@@ -27,9 +27,13 @@ def rows(recording: Path, entity: str) -> int:
     return sum(c.num_rows for c in rr.chunk.RrdReader(recording).stream() if c.entity_path == entity)
 
 
-def test_an_episode_is_logged_on_one_timeline(tmp_path: Path) -> None:
+def test_an_episode_is_logged_on_one_timeline(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     with fake_rig(with_camera=True) as rig, Recorder(rig, tmp_path / "runs", progress=False) as rec:
         episode = rec.run_episode(sine_policy(), 20, task="twist")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    if sys.platform.startswith("linux"):  # no viewer to open: one line naming --save
+        assert main(["view", str(episode)]) == 2
     saved = tmp_path / "ep.rrd"
     assert main(["view", str(episode), "--save", str(saved)]) == 0
     assert RIG_ENTITIES | {"/camera/digit", "/hand/target"} <= entity_paths(saved)
