@@ -80,9 +80,12 @@ def compose(config: SimConfig) -> Scene:
     for finger, module in fingertips.items():
         if module is hand.built_in_tips.get(finger):
             continue
-        mount = spec.site(hand.tip_mounts.get(finger, ""))
+        if finger not in hand.tip_mounts:
+            raise ConfigurationError(f"the {config.hand!r} hand has no tip mount on {finger!r} for a fingertip "
+                                     f"module to attach at: leave {finger!r} out of sim.fingertips")
+        mount = spec.site(hand.tip_mounts[finger])
         if mount is None:
-            raise ConfigurationError(f"the {config.hand!r} hand declares tip mount {hand.tip_mounts.get(finger)!r} "
+            raise ConfigurationError(f"the {config.hand!r} hand declares tip mount {hand.tip_mounts[finger]!r} "
                                      f"for {finger!r} but builds no such site")
         spec.attach(module.build(), site=mount, prefix=prefixed(finger, ""))
     root = spec.body(hand.root)
