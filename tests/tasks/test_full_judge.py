@@ -193,3 +193,14 @@ def test_a_grid_is_drawn_by_the_full_judges_verdicts(centred_and_off: tuple[Outc
     drawn = failure_maps(grid).splitlines()
     # rows from +y down, columns from -x: the centre at the top right, (-5, -5) mm at the bottom left
     assert drawn[0].startswith("interpolation, push") and drawn[1:] == ["  S", "C  "]
+
+
+@pytest.mark.parametrize("judge", ["contacts", "full"])
+def test_an_evaluation_reports_the_judge_it_was_asked_for(judge: str) -> None:
+    from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
+
+    config = EvalConfig(tasks=(1.0,), trials=2, seed=4, judge=judge)  # type: ignore[arg-type]
+    results = evaluate([interpolation_controller()], config, quiet=True)
+    assert len(results.outcomes) == 2
+    for o in results.outcomes:
+        assert o.success == verdict(measures_of(o), judge).success  # type: ignore[arg-type]
