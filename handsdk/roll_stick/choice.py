@@ -1,7 +1,9 @@
 """Action choice through the ensemble (seed 003 Sec. 4.3, 4.5).
 
 * :meth:`ActionChooser.evaluate`: every filtered action's predicted next state, the ones whose
-  strength falls below the grasp threshold with more than 5 % probability removed;
+  strength falls below the grasp threshold with more than 5 % probability removed (where that
+  removes all, the least risky one stays: from a state the model knows little, holding on the
+  safest predicted grasp beats having no move);
 * :func:`heat_map`: ``M(x, y) = max_a Pr(x, y | a)`` over the remaining actions, normalised to
   0..1 (the relative probability ratio);
 * :meth:`ActionChooser.at_ratio`: the action whose most likely place has a given ratio;
@@ -29,6 +31,7 @@ FloatArray = npt.NDArray[np.float64]
 WEAK_PROBABILITY = 0.05  # seed 003 Sec. 4.3: removed if Pr(s < threshold) > 5 %
 REFINE_ITERATIONS = 100  # seed 003 Sec. 4.5
 REFINE_LR = 5e-4
+GRASP_PENALTY = 10.0  # mm per unit of strength below the safe margin
 LOWER = torch.as_tensor(allegro.LOWER[list(MOVING)], dtype=torch.float32)
 UPPER = torch.as_tensor(allegro.UPPER[list(MOVING)], dtype=torch.float32)
 
@@ -77,7 +80,10 @@ class ActionChooser:
 
     def evaluate(self, tactile: FloatArray, angles: FloatArray, torques: FloatArray | None = None) -> Evaluation:
         pred = self.predict(tactile, angles, self.actions.numpy(), torques)
-        safe = (pred.weak_probability(self.grasp_strength) <= WEAK_PROBABILITY).numpy()
+        weak = pred.weak_probability(self.grasp_strength).numpy()
+        safe = weak <= WEAK_PROBABILITY
+        if not safe.any():  # the model doubts every grasp: the least risky one is the only candidate
+            safe[np.argmin(weak)] = True
         return Evaluation(self.actions, pred, safe)
 
     def at_ratio(self, evaluation: Evaluation, ratio: float) -> int:
@@ -98,15 +104,21 @@ class ActionChooser:
 
     def refine(self, tactile: FloatArray, angles: FloatArray, start: FloatArray, goal_xy: tuple[float, float],
                torques: FloatArray | None = None, iterations: int = REFINE_ITERATIONS,
-               lr: float = REFINE_LR) -> FloatArray:
-        """``start`` (7,) improved by Adam on |mean contact - goal| through the ensemble."""
+               lr: float = REFINE_LR, keep_grasp: bool = True) -> FloatArray:
+        """``start`` (7,) improved by Adam on |mean contact - goal| through the ensemble (the
+        seed's loss; with ``keep_grasp``, plus a hinge that keeps the predicted strength two
+        standard deviations above the threshold)."""
         action = torch.as_tensor(np.asarray(start), dtype=torch.float32).clone().requires_grad_(True)
         goal = torch.as_tensor(goal_xy, dtype=torch.float32)
         optimiser = torch.optim.Adam([action], lr=lr)
         for _ in range(iterations):
             x = model_inputs(self.model, tactile, angles, torques, action[None])
-            mu, _ = self.model.members_output(x)
-            loss = torch.linalg.vector_norm(mu.mean(0)[0, 1:3] - goal)
+            mu, var = self.model.members_output(x)
+            mean = mu.mean(0)[0]
+            loss = torch.linalg.vector_norm(mean[1:3] - goal)
+            if keep_grasp:  # ours: the step leaves the filtered set, so keep its grasp predicted safe
+                sd = (var.mean(0)[0, 0] + mu[:, 0, 0].var(0)).sqrt()
+                loss = loss + GRASP_PENALTY * torch.relu(self.grasp_strength + 2.0 * sd - mean[0])
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()

@@ -170,9 +170,10 @@ def train(data: Transitions, torques: bool, config: TrainConfig = TrainConfig(),
     model = DynamicsEnsemble(x.shape[1], torques, members)
     model.x_mean.copy_(x.mean(0))
     model.x_std.copy_(x.std(0).clamp_min(1e-6))
+    # strength over every row; position and angle over the held grasps (the others are masked)
     held = y[ok > 0]
-    model.y_mean.copy_(held.mean(0))
-    model.y_std.copy_(held.std(0).clamp_min(1e-6))
+    model.y_mean.copy_(torch.cat([y[:, :1].mean(0), held[:, 1:].mean(0)]))
+    model.y_std.copy_(torch.cat([y[:, :1].std(0), held[:, 1:].std(0)]).clamp_min(1e-3))
     xn, yn = (x - model.x_mean) / model.x_std, (y - model.y_mean) / model.y_std
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     n = len(x)
@@ -199,7 +200,7 @@ def angle_error(a: FloatArray | float, b: FloatArray | float) -> FloatArray:
     return np.asarray(np.abs(d), dtype=float)
 
 
-def test_errors(model: DynamicsEnsemble, data: Transitions, threshold: float) -> dict[str, tuple[float, float]]:
+def table1_errors(model: DynamicsEnsemble, data: Transitions, threshold: float) -> dict[str, tuple[float, float]]:
     """Table 1's absolute errors on ``data``: (mean, standard error) of the failure and success
     strength, x mm, y mm and angle rad (position and angle on held grasps only)."""
     with torch.no_grad():
