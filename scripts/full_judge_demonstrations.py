@@ -2,11 +2,13 @@
 grid's ring where interpolation control fails the full judge, the adaptive demonstrator with the
 contacts and grip as its objective (``arrangement_weight=0``, the objective before the full
 judge) against the one whose objective also holds the arrangement and the joint margins
-(:class:`handsdk.demonstrations.demonstrator.AdaptiveDemonstrator`'s default). Both see the true
-object position; each offset's returned try is judged by the full judge::
+(``arrangement_weight=ARRANGEMENT_WEIGHT``), both trying until a try passes the full judge with
+its contacts within the aim (the objective is all that differs); and the contact servo, which
+corrects during the motion (:class:`~handsdk.demonstrations.demonstrator.ContactServo`, one
+pass). All see the true object position; each offset's returned try is judged by the full judge::
 
     .venv/bin/python scripts/full_judge_demonstrations.py                 # ring of +-5 mm, twist and push
-    .venv/bin/python scripts/full_judge_demonstrations.py --ring-mm 2.5 --tries 6
+    .venv/bin/python scripts/full_judge_demonstrations.py --ring-mm 2.5 --tries 6 --demonstrators servo
 """
 
 from __future__ import annotations
@@ -18,13 +20,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from handsdk.config import seed_rig_config
-from handsdk.demonstrations.demonstrator import AdaptiveDemonstrator
+from handsdk.demonstrations.demonstrator import ARRANGEMENT_WEIGHT, AdaptiveDemonstrator, ContactServo, ServoReference
 from handsdk.rig import Rig
 from handsdk.sim.tasks import run_episode
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
+
+LABELS = {"contacts": "contacts and grip", "arrangement": "with arrangement", "servo": "contact servo"}
 
 
 def ring(half_mm: float) -> list[tuple[float, float, float]]:
@@ -37,24 +41,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tasks", nargs="+", default=["twist", "push"], choices=["twist", "push"])
     parser.add_argument("--ring-mm", type=float, default=5.0)
     parser.add_argument("--tries", type=int, default=8, help="tries per offset and demonstrator")
+    parser.add_argument("--demonstrators", nargs="+", default=list(LABELS), choices=list(LABELS))
     parser.add_argument("--out", type=Path, default=None, help="write demonstrations.json here")
     args = parser.parse_args(argv)
     postures = load_postures("sphere_40").pressing_to(GRASP_FORCE)
-    demonstrators = {"contacts and grip": AdaptiveDemonstrator(postures, tries=args.tries, arrangement_weight=0.0),
-                     "with arrangement": AdaptiveDemonstrator(postures, tries=args.tries)}
+    adaptive = {"contacts": AdaptiveDemonstrator(postures, tries=args.tries, arrangement_weight=0.0, judge="full"),
+                "arrangement": AdaptiveDemonstrator(postures, tries=args.tries, arrangement_weight=ARRANGEMENT_WEIGHT,
+                                                   judge="full")}
+    demonstrators = {LABELS[d]: d for d in args.demonstrators}
     records = []
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
         for name in args.tasks:
             task = TWIST if name == "twist" else PUSH
+            servo = ServoReference.measure(rig, postures, task) if "servo" in args.demonstrators else None
             for offset in ring(args.ring_mm):
                 plain = run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, offset)
                 if plain.success or not plain.grasped:
                     continue
                 record = {"task": name, "offset_mm": [round(v * 1e3, 2) for v in offset[:2]],
                           "interpolation": plain.reason}
-                for label, demonstrator in demonstrators.items():
-                    demo = demonstrator.demonstrate(rig, task, offset)
-                    record[label] = demo.outcome.reason
+                for label, kind in demonstrators.items():
+                    if servo is not None and kind == "servo":
+                        skill = ContactServo.for_rig(rig, postures, task, reference=servo)
+                        record[label] = run_episode(rig, skill, postures, task, offset).reason
+                    else:
+                        record[label] = adaptive[kind].demonstrate(rig, task, offset).outcome.reason
                 records.append(record)
                 print(json.dumps(record), flush=True)
     print("| task | offsets where interpolation fails (full judge) | " + " | ".join(

@@ -36,6 +36,14 @@ hold, and a step that is cut back must stay cut back. Steps (and Broyden's rank-
 them) stay in the row space of the centred sensitivity, so a collection that starts from plain
 interpolation finds one correction per offset, not one anywhere along the joint directions the
 targets do not respond to: labels that vary smoothly with the offset.
+
+The full judge (:mod:`handsdk.sim.tasks.grasp_judge`) also wants the fingertips arranged as in
+the centred reference grasp and no joint on a limit, so with ``arrangement_weight`` the error
+carries one-sided rows for them too: the pads' opposition loss beyond half its tolerance, the
+pinch axis's tilt beyond half its tolerance, and each index/thumb joint's margin short of twice
+the judge's (off by default; ``arrangement_weight=ARRANGEMENT_WEIGHT`` turns them on). A row
+whose target is met leaves the step's system (it neither pulls nor holds), so a correction of
+the contacts is free until it turns the arrangement too far.
 """
 
 from __future__ import annotations
@@ -50,7 +58,14 @@ import numpy.typing as npt
 from handsdk.hands import allegro
 from handsdk.interfaces import JointTarget, Observation
 from handsdk.rig import Rig
-from handsdk.sim.tasks import Outcome, StepCallback, run_episode
+from handsdk.sim.tasks import JudgeName, Outcome, PinchTask, StepCallback, run_episode
+from handsdk.sim.tasks.grasp_judge import (
+    JOINT_MARGIN,
+    OPPOSITION_TOLERANCE,
+    PINCH_AXIS_TOLERANCE,
+    GraspMeasures,
+    measures_of,
+)
 from handsdk.sim.tasks.truth import GroundTruth, pad_coordinates
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
@@ -62,6 +77,24 @@ GOAL_JOINTS = np.array(allegro.INDEX + allegro.THUMB)
 
 
 GRIP_KEY = "grip_min"  # outcome.extra: N, the least grip force over the motion's second half
+ARRANGEMENT_AIM = 0.5  # of the full judge's angle tolerances: aim inside them, as at the contacts
+MARGIN_AIM = 2 * JOINT_MARGIN  # rad a joint is kept from its limit
+ARRANGEMENT_WEIGHT = 1e-4  # m per degree: 10 degrees of turn weigh as 1 mm of contact error
+ARRANGEMENT_ROWS = 11  # opposition loss, pinch-axis tilt (2), joint margins (8)
+
+
+def arrangement_rows(m: GraspMeasures) -> np.ndarray | None:
+    """(11,): the opposition loss (degrees), the pinch axis's tilt from the reference's along two
+    directions across it (degrees) and the index/thumb joint margins (rad); None without an
+    arrangement or reference."""
+    if m.arrangement is None or m.reference is None or m.opposition_loss is None:
+        return None
+    ref = np.asarray(m.reference.pinch_axis)
+    across = np.cross(ref, [0.0, 0.0, 1.0]) if abs(ref[2]) < 0.9 else np.cross(ref, [1.0, 0.0, 0.0])
+    across /= np.linalg.norm(across)
+    basis = np.stack([across, np.cross(ref, across)])
+    tilt = np.degrees(np.arcsin(np.clip(basis @ np.asarray(m.arrangement.pinch_axis), -1.0, 1.0)))
+    return np.concatenate([[m.opposition_loss], tilt, m.joint_margins])
 
 
 def contact_error(outcome: Outcome, expected: np.ndarray) -> np.ndarray | None:
@@ -96,11 +129,20 @@ class AdaptiveDemonstrator:
         grip_floor: N, the least summed pad force wanted over the motion's second half; below
             it the correction also squeezes (0 turns the grip row off).
         grip_weight: m per N, how the grip's shortfall weighs against a contact error.
+        arrangement_weight: m per degree of opposition loss or pinch-axis tilt beyond
+            ``ARRANGEMENT_AIM`` of the full judge's tolerances (:data:`ARRANGEMENT_WEIGHT`:
+            10 degrees weigh as 1 mm of contact error; 0, the default: the contacts and grip
+            alone, the objective the shipped demonstrations were collected with).
+        margin_weight: m per rad of a joint's margin short of ``MARGIN_AIM`` (with
+            ``arrangement_weight``).
+        judge: which judge's success a try must reach (:mod:`handsdk.sim.tasks.grasp_judge`;
+            default the contacts, what the contacts and grip alone aim at).
     """
 
     def __init__(self, postures: Postures, tries: int = 8, max_correction: float = 0.15,
                  probe: float = 0.04, aim: float = 0.0007, grip_floor: float = 0.4,
-                 grip_weight: float = 0.01) -> None:
+                 grip_weight: float = 0.01, arrangement_weight: float = 0.0,
+                 margin_weight: float = 0.02, judge: JudgeName = "contacts") -> None:
         self.postures = postures
         self.tries = tries
         self.aim = aim
@@ -108,6 +150,9 @@ class AdaptiveDemonstrator:
         self.probe = probe
         self.grip_floor = grip_floor
         self.grip_weight = grip_weight
+        self.arrangement_weight = arrangement_weight
+        self.margin_weight = margin_weight
+        self.judge: JudgeName = judge
         self._sensitivity: dict[float, np.ndarray] = {}
 
     def _try(self, rig: Rig, task: float, correction: np.ndarray, offset: npt.ArrayLike,
@@ -124,7 +169,8 @@ class AdaptiveDemonstrator:
             if on_step is not None:
                 on_step(obs, sent)
 
-        outcome = run_episode(rig, skill, self.postures, task, offset, on_step=step)
+        pinch = PinchTask(self.postures, task, judge=self.judge)
+        outcome = run_episode(rig, skill, self.postures, pinch, offset, on_step=step)
         motion = round(self.postures.duration / rig.period)
         late = grip[motion // 2:motion]
         return dataclasses.replace(outcome, controller="adaptive interpolation",
@@ -133,12 +179,39 @@ class AdaptiveDemonstrator:
 
     def error(self, outcome: Outcome, task: float) -> np.ndarray | None:
         """(5,): the contact errors (m, :func:`contact_error`) and the grip's distance from
-        ``grip_floor`` weighed in m; None when the object was dropped."""
+        ``grip_floor`` weighed in m, and with ``arrangement_weight`` (16,): then the weighed
+        :func:`arrangement_rows`; None when the object was dropped."""
         contacts = contact_error(outcome, self.postures.final_contact(task))
         if contacts is None:
             return None
         grip = outcome.extra.get(GRIP_KEY, self.grip_floor) - self.grip_floor if self.grip_floor > 0 else 0.0
-        return np.append(contacts, self.grip_weight * grip)
+        error = np.append(contacts, self.grip_weight * grip)
+        if self.arrangement_weight <= 0:
+            return error
+        measures = measures_of(outcome)
+        rows = None if measures is None else arrangement_rows(measures)
+        if rows is None:
+            return None
+        weights = np.array([self.arrangement_weight] * 3 + [self.margin_weight] * 8)
+        return np.concatenate([error, weights * rows])
+
+    def wanted(self, error: np.ndarray) -> np.ndarray:
+        """The change of ``error`` a step should undo: all of the contacts', the grip's shortfall
+        (never less grip), and the one-sided rows' excess over their aims; NaN marks a row whose
+        aim is met (it leaves the step's system)."""
+        wanted = error.copy()
+        wanted[4] = min(wanted[4], 0.0)  # ask for more grip where it is short, never for less
+        if wanted.size == 5:
+            return wanted
+        loss, tilt, margins = error[5], error[6:8], error[8:]
+        aim_loss = self.arrangement_weight * ARRANGEMENT_AIM * OPPOSITION_TOLERANCE
+        aim_tilt = self.arrangement_weight * ARRANGEMENT_AIM * PINCH_AXIS_TOLERANCE
+        aim_margin = self.margin_weight * MARGIN_AIM
+        wanted[5] = loss - aim_loss if loss > aim_loss else np.nan
+        norm = float(np.linalg.norm(tilt))
+        wanted[6:8] = tilt * (1 - aim_tilt / norm) if norm > aim_tilt else np.nan
+        wanted[8:] = np.where(margins < aim_margin, margins - aim_margin, np.nan)
+        return wanted
 
     def sensitivity(self, rig: Rig, task: float) -> np.ndarray:
         """(5, 8) m/rad: final contacts and weighed grip vs goal joints, around the centred
@@ -192,9 +265,10 @@ class AdaptiveDemonstrator:
             if last_good is None:
                 break  # dropped from the start: no contacts to correct from
             base, _, base_error = last_good
-            wanted = base_error.copy()
-            wanted[4] = min(wanted[4], 0.0)  # ask for more grip where it is short, never for less
-            step = -jac.T @ np.linalg.solve(jac @ jac.T + 1e-8 * np.eye(len(jac)), wanted)
+            wanted = self.wanted(base_error)
+            rows = ~np.isnan(wanted)
+            active, target = jac[rows], wanted[rows]
+            step = -active.T @ np.linalg.solve(active @ active.T + 1e-8 * np.eye(len(active)), target)
             size = float(np.max(np.abs(step)))
             scale = min(1.0, radius / max(size, 1e-12))  # as a whole, so it keeps its direction
             step, size = step * scale, size * scale
@@ -252,7 +326,7 @@ class ServoGains:
 class ServoReference:
     """The centred trial of one task: contacts (T, 4) m as :func:`pad_coordinates`, grip (T,) N,
     and the sensitivity of the final contacts to the goal joints (4, 8) m/rad (the adaptive
-    demonstrator's without its grip row)."""
+    demonstrator's contact rows)."""
 
     contacts: np.ndarray
     grip: np.ndarray
