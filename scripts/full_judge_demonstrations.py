@@ -28,12 +28,10 @@ from handsdk.skills.grasp import GRASP_FORCE
 from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import load_postures
 
+sys.path.insert(0, str(Path(__file__).parent))
+from fidelity_study import ring  # the same offsets as the fidelity study
+
 LABELS = {"contacts": "contacts and grip", "arrangement": "with arrangement", "servo": "contact servo"}
-
-
-def ring(half_mm: float) -> list[tuple[float, float, float]]:
-    h = half_mm / 1000
-    return [(x * h, y * h, 0.0) for x in (-1, 0, 1) for y in (-1, 0, 1) if (x, y) != (0, 0)]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
