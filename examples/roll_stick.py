@@ -13,10 +13,10 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from handsdk.roll_stick.evaluation import run_skill  # noqa: E402
-from handsdk.roll_stick.scene import RollScene  # noqa: E402
-from handsdk.roll_stick.weights import read_dynamics_card, shipped_dynamics_path  # noqa: E402
-from handsdk.skills.roll_stick import RollGoal, RollStick  # noqa: E402
+from handsdk.roll_stick.evaluation import run_skill
+from handsdk.roll_stick.scene import RollScene
+from handsdk.roll_stick.weights import read_dynamics_card, shipped_dynamics_path
+from handsdk.skills.roll_stick import RollGoal, RollStick
 
 
 def main() -> None:

@@ -31,6 +31,7 @@ FloatArray = npt.NDArray[np.float64]
 WEAK_PROBABILITY = 0.05  # seed 003 Sec. 4.3: removed if Pr(s < threshold) > 5 %
 REFINE_ITERATIONS = 100  # seed 003 Sec. 4.5
 REFINE_LR = 5e-4
+TRUST = 0.05  # rad: ours, the model saw only grid postures, 0.1 rad apart; it interpolates, not extrapolates
 GRASP_PENALTY = 10.0  # mm per unit of strength below the safe margin
 LOWER = torch.as_tensor(allegro.LOWER[list(MOVING)], dtype=torch.float32)
 UPPER = torch.as_tensor(allegro.UPPER[list(MOVING)], dtype=torch.float32)
@@ -107,8 +108,10 @@ class ActionChooser:
                lr: float = REFINE_LR, keep_grasp: bool = True) -> FloatArray:
         """``start`` (7,) improved by Adam on |mean contact - goal| through the ensemble (the
         seed's loss; with ``keep_grasp``, plus a hinge that keeps the predicted strength two
-        standard deviations above the threshold)."""
+        standard deviations above the threshold), kept within :data:`TRUST` of ``start``."""
         action = torch.as_tensor(np.asarray(start), dtype=torch.float32).clone().requires_grad_(True)
+        low = torch.maximum(LOWER, action.detach() - TRUST)
+        high = torch.minimum(UPPER, action.detach() + TRUST)
         goal = torch.as_tensor(goal_xy, dtype=torch.float32)
         optimiser = torch.optim.Adam([action], lr=lr)
         for _ in range(iterations):
@@ -122,8 +125,8 @@ class ActionChooser:
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
-            with torch.no_grad():
-                action.copy_(torch.minimum(torch.maximum(action, LOWER), UPPER))
+            with torch.no_grad():  # within the joint limits and half a grid step of the start
+                action.copy_(torch.minimum(torch.maximum(action, low), high))
         return action.detach().numpy().astype(float)
 
 

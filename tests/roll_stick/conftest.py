@@ -6,14 +6,13 @@ import os
 
 import numpy as np
 import pytest
-import torch
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from handsdk.roll_stick.actions import ActionSet, filter_actions  # noqa: E402
-from handsdk.roll_stick.data import Transitions  # noqa: E402
-from handsdk.roll_stick.model import DynamicsEnsemble, TrainConfig, train  # noqa: E402
-from handsdk.roll_stick.scene import RollScene  # noqa: E402
+from handsdk.roll_stick.actions import ActionSet, filter_actions
+from handsdk.roll_stick.data import Transitions
+from handsdk.roll_stick.model import DynamicsEnsemble, TrainConfig, train
+from handsdk.roll_stick.scene import RollScene
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from handsdk.hands import allegro
-from handsdk.roll_stick.actions import BOX_X, BOX_Y, SQUEEZE, GRID_STEP, ActionSet, grid_size, joint_grid
+from handsdk.roll_stick.actions import BOX_X, BOX_Y, GRID_STEP, SQUEEZE, ActionSet, grid_size, joint_grid
 from handsdk.roll_stick.scene import MOVING, RollScene
 from handsdk.sim.entities.round_tip import TIP_RADIUS
 from handsdk.sim.entities.stick import STICK_RADIUS

@@ -14,16 +14,13 @@ from handsdk.interfaces.errors import ConfigurationError
 from handsdk.roll_stick.data import Transitions
 from handsdk.roll_stick.model import (
     DynamicsEnsemble,
-    TrainConfig,
     _nll,
     angle_error,
     features,
-    tactile_features,
     table1_errors,
-    train,
+    tactile_features,
 )
 from handsdk.roll_stick.weights import DynamicsCard, input_names, load_dynamics, save_dynamics
-
 
 torch.set_num_threads(1)
 

@@ -137,7 +137,8 @@ class HexKey(RollObject):
 
     @property
     def mass(self) -> float:
-        return STEEL_DENSITY * math.pi * self.radius**2 * (HEX_LONG + HEX_SHORT)
+        r = self.radius  # two capsules: their cylinders and a ball's worth of caps each
+        return STEEL_DENSITY * math.pi * (r * r * (HEX_LONG + HEX_SHORT) + 2 * 4 / 3 * r**3)
 
     def build(self, spec: mujoco.MjSpec) -> None:
         body = self._body(spec)
