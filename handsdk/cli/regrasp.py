@@ -11,6 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from handsdk.regrasp.policy import RegraspPolicy
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -41,6 +45,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.add_argument("--trials", type=int, default=5, help="random held-out placements per object")
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--json", type=Path, default=None, help="write every trial here")
+    e.add_argument("--bridge", action="store_true",
+                   help="in the loop over the twendy-bridge driver against its emulator (real time; learned only)")
     p.set_defaults(handler=run)
 
 
@@ -70,9 +76,12 @@ def run(args: argparse.Namespace) -> int:
         from handsdk.regrasp.policy import RegraspPolicy
 
         def find(name: str) -> Path:
-            return next((d / name for d in args.policies if (d / f"{name}.json").is_file()), args.policies[0] / name)
+            folders: list[Path] = args.policies
+            return next((d / name for d in folders if (d / f"{name}.json").is_file()), folders[0] / name)
 
         policies = {v: None if v == "interpolation" else RegraspPolicy.load(find(v)) for v in args.variants}
+        if args.bridge:
+            return _bridge(policies, args.protocol, args.trials, args.seed)
         results = ex.evaluate(policies, args.protocol, args.trials, args.seed)
         print(f"{ex.PROTOCOLS[args.protocol][1]}; {args.trials} held-out placements per object")
         print(f"{'variant':14s} {'success':>8s} {'dropped':>8s} {'turn deg':>9s} {'max F N':>8s} {'size mm':>8s}")
@@ -83,4 +92,24 @@ def run(args: argparse.Namespace) -> int:
                   f"{max(r.max_force_n for r in rs):8.1f} {sum(r.estimated_size for r in rs) / len(rs) * 1e3:8.1f}")
         if args.json is not None:
             args.json.write_text(json.dumps(ex.results_json(results), indent=1))
+    return 0
+
+
+def _bridge(policies: dict[str, RegraspPolicy | None], protocol: str, trials: int, seed: int) -> int:
+    from handsdk.regrasp import experiments as ex
+    from handsdk.regrasp.bridge import run_bridge_trial
+    from handsdk.regrasp.evaluation import placements
+    from handsdk.skills.regrasp import Regrasp
+
+    plan = placements(ex.PROTOCOLS[protocol][0], trials, seed)
+    print(f"{ex.PROTOCOLS[protocol][1]} over the twendy-bridge driver; {trials} held-out placements per object")
+    for name, policy in policies.items():
+        if policy is None:
+            continue  # interpolation is not run over the bridge
+        results = []
+        for k, trial in enumerate(plan):
+            skill = Regrasp(policy, shape=trial.shape)
+            results.append(run_bridge_trial(trial, skill, seed * 1000 + k))
+        print(f"{name:14s} {sum(r[0] for r in results)}/{len(results)} success, "
+              f"{sum(not r[1] for r in results)} dropped")
     return 0

@@ -39,6 +39,6 @@ def test_reset_needs_a_twendy_reading(skill: Regrasp) -> None:
 
 
 def test_the_skill_runs_in_the_loop_over_the_bridge(skill: Regrasp) -> None:
-    success, held, turn, steps = run_bridge_trial(Trial("sphere", 0.04, (0.0, 0.0, 0.0)), skill)
+    _, held, turn, steps = run_bridge_trial(Trial("sphere", 0.04, (0.0, 0.0, 0.0)), skill)
     assert steps > 100 and held
     assert turn > 45.0
