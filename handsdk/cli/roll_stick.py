@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--runs", type=int, default=10, help="runs per ratio / experiment (seed 003: 50, 30)")
     p.add_argument("--steps", type=int, default=5, help="moves of pose regulation (seed 003: 5)")
     p.add_argument("--seed", type=int, default=1000, help="of the start states (the data used 0)")
+    p.add_argument("--objects", nargs="+", default=list(NOVEL), choices=NOVEL, help="table3's objects")
     p.set_defaults(handler=run)
 
 
@@ -55,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             out[name] = protocols.ratio_test(scene, chooser, args.runs, seed=args.seed)
         elif name == "table3":
             out[name] = {obj: protocols.ratio_test(RollScene(obj), chooser, args.runs, seed=args.seed)
-                         for obj in NOVEL}
+                         for obj in args.objects}
         elif name == "angle":
             out[name] = protocols.angle_test(scene, chooser, args.runs, seed=args.seed)
         elif name == "regulate":

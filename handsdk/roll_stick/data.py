@@ -28,6 +28,7 @@ FloatArray = npt.NDArray[np.float64]
 SIM_GRASP_STRENGTH = 1.0
 PUT_BACK_Y = 0.006  # m, the put-back grasp point within +-this along the gel
 PUT_BACK_ANGLE = 0.3  # rad, and its axis within +-this
+PUT_BACK_TRIES = 50
 
 
 def held(reading: Reading, threshold: float = SIM_GRASP_STRENGTH) -> bool:
@@ -77,12 +78,16 @@ class Transitions:
 
 
 def put_back(scene: RollScene, actions: FloatArray, rng: np.random.Generator) -> Reading:
-    """A random posture and the object placed back at a random grasp point and angle."""
-    while True:
+    """A random posture and the object placed back at a random grasp point and angle; a
+    ConfigurationError if no grasp holds in :data:`PUT_BACK_TRIES` tries (an object the fingers
+    cannot hold, or whose contact the Digit does not see)."""
+    for _ in range(PUT_BACK_TRIES):
         reading = scene.place(actions[rng.integers(len(actions))], y=rng.uniform(-PUT_BACK_Y, PUT_BACK_Y),
                               angle=rng.uniform(-PUT_BACK_ANGLE, PUT_BACK_ANGLE))
         if held(reading):
             return reading
+    raise ConfigurationError(f"the {scene.object_name} was put back {PUT_BACK_TRIES} times and never held "
+                             f"(last strength {reading.contact.strength:.2f}, contact region: {reading.contact.in_contact})")
 
 
 def collect(scene: RollScene, actions: FloatArray, n: int, seed: int = 0) -> Transitions:

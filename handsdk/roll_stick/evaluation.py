@@ -35,7 +35,8 @@ class RatioRow:
     ratio: float
     dx: list[float] = field(default_factory=list)
     dy: list[float] = field(default_factory=list)
-    falls: int = 0
+    falls: int = 0  # the object left the fingers
+    lost: int = 0  # still between them, but the grasp too weak or its contact not seen
     runs: int = 0
 
     def summary(self) -> dict[str, float]:
@@ -43,7 +44,7 @@ class RatioRow:
             return (float(np.mean(v)), float(np.std(v))) if v else (float("nan"), float("nan"))
         (x, xs), (y, ys) = ms(self.dx), ms(self.dy)
         return {"ratio": self.ratio, "x_mm": x, "x_std": xs, "y_mm": y, "y_std": ys,
-                "falls": self.falls, "runs": self.runs}
+                "falls": self.falls, "lost": self.lost, "runs": self.runs}
 
 
 def _start(scene: RollScene, chooser: ActionChooser, rng: np.random.Generator) -> Reading:
@@ -53,7 +54,7 @@ def _start(scene: RollScene, chooser: ActionChooser, rng: np.random.Generator) -
 def ratio_test(scene: RollScene, chooser: ActionChooser, runs: int, ratios: tuple[float, ...] = RATIOS,
                seed: int = EVAL_SEED) -> list[dict[str, float]]:
     """Table 2 (Table 3 with another object's scene): per ratio, |predicted - perceived| x and
-    y (mm, mean and std over held grasps) and falls, ``runs`` runs each."""
+    y (mm, mean and std over held grasps), falls and lost grasps, ``runs`` runs each."""
     rng = np.random.default_rng(seed)
     rows = []
     for ratio in ratios:
@@ -65,7 +66,8 @@ def ratio_test(scene: RollScene, chooser: ActionChooser, runs: int, ratios: tupl
             after = scene.apply(chooser.actions[k].numpy().astype(float))
             row.runs += 1
             if not held(after, chooser.grasp_strength):
-                row.falls += 1
+                row.falls += after.fallen
+                row.lost += not after.fallen
                 continue
             mean = evaluation.prediction.mean[k].numpy()
             row.dx.append(abs(float(mean[1]) - after.contact.x))
@@ -98,12 +100,13 @@ def pose_regulation(scene: RollScene, chooser: ActionChooser, runs: int, steps: 
                     planner: BeamPlanner | None = None, seed: int = EVAL_SEED) -> dict[str, list[float]]:
     """Seed 003 Sec. 4.5: the object ~6 mm from the centre, ``steps`` moves towards it; per step
     the mean (over runs) perceived and predicted distance to the centre (mm), the final errors,
-    the moves until within 0.3 mm (``steps + 1`` if never) and the falls."""
+    the moves until within 0.3 mm (``steps + 1`` if never), the falls and the lost grasps (a
+    run ends at either)."""
     rng = np.random.default_rng(seed + 2)
     actual = np.zeros((runs, steps + 1))
     predicted = np.zeros((runs, steps))
     reached = []
-    falls = 0
+    falls = lost = 0
     actions = chooser.actions.numpy().astype(float)
     for r in range(runs):
         side = 1.0 if r % 2 == 0 else -1.0
@@ -129,7 +132,8 @@ def pose_regulation(scene: RollScene, chooser: ActionChooser, runs: int, steps: 
             predicted[r, s] = float(np.hypot(*pred.mean[0, 1:3].numpy()))
             reading = scene.apply(action)
             if not held(reading, chooser.grasp_strength):
-                falls += 1
+                falls += reading.fallen
+                lost += not reading.fallen
                 actual[r, s + 1:] = np.nan
                 break
             actual[r, s + 1] = _distance(reading)
@@ -137,7 +141,7 @@ def pose_regulation(scene: RollScene, chooser: ActionChooser, runs: int, steps: 
                 first = s + 1
         reached.append(first)
     return {"actual": np.nanmean(actual, axis=0).tolist(), "predicted": predicted.mean(axis=0).tolist(),
-            "final": actual[:, -1].tolist(), "moves_to_0.3mm": reached, "falls": [falls]}
+            "final": actual[:, -1].tolist(), "moves_to_0.3mm": reached, "falls": [falls], "lost": [lost]}
 
 
 def run_skill(scene: RollScene, skill: RollStick, goal: RollGoal, period: float = 0.01,
