@@ -62,7 +62,7 @@ def _forward(trials: list[Trial], task: str, args: argparse.Namespace, out: Path
     print(f"{task} forward model: {len(train)} training / {len(test)} test series; rollout error "
           f"{mean:.4f} +- {std:.4f} (scaled, 14 values; seed 0.0255 +- 0.0276)")
     print(f"{task} simple evaluator: thresholds {np.round(evaluator.thresholds, 3).tolist()} "
-          f"unstable_above {evaluator.unstable_above.tolist()}; fitted on measured training series "
+          f"unstable_above {evaluator.unstable_above.tolist()} rule {'every' if evaluator.every else 'any'}; fitted on measured training series "
           f"({right}/{len(train_views)} judged right); on predicted test series: {detection.within}/"
           f"{len(detection.leads)} drops flagged at the drop or <= 4 steps early, leads {leads}, "
           f"{detection.false_alarms}/{detection.successes} successes falsely flagged")

@@ -112,3 +112,32 @@ def run_skill_trial(rig: Rig, task: str, size: float, offset: tuple[float, float
 
     run_regrasp_trial(rig, postures, offset, factory)
     return succeeded(task, world, start[0])
+
+
+@dataclass(frozen=True)
+class SkillComparison:
+    """Successes of the planned skill and of interpolation control, per start offset (m)."""
+
+    offsets: list[tuple[float, float, float]]
+    planned: list[bool]
+    interpolation: list[bool]
+
+    def where_interpolation_fails(self) -> float:
+        """The planned skill's success rate over the offsets where interpolation failed."""
+        return success_rate([p for p, i in zip(self.planned, self.interpolation, strict=True) if not i])
+
+
+def compare_skills(task: str, size: float, offsets: Sequence[tuple[float, float, float]],
+                   planned: Callable[[RegraspPostures], Skill], seed: int = 0) -> SkillComparison:
+    """Each offset once with the planned skill and once with interpolation control (seed 004's
+    baseline: "simple interpolation control ... is not robust"), judged by the final grasp."""
+    from handsdk.pull.demonstrations import OBJECT_MASS
+    from handsdk.sim.config import ObjectConfig
+    from handsdk.sim.tasks.twendy_regrasp import interpolation, regrasp_rig
+
+    done_p, done_i = [], []
+    with regrasp_rig(ObjectConfig(shape="sphere", size=size, mass=OBJECT_MASS), seed=seed) as rig:
+        for offset in offsets:
+            done_i.append(run_skill_trial(rig, task, size, offset, interpolation))
+            done_p.append(run_skill_trial(rig, task, size, offset, planned))
+    return SkillComparison(list(offsets), done_p, done_i)

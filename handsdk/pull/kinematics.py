@@ -33,11 +33,14 @@ def _quat_matrix(q: Array) -> Array:
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
+_EYE = np.eye(3)
+
+
 def _axis_rotations(axis: Array, angles: Array) -> Array:
     """(N, 3, 3) rotations by ``angles`` (N,) about the unit ``axis`` (Rodrigues)."""
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    return np.asarray(np.eye(3) + s * k + (1 - c) * (k @ k))
+    return np.asarray(_EYE + s * k + (1 - c) * (k @ k))
 
 
 @dataclass(frozen=True)
@@ -80,15 +83,14 @@ class Chain:
         pos = np.zeros((n, 3))
         rot = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
         frames: dict[str, tuple[Array, Array]] = {}
-        for link in self.links:
-            pos = pos + rot @ link.pos
-            rot = rot @ link.rot
+        for link in self.links:  # einsum: numpy's matmul is slow on stacks of 3x3
+            pos = pos + np.einsum("nij,j->ni", rot, link.pos)
+            rot = np.einsum("nij,jk->nik", rot, link.rot)
             for name, anchor, axis in link.joints:
-                world_anchor = pos + rot @ anchor
-                frames[name] = (world_anchor, rot @ axis)
-                r = _axis_rotations(axis, q[name])
-                pos = world_anchor + (rot @ r) @ -anchor
-                rot = rot @ r
+                world_anchor = pos + np.einsum("nij,j->ni", rot, anchor)
+                frames[name] = (world_anchor, np.einsum("nij,j->ni", rot, axis))
+                rot = np.einsum("nij,njk->nik", rot, _axis_rotations(axis, q[name]))
+                pos = world_anchor - np.einsum("nij,j->ni", rot, anchor)
         return pos, rot, frames
 
 

@@ -29,14 +29,17 @@ EARLY = 4  # steps: seed 004 Sec. IV-A, "in the worst case, four time-steps earl
 
 @dataclass(frozen=True)
 class ThresholdEvaluator:
-    """``thresholds`` (3,) and ``unstable_above`` (3,) bools, for :data:`SIMPLE`'s features."""
+    """``thresholds`` (3,) and ``unstable_above`` (3,) bools, for :data:`SIMPLE`'s features;
+    unstable where ``every`` feature is past its threshold (the seed's rule) or, ``every=False``,
+    where any one is."""
 
     thresholds: Array
     unstable_above: npt.NDArray[np.bool_]
+    every: bool = True
 
     def unstable_features(self, features: Array) -> npt.NDArray[np.bool_]:
         past = np.where(self.unstable_above, features > self.thresholds, features < self.thresholds)
-        return np.asarray(np.all(past, axis=-1))
+        return np.asarray(np.all(past, axis=-1) if self.every else np.any(past, axis=-1))
 
     def stable(self, motors: npt.ArrayLike, touch: npt.ArrayLike, kinematics: HandKinematics | None = None
                ) -> npt.NDArray[np.bool_]:
@@ -45,12 +48,14 @@ class ThresholdEvaluator:
 
     def save(self, path: str | Path, card: PullCard) -> tuple[Path, Path]:
         return save_arrays(path, {"thresholds": self.thresholds, "unstable_above": self.unstable_above.astype(np.uint8)},
-                           card.model_copy(update={"settings": {**card.settings, "features": list(SIMPLE)}}))
+                           card.model_copy(update={"settings": {**card.settings, "features": list(SIMPLE),
+                                                                "every": self.every}}))
 
     @classmethod
     def load(cls, path: str | Path) -> tuple[ThresholdEvaluator, PullCard]:
         arrays, card = load_arrays(path, "thresholds")
-        return cls(arrays["thresholds"].astype(np.float64), arrays["unstable_above"].astype(bool)), card
+        return cls(arrays["thresholds"].astype(np.float64), arrays["unstable_above"].astype(bool),
+                   bool(card.settings.get("every", True))), card
 
 
 def first_flag(flags: npt.NDArray[np.bool_]) -> int:
@@ -90,14 +95,15 @@ def _regions(series: Sequence[tuple[Array, int]]) -> tuple[Array, Starts, Array,
 
 
 def fit_thresholds(series: Sequence[tuple[Array, int]], levels: int = 12) -> tuple[ThresholdEvaluator, int]:
-    """Grid search over ``levels`` quantile thresholds per feature and both sides of each;
-    ``series``: (features (T, 3), drop step or -1). Returns the evaluator and how many series it
-    judges right (successes never flagged; drops flagged first within ``EARLY`` steps before)."""
+    """Grid search over ``levels`` quantile thresholds per feature, both sides of each, and both
+    rules (every feature past, as the seed; any one); ``series``: (features (T, 3), drop step or
+    -1). Returns the evaluator and how many series it judges right (successes never flagged;
+    drops flagged first within ``EARLY`` steps before); the seed's rule wins ties."""
     early, e_start, window, w_start, success = _regions(series)
     pooled = np.concatenate([f for f, _ in series])
     grid = np.quantile(pooled, np.linspace(0.02, 0.98, levels), axis=0)  # (levels, 3)
     best_score, best = -1, ThresholdEvaluator(grid[0], np.zeros(3, dtype=bool))
-    for sides in itertools.product((False, True), repeat=3):
+    for every, sides in itertools.product((True, False), itertools.product((False, True), repeat=3)):
         above = np.array(sides)
 
         def past(x: Array, k: int, above: npt.NDArray[np.bool_] = above) -> npt.NDArray[np.bool_]:
@@ -105,8 +111,9 @@ def fit_thresholds(series: Sequence[tuple[Array, int]], levels: int = 12) -> tup
             t = grid[:, k, None]
             return np.asarray(v > t if above[k] else v < t)  # (levels, P); NaN pads are never past
 
-        def any_flag(x: Array, starts: Starts) -> npt.NDArray[np.bool_]:
-            flags = (past(x, 0)[:, None, None] & past(x, 1)[None, :, None] & past(x, 2)[None, None, :])
+        def any_flag(x: Array, starts: Starts, every: bool = every) -> npt.NDArray[np.bool_]:
+            a, b, c = past(x, 0)[:, None, None], past(x, 1)[None, :, None], past(x, 2)[None, None, :]
+            flags = (a & b & c) if every else (a | b | c)
             return np.asarray(np.logical_or.reduceat(flags, starts, axis=-1))
 
         good = ~any_flag(early, e_start) & (any_flag(window, w_start) | success)
@@ -114,5 +121,5 @@ def fit_thresholds(series: Sequence[tuple[Array, int]], levels: int = 12) -> tup
         k = np.unravel_index(int(np.argmax(score)), score.shape)
         if int(score[k]) > best_score:
             best_score = int(score[k])
-            best = ThresholdEvaluator(np.array([grid[k[0], 0], grid[k[1], 1], grid[k[2], 2]]), above)
+            best = ThresholdEvaluator(np.array([grid[k[0], 0], grid[k[1], 1], grid[k[2], 2]]), above, every)
     return best, best_score

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.pull.forward_model import ForwardModel, motor_range, subsample, train_forward_model
@@ -14,6 +15,7 @@ from handsdk.pull.stability import ThresholdEvaluator, detection_lead, fit_thres
 from handsdk.pull.svm import Samples, SvmEvaluator, backward_elimination, fit_svm
 from handsdk.pull.weights import PullCard, load_arrays
 
+torch.set_num_threads(1)  # small networks: threads only contend
 RNG = np.random.default_rng(0)
 GAIN = RNG.normal(0.0, 1.0, (14, 7))
 
@@ -32,7 +34,7 @@ def _series(n: int, length: int = 80) -> list[tuple[np.ndarray, np.ndarray]]:
 
 def test_forward_model_learns_a_known_touch_response_and_round_trips(tmp_path: Path) -> None:
     train, test = _series(40), _series(3)
-    model = train_forward_model(train, epochs=30)
+    model = train_forward_model(train, epochs=20)
     scale = model.scaling
     errors = []
     for q, h in test:
