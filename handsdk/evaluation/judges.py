@@ -20,13 +20,13 @@ from typing import Any
 from handsdk.controllers import task_label
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.tasks import Outcome
-from handsdk.sim.tasks.grasp_judge import FAILURES, failure_of, measures_of
+from handsdk.sim.tasks.grasp_judge import FAILURES, Tolerances, failure_of, measures_of
 
 HEAD = ["controller", "task", "protocol", "trials", "contacts judge", "full judge",
         *(f"full: {f}" for f in FAILURES)]
 
 
-def judge_rows(outcomes: Sequence[Outcome]) -> list[dict[str, Any]]:
+def judge_rows(outcomes: Sequence[Outcome], tolerances: Tolerances | None = None) -> list[dict[str, Any]]:
     """Per controller, task and protocol (in the order met): the trials that started from a
     grasp, successes under each judge, and the full judge's failures by criterion. Outcomes
     recorded before the measures were kept are left out."""
@@ -38,10 +38,10 @@ def judge_rows(outcomes: Sequence[Outcome]) -> list[dict[str, Any]]:
             groups.setdefault(key, []).append(o)
     rows = []
     for (controller, task, protocol), got in groups.items():
-        full = [failure_of(o, "full") for o in got]
+        full = [failure_of(o, "full", tolerances or Tolerances()) for o in got]
         rows.append({
             "controller": controller, "task_name": task, "protocol": protocol, "trials": len(got),
-            "contacts": sum(failure_of(o, "contacts") is None for o in got),
+            "contacts": sum(failure_of(o, "contacts", tolerances or Tolerances()) is None for o in got),
             "full": sum(f is None for f in full), "failures": {f: full.count(f) for f in FAILURES}})
     return rows
 
@@ -111,10 +111,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("outcomes", type=Path, nargs="+", help="outcomes.jsonl files of handsdk eval --out")
     parser.add_argument("--map", action="store_true", help="also draw each grid by the full judge's verdicts")
+    parser.add_argument("--angle-tolerance-deg", type=float, default=None, metavar="DEG",
+                        help="judge the pinch axis and the pad opposition with DEG instead of their tolerances")
     args = parser.parse_args(argv)
+    angle = args.angle_tolerance_deg
+    tolerances = Tolerances() if angle is None else Tolerances(pinch_axis=angle, opposition=angle)
     try:
         outcomes = [o for path in args.outcomes for o in read_outcomes(path)]
-        print(render(judge_rows(outcomes)))
+        print(render(judge_rows(outcomes, tolerances)))
         if args.map:
             print("\n" + failure_maps(outcomes))
     except ConfigurationError as err:

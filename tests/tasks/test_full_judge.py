@@ -161,6 +161,10 @@ def test_stored_outcomes_are_judged_again_side_by_side(centred_and_off: tuple[Ou
     assert (row["trials"], row["contacts"], row["full"]) == (2, 1, 1)
     assert row["failures"] == {"dropped": 0, "contacts": 1, "arrangement": 0, "joint limit": 0}
     assert main([str(path)]) == 0 and "| interpolation | push |" in capsys.readouterr().out
+    (strict,) = judge_rows(stored, Tolerances(pinch_axis=-1.0))  # no axis is within a negative angle
+    assert (strict["contacts"], strict["full"], strict["failures"]["arrangement"]) == (1, 0, 1)
+    assert main([str(path), "--angle-tolerance-deg", "-1"]) == 0
+    assert "| interpolation | push | - | 2 | 1 | 0 | 0 | 1 | 1 | 0 |" in capsys.readouterr().out  # no protocol: run_episode
     path.write_text("not json\n")
     assert main([str(path)]) == 2
 

@@ -274,7 +274,7 @@ def rejudge(outcome: Outcome, judge: JudgeName, tolerances: Tolerances = Toleran
     return dataclasses.replace(outcome, success=judged.success, reason=judged.reason)
 
 
-def failure_of(outcome: Outcome, judge: JudgeName) -> str | None:
+def failure_of(outcome: Outcome, judge: JudgeName, tolerances: Tolerances = Tolerances()) -> str | None:
     """Which criterion (:data:`FAILURES`) ``judge`` fails the outcome on; None: a success, and
     ``"no grasp"`` for a trial that never started."""
     if not outcome.grasped:
@@ -282,4 +282,4 @@ def failure_of(outcome: Outcome, judge: JudgeName) -> str | None:
     measures = measures_of(outcome)
     if measures is None:
         raise ConfigurationError("the outcome stored no grasp measures: run it again to judge it")
-    return verdict(measures, judge).failure
+    return verdict(measures, judge, tolerances).failure
