@@ -16,7 +16,7 @@ from handsdk.skills.regrasp import Regrasp
 
 
 def main(shape: str, size_mm: float) -> None:
-    skill = Regrasp(shape=shape)  # loads handsdk/models/weights/regrasp.{safetensors,json}
+    skill = Regrasp(shape=shape)  # loads handsdk/models/weights/regrasp/size.{safetensors,json}
 
     def make(trial: Trial, postures: RegraspPostures) -> Skill:
         return skill

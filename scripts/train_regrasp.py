@@ -1,4 +1,4 @@
-"""Rebuild the shipped regrasp network (``handsdk/models/weights/regrasp``): gather seed 000's
+"""Rebuild the shipped regrasp network (``handsdk/models/weights/regrasp/size``): gather seed 000's
 glove demonstrations on the simulated TWENDY-ONE (unless ``--demos`` has them), train the chosen
 variant, and write it into the package.
 

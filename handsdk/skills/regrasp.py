@@ -25,7 +25,8 @@ from handsdk.regrasp.policy import RegraspPolicy
 from handsdk.regrasp.size import GraspSizeEstimator, shape_code, size_code
 from handsdk.skills.base import DoneReason, Skill, SkillInfo
 
-WEIGHTS = Path(__file__).resolve().parents[1] / "models" / "weights" / "regrasp"
+# a folder of its own: the top of models/weights/ holds handsdk-controller cards only
+WEIGHTS = Path(__file__).resolve().parents[1] / "models" / "weights" / "regrasp" / "size"
 SETTLED_RAD = 0.004  # the network's targets moving less than this per time step count as stopped
 SETTLED_STEPS = 5  # time steps in a row
 LIMIT_MARGIN = 1e-5  # rad
@@ -34,7 +35,7 @@ MIN_DURATION = 1.5  # s before a stop counts (the start of the motion may be slo
 
 class Regrasp(Skill):
     """Args:
-        policy: a trained network (default: the package's ``models/weights/regrasp``).
+        policy: a trained network (default: the package's ``models/weights/regrasp/size``).
         estimator: the grasp size estimator (default: the TWENDY-ONE's kinematics).
         shape: the object's shape, for a policy that takes the shape code.
         period: s, the control period of the loop calling ``step``.
