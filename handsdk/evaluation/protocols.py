@@ -285,7 +285,12 @@ def evaluate(
         raise ConfigurationError("a watched evaluation (--view) runs in this process: leave out --workers"
                                  " and --ray-address")
     runner = TrialRunner(run_trial, by_label, usable, objects, config.encoder_error, watch)
+    asked = config.judge  # the episodes judge with the default; every outcome is judged as asked
+
+    def judged(o: Outcome) -> Outcome:
+        return rejudge(o, asked)
+
     outcomes = run_sweep(runnable, runner, runner.codec(), sweep, desc="handsdk eval", unit="episodes",
-                         quiet=quiet, on_result=on_outcome)
-    results.outcomes += [rejudge(o, config.judge) for o in outcomes]  # the episodes judge with the default
+                         quiet=quiet, on_result=None if on_outcome is None else lambda o: on_outcome(judged(o)))
+    results.outcomes += [judged(o) for o in outcomes]
     return results

@@ -204,7 +204,8 @@ def test_an_evaluation_reports_the_judge_it_was_asked_for(judge: str) -> None:
     from handsdk.evaluation.protocols import EvalConfig, evaluate, interpolation_controller
 
     config = EvalConfig(tasks=(1.0,), trials=2, seed=4, judge=judge)  # type: ignore[arg-type]
-    results = evaluate([interpolation_controller()], config, quiet=True)
-    assert len(results.outcomes) == 2
+    seen: list[Outcome] = []
+    results = evaluate([interpolation_controller()], config, quiet=True, on_outcome=seen.append)
+    assert len(results.outcomes) == 2 and seen == results.outcomes  # the live callback sees the same verdicts
     for o in results.outcomes:
         assert o.success == verdict(measures_of(o), judge).success  # type: ignore[arg-type]
