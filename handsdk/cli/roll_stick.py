@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--runs", type=int, default=10, help="runs per ratio / experiment (seed 003: 50, 30)")
     p.add_argument("--steps", type=int, default=5, help="moves of pose regulation (seed 003: 5)")
     p.add_argument("--seed", type=int, default=1000, help="of the start states (the data used 0)")
+    p.add_argument("--mode", default="refine", choices=("one-step", "refine", "plan"), help="the skill's choice")
     p.add_argument("--objects", nargs="+", default=list(NOVEL), choices=NOVEL, help="table3's objects")
     p.set_defaults(handler=run)
 
@@ -39,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from handsdk.roll_stick.planner import BeamPlanner
     from handsdk.roll_stick.scene import RollScene
     from handsdk.roll_stick.weights import load_dynamics, read_dynamics_card, shipped_dynamics_path
-    from handsdk.skills.roll_stick import RollGoal, RollStick
+    from handsdk.skills.roll_stick import GraspLostError, RollGoal, RollStick
 
     if args.runs < 1:
         raise ConfigurationError("--runs must be at least 1")
@@ -71,9 +72,13 @@ def run(args: argparse.Namespace) -> int:
             results = []
             for _ in range(args.runs):
                 put_back(scene, card.action_array(), rng)
-                skill = RollStick(chooser, lambda: scene.read().contact, mode="refine", max_moves=args.steps)
-                reason, reading = protocols.run_skill(scene, skill, RollGoal(0.0, 0.0))
-                results.append({"reason": reason.value, "error_mm": skill.error_mm(reading.contact)})
+                skill = RollStick(chooser, lambda: scene.read().contact, mode=args.mode, max_moves=args.steps)
+                try:
+                    reason, reading = protocols.run_skill(scene, skill, RollGoal(0.0, 0.0))
+                    results.append({"reason": reason.value, "error_mm": skill.error_mm(reading.contact),
+                                    "truth_mm": float(abs(complex(*scene.object_in_gel())))})
+                except GraspLostError:
+                    results.append({"reason": "grasp lost"})
             out[name] = results
         print(json.dumps({name: out[name]}, default=float))
     scene.close()

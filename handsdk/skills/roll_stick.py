@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handsdk.interfaces.camera import TactileCamera
-from handsdk.interfaces.errors import ConfigurationError
+from handsdk.interfaces.errors import ConfigurationError, HandsdkError
 from handsdk.interfaces.samples import JointTarget, Observation
 from handsdk.roll_stick.choice import ActionChooser
 from handsdk.roll_stick.model import angle_error
@@ -37,6 +37,10 @@ from handsdk.skills.base import DoneReason, Skill, SkillInfo
 from handsdk.tactile.digit_contact import DigitContact, DigitContactEstimator
 
 ContactSource = Callable[[], DigitContact]
+
+
+class GraspLostError(HandsdkError):
+    """The Digit no longer sees a grasp (strength below the threshold): nothing left to roll."""
 
 
 @dataclass(frozen=True)
@@ -114,9 +118,9 @@ class RollStick(Skill):
         self.last_contact = contact
         error = self.error_mm(contact)
         progress = 1.0 / (1.0 + error)
-        if contact.strength < self.chooser.grasp_strength:
-            raise ConfigurationError(f"RollStick: no grasp (strength {contact.strength:.2f} below "
-                                     f"{self.chooser.grasp_strength})")
+        if contact.strength < self.chooser.grasp_strength or not contact.in_contact:
+            raise GraspLostError(f"RollStick: no grasp (strength {contact.strength:.2f}, threshold "
+                                 f"{self.chooser.grasp_strength}; contact region seen: {contact.in_contact})")
         if error <= self.tolerance_mm:
             self._finish(DoneReason.GOAL_REACHED, progress)
             return

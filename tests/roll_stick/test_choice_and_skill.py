@@ -15,7 +15,7 @@ from handsdk.roll_stick.data import Transitions
 from handsdk.roll_stick.model import DynamicsEnsemble
 from handsdk.roll_stick.planner import BeamPlanner
 from handsdk.skills.base import DoneReason
-from handsdk.skills.roll_stick import RollGoal, RollStick
+from handsdk.skills.roll_stick import GraspLostError, RollGoal, RollStick
 from handsdk.tactile.digit_contact import DigitContact
 
 GRID = np.array([[a0, a1, 0, 0, 0, 0, 0] for a0 in np.linspace(-0.45, 0.45, 10) for a1 in (-0.2, 0.0, 0.45)])
@@ -107,5 +107,23 @@ def test_the_skill_times_out_and_checks_its_inputs(chooser: ActionChooser) -> No
         RollStick(chooser, lambda: contact(0.0), mode="fast")
     weak = RollStick(chooser, lambda: contact(2.0, strength=0.5))
     weak.reset(observation())
-    with pytest.raises(ConfigurationError, match="no grasp"):
+    with pytest.raises(GraspLostError, match="no grasp"):
         weak.step(observation())
+
+
+def test_the_shipped_skill_rolls_the_stick_to_the_centre_in_mujoco() -> None:
+    from handsdk.roll_stick.data import put_back
+    from handsdk.roll_stick.evaluation import run_skill
+    from handsdk.roll_stick.scene import RollScene
+    from handsdk.roll_stick.weights import read_dynamics_card, shipped_dynamics_path
+
+    scene = RollScene("stick")
+    actions = read_dynamics_card(shipped_dynamics_path()).action_array()
+    start = put_back(scene, actions, np.random.default_rng(6))  # a start 2 mm off the centre
+    skill = RollStick.pretrained(lambda: scene.read().contact, mode="one-step", max_moves=6)
+    reason, end = run_skill(scene, skill, RollGoal(0.0, 0.0))
+    assert abs(start.contact.y) > 1.5
+    assert reason is DoneReason.GOAL_REACHED and skill.error_mm(end.contact) <= 0.3
+    x, y = scene.object_in_gel()
+    assert np.hypot(x, y) < 0.5  # the ground truth agrees (mm)
+    scene.close()
