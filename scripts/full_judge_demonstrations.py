@@ -5,7 +5,8 @@ judge) against the one whose objective also holds the arrangement and the joint 
 (``arrangement_weight=ARRANGEMENT_WEIGHT``), both trying until a try passes the full judge with
 its contacts within the aim (the objective is all that differs); and the contact servo, which
 corrects during the motion (:class:`~handsdk.demonstrations.demonstrator.ContactServo`, one
-pass). All see the true object position; each offset's returned try is judged by the full judge::
+pass; ``servo-margin``: its targets kept ``MARGIN_AIM`` inside the joint limits). All see the
+true object position; each offset's returned try is judged by the full judge::
 
     .venv/bin/python scripts/full_judge_demonstrations.py                 # ring of +-5 mm, twist and push
     .venv/bin/python scripts/full_judge_demonstrations.py --ring-mm 2.5 --tries 6 --demonstrators servo
@@ -20,7 +21,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from handsdk.config import seed_rig_config
-from handsdk.demonstrations.demonstrator import ARRANGEMENT_WEIGHT, AdaptiveDemonstrator, ContactServo, ServoReference
+from handsdk.demonstrations.demonstrator import (
+    ARRANGEMENT_WEIGHT,
+    MARGIN_AIM,
+    AdaptiveDemonstrator,
+    ContactServo,
+    ServoGains,
+    ServoReference,
+)
 from handsdk.rig import Rig
 from handsdk.sim.tasks import run_episode
 from handsdk.skills.base import PUSH, TWIST
@@ -31,7 +39,8 @@ from handsdk.skills.postures import load_postures
 sys.path.insert(0, str(Path(__file__).parent))
 from fidelity_study import ring  # the same offsets as the fidelity study
 
-LABELS = {"contacts": "contacts and grip", "arrangement": "with arrangement", "servo": "contact servo"}
+LABELS = {"contacts": "contacts and grip", "arrangement": "with arrangement", "servo": "contact servo",
+          "servo-margin": "contact servo, targets 0.04 rad inside the limits"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -51,7 +60,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     with Rig.from_config(seed_rig_config(seed=0)) as rig:
         for name in args.tasks:
             task = TWIST if name == "twist" else PUSH
-            servo = ServoReference.measure(rig, postures, task) if "servo" in args.demonstrators else None
+            servos = {"servo", "servo-margin"} & set(args.demonstrators)
+            servo = ServoReference.measure(rig, postures, task) if servos else None
             for offset in ring(args.ring_mm):
                 plain = run_episode(rig, InterpolationSkill(postures, period=rig.period), postures, task, offset)
                 if plain.success or not plain.grasped:
@@ -59,8 +69,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 record = {"task": name, "offset_mm": [round(v * 1e3, 2) for v in offset[:2]],
                           "interpolation": plain.reason}
                 for label, kind in demonstrators.items():
-                    if servo is not None and kind == "servo":
-                        skill = ContactServo.for_rig(rig, postures, task, reference=servo)
+                    if servo is not None and kind in servos:
+                        gains = ServoGains(joint_margin=MARGIN_AIM if kind == "servo-margin" else 0.0)
+                        skill = ContactServo.for_rig(rig, postures, task, gains, reference=servo)
                         record[label] = run_episode(rig, skill, postures, task, offset).reason
                     else:
                         record[label] = adaptive[kind].demonstrate(rig, task, offset).outcome.reason

@@ -313,6 +313,9 @@ class ServoGains:
         correction stops growing and decays (``leak`` per step): correcting must not cost the
         grasp. Without it the correction winds up where the error cannot be removed (offsets
         towards the fingertips' tips) and opens the pinch.
+    joint_margin: rad the corrected index/thumb targets keep from the joint limits (0: none;
+        :data:`MARGIN_AIM` keeps them clear of the full judge's margin): a correction that would
+        drive a distal joint onto its stop stops there.
     """
 
     gain: float = 0.04
@@ -320,6 +323,7 @@ class ServoGains:
     max_correction: float = 0.6
     grip_fraction: float = 0.6
     leak: float = 0.98
+    joint_margin: float = 0.0  # rad the corrected targets keep from each joint's limits (0: none)
 
 
 @dataclass(frozen=True)
@@ -393,4 +397,8 @@ class ContactServo(InterpolationSkill):
                 self._correction = np.clip(self._correction - step, -g.max_correction, g.max_correction)
         target = np.array(nominal.positions, dtype=float)
         target[GOAL_JOINTS] += self._correction
+        if self.gains.joint_margin > 0:
+            margin = self.gains.joint_margin
+            target[GOAL_JOINTS] = np.clip(target[GOAL_JOINTS], allegro.LOWER[GOAL_JOINTS] + margin,
+                                          allegro.UPPER[GOAL_JOINTS] - margin)
         return JointTarget(target, timestamp=nominal.timestamp)

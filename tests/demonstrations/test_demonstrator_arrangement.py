@@ -66,3 +66,34 @@ def test_by_default_the_objective_is_the_contacts_and_grip() -> None:
     d = AdaptiveDemonstrator(POSTURES)
     error = np.array([0.001, 0.0, 0.0, 0.0, 0.3])
     assert np.array_equal(d.wanted(error), [0.001, 0.0, 0.0, 0.0, 0.0])
+
+
+class _FarOff:
+    """Ground truth with the object far off the reference contacts and a firm grip."""
+
+    def contacts(self) -> np.ndarray:
+        return np.array([0.05, 0.0, 0.0, 0.0])
+
+    def grip_force(self) -> float:
+        return 10.0
+
+
+@pytest.mark.parametrize("margin", [0.0, MARGIN_AIM])
+def test_the_servos_joint_margin_keeps_its_targets_off_the_limits(margin: float) -> None:
+    from types import SimpleNamespace
+
+    from handsdk.demonstrations.demonstrator import GOAL_JOINTS, ContactServo, ServoGains, ServoReference
+    from handsdk.hands import allegro
+
+    steps = 50
+    reference = ServoReference(np.zeros((steps, 4)), np.ones(steps), np.eye(4, 8))
+    servo = ContactServo(_FarOff(), POSTURES, reference, ServoGains(gain=1.0, joint_margin=margin))  # type: ignore[arg-type]
+    obs = SimpleNamespace(time=0.0)
+    servo.reset(obs, -1.0)  # type: ignore[arg-type]
+    for _ in range(steps):
+        target = servo.step(obs).positions[GOAL_JOINTS]  # type: ignore[arg-type]
+    lowest = float(np.min(target - allegro.LOWER[GOAL_JOINTS]))
+    if margin:
+        assert lowest >= margin - 1e-12  # the correction stops short of the limit
+    else:
+        assert lowest < 0  # the 0.6 rad correction drives index_0 past its limit
