@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -79,9 +80,10 @@ def full_posture(moving: FloatArray) -> FloatArray:
     return q
 
 
-def build_scene(object_name: str) -> tuple[mujoco.MjSpec, DigitFingertip, RollObject]:
-    """The scene's spec (not compiled), its Digit module and its object."""
-    config = SimConfig(fingertips={"thumb": "digit"})
+def build_scene(object_name: str, drive: Literal["pd", "torque"] = "pd") -> tuple[mujoco.MjSpec, DigitFingertip, RollObject]:
+    """The scene's spec (not compiled), its Digit module and its object; ``drive`` as
+    ``SimConfig.hand_drive`` (torque: the CAN emulator runs the driver's PD)."""
+    config = SimConfig(fingertips={"thumb": "digit"}, hand_drive=drive)
     hand = HANDS.create("allegro", config)
     spec = new_spec()
     spec.modelname = "roll_stick"
@@ -121,8 +123,9 @@ class RollScene:
         seed: of the Digit's sensor noise.
     """
 
-    def __init__(self, object_name: str = "stick", seed: int = 0) -> None:
-        spec, self.digit, self.object = build_scene(object_name)
+    def __init__(self, object_name: str = "stick", seed: int = 0, drive: Literal["pd", "torque"] = "pd") -> None:
+        spec, self.digit, self.object = build_scene(object_name, drive)
+        self.drive = drive
         self.object_name = object_name
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -173,10 +176,21 @@ class RollScene:
         point ``y`` m along the gel's y from its centre and its axis ``angle`` rad from the gel's
         x; then close and settle. The hand at rest, the object at rest (a manual put-back)."""
         q = full_posture(np.asarray(moving, dtype=float))
+        if self.drive != "pd":
+            raise ConfigurationError("place() and apply() drive PD targets; a torque-driven scene is placed "
+                                     "with put_object() and driven by its hand's driver")
+        self.put_object(q, y, angle)
+        self.data.ctrl[self._act] = q
+        self._target = q
+        mujoco.mj_forward(self.model, self.data)
+        return self.apply(q[list(MOVING)])
+
+    def put_object(self, q: FloatArray, y: float = 0.0, angle: float = 0.0) -> None:
+        """Reset the physics with the hand at ``q`` (16,) and the object between the fingertips
+        (as :meth:`place`), at rest, without stepping."""
         d = self.data
         mujoco.mj_resetData(self.model, d)
-        opened = q
-        d.qpos[self._qadr] = opened
+        d.qpos[self._qadr] = q
         mujoco.mj_kinematics(self.model, d)
         origin, axes = self.gel_frame()
         pad = self.index_pad_centre()
@@ -188,10 +202,7 @@ class RollScene:
         mujoco.mju_mat2Quat(quat, frame.ravel())
         d.qpos[self._free_q:self._free_q + 3] = grasp
         d.qpos[self._free_q + 3:self._free_q + 7] = quat
-        d.ctrl[self._act] = opened
-        self._target = opened
         mujoco.mj_forward(self.model, d)
-        return self.apply(q[list(MOVING)])
 
     def apply(self, moving: FloatArray) -> Reading:
         """Ramp the targets to posture ``moving`` (7,) rad, hold it, and read."""
@@ -212,6 +223,21 @@ class RollScene:
         self._target = np.asarray(target, dtype=float)
         self.data.ctrl[self._act] = self._target
         mujoco.mj_step(self.model, self.data, nstep=max(1, round(period / self.model.opt.timestep)))
+
+    # -- the CAN emulator's plant (torque drive) and clock ------------------------------------
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def now(self) -> float:
+        return float(self.data.time)
+
+    def set_hand_torques(self, torques: FloatArray) -> None:
+        """N*m on the 16 joints (a torque-driven scene)."""
+        self.data.ctrl[self._act] = torques
+
+    def step(self, n_physics_steps: int = 1) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=n_physics_steps)
 
     def hand_positions(self) -> FloatArray:
         """All 16 joint angles (rad), CAN order."""
