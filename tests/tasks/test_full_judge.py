@@ -176,6 +176,7 @@ def test_the_reference_arrangement_follows_the_world() -> None:
     postures = POSTURES.pressing_to(0.05)
     a = reference_arrangement(postures, 1.0, SimConfig())
     assert a is not None and reference_arrangement(postures, 1.0, SimConfig(seed=7)) == a  # seeds set aside
+    assert reference_arrangement(postures, 1.0, SimConfig(hand_drive="torque")) == a  # the CAN emulator's world
     assert np.isclose(np.linalg.norm(a.pinch_axis), 1.0) and 90.0 < a.opposition <= 180.0
 
 

@@ -19,8 +19,11 @@ from handsdk.skills.postures import Postures
 
 def reference_arrangement(postures: Postures, task: float, world: SimConfig) -> Arrangement | None:
     """The arrangement at the end of the centred interpolation trial of ``task`` on ``postures``
-    in ``world`` (its seed and encoder error set aside); None if that trial dropped the object."""
-    canonical = world.model_copy(update={"seed": 0, "sensors": world.sensors.model_copy(update={"encoder_error": 0.0})})
+    in ``world`` (its seed and encoder error set aside, and its PD run in the model: a world
+    driven by torques from outside, the CAN emulator's, runs the same law); None if that trial
+    dropped the object."""
+    canonical = world.model_copy(update={"seed": 0, "hand_drive": "pd",
+                                         "sensors": world.sensors.model_copy(update={"encoder_error": 0.0})})
     return _measured(postures.to_json(), round(task, 9), canonical.model_dump_json())
 
 
