@@ -39,3 +39,17 @@ def test_a_torque_driven_scene_is_not_placed_by_pd_targets() -> None:
     with pytest.raises(ConfigurationError, match="torque-driven"):
         scene.place(np.zeros(7))
     scene.close()
+
+
+def test_the_skill_closes_the_loop_through_both_drivers_and_their_emulators() -> None:
+    from handsdk.roll_stick.can_loop import emulated_digit
+
+    actions = read_dynamics_card(shipped_dynamics_path()).action_array()
+    scene = RollScene("stick", drive="torque")
+    with emulated_digit(scene) as (contact, lock):
+        skill = RollStick.pretrained(contact, mode="one-step", max_moves=5)
+        reason, _, hand = run_over_can(scene, skill, actions[10], RollGoal(0.0, 0.0), y=0.003,
+                                       channel="roll-stick-digit-test", lock=lock)
+    assert reason is DoneReason.GOAL_REACHED and hand.diagnostics.protocol_errors == 0
+    assert np.hypot(*scene.object_in_gel()) < 0.5  # mm, the physics agrees with the Digit driver's frames
+    scene.close()
