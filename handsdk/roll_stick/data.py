@@ -18,7 +18,6 @@ import numpy.typing as npt
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.roll_stick.scene import Reading, RollScene
-from handsdk.tactile.digit_contact import GRASP_STRENGTH
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -111,5 +110,3 @@ def collect(scene: RollScene, actions: FloatArray, n: int, seed: int = 0) -> Tra
         success=np.array([held(c) for _, _, c in rows]),
     )
 
-
-__all__ = ["GRASP_STRENGTH", "SIM_GRASP_STRENGTH", "Transitions", "collect", "held", "put_back"]

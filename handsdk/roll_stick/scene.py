@@ -138,7 +138,6 @@ class RollScene:
         self._index_tip = m.body(prefixed("index", "fingertip")).id
         self._object = m.body("object").id
         self._free_q = m.jnt_qposadr[m.joint("object_free").id]
-        self._free_d = m.jnt_dofadr[m.joint("object_free").id]
         self._substeps = round(RAMP / m.opt.timestep), round(SETTLE / m.opt.timestep)
         self.renderer = DigitRenderer(m, prefixed("thumb", self.digit.camera), self.digit.optics, None, seed)
         mujoco.mj_forward(m, self.data)
