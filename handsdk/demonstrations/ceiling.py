@@ -54,5 +54,5 @@ def ceiling_outcomes(correction_map: CorrectionMap, postures: Postures, task: st
             located = None if skill.located is None else skill.located.tolist()
             outcomes.append(dataclasses.replace(
                 outcome, controller="demonstrations at the " + ("estimated" if estimator else "true") + " offset",
-                extra={"offset_error": None if estimator else offset_error, "located": located}))
+                extra={**outcome.extra, "offset_error": None if estimator else offset_error, "located": located}))
     return outcomes

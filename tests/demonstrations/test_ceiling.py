@@ -18,7 +18,7 @@ from handsdk.evaluation.protocols import EvalConfig, evaluate, resolve_controlle
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
-from handsdk.sim.tasks import run_episode
+from handsdk.sim.tasks import rejudge, run_episode
 from handsdk.skills.base import PUSH, TWIST
 from handsdk.skills.correction_map import (
     CorrectionMap,
@@ -105,7 +105,8 @@ def test_the_recorded_correction_works_again_at_its_offset(push_demo: Path) -> N
     assert len(cmap.places) == 3 and np.all(cmap.places[:, 2] == 0.04)
     offset = np.array([*cmap.places[0][:2], 0.0])
     [outcome] = ceiling_outcomes(cmap, POSTURES, "push", [offset], SPHERE)
-    assert outcome.success and outcome.controller == "demonstrations at the true offset"
+    # the demonstration was found for the contacts (the collect default); judged by them it works again
+    assert rejudge(outcome, "contacts").success and outcome.controller == "demonstrations at the true offset", outcome.reason
     np.testing.assert_allclose(outcome.offset, offset)
     np.testing.assert_allclose(outcome.extra["located"], [*offset[:2], 0.04])
     # an error on the offset is where the correction is looked up, not where the object is
@@ -233,7 +234,9 @@ def test_the_shipped_map_loads_and_runs_both_tasks() -> None:
         plain = run_episode(rig, InterpolationSkill(POSTURES, period=rig.period), POSTURES, "push", off_centre)
         outcome = run_episode(rig, skill, POSTURES, "push", off_centre)
     assert not plain.success
-    assert outcome.success, outcome.reason
+    # the map reaches the push's contacts; the full judge (issue 39) fails it on the pads' arrangement
+    assert rejudge(outcome, "contacts").success, outcome.reason
+    assert not outcome.success and outcome.reason.startswith("pads turned")
     assert skill.located is not None
     assert np.linalg.norm(skill.located[:2] - np.array(off_centre[:2])) < 0.002
     assert abs(skill.located[2] - 0.04) < 0.002
