@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from handsdk.pull.demonstrations import Trial, gather, load_trials, save_trials, summary
+from handsdk.pull.demonstrations import Trial, gather, load_trials, save_trials, summary, with_drop_steps
 from handsdk.pull.evaluation import drop_detection, fitting_series, rollout_errors, series_view, split_trials
 from handsdk.pull.features import FEATURE_NAMES
 from handsdk.pull.figures import accuracy_figure, prediction_figure
@@ -58,6 +58,7 @@ def _forward(trials: list[Trial], task: str, args: argparse.Namespace, out: Path
     train_views = [series_view(model, t) for t in train]
     evaluator, right = fit_thresholds(fitting_series(train_views, predicted=False))
     detection = drop_detection(evaluator, fitting_series(test_views, predicted=True))
+    on_measured = drop_detection(evaluator, fitting_series(test_views, predicted=False))
     leads = [lead for lead in detection.leads]
     print(f"{task} forward model: {len(train)} training / {len(test)} test series; rollout error "
           f"{mean:.4f} +- {std:.4f} (scaled, 14 values; seed 0.0255 +- 0.0276)")
@@ -65,14 +66,17 @@ def _forward(trials: list[Trial], task: str, args: argparse.Namespace, out: Path
           f"unstable_above {evaluator.unstable_above.tolist()} rule {'every' if evaluator.every else 'any'}; fitted on measured training series "
           f"({right}/{len(train_views)} judged right); on predicted test series: {detection.within}/"
           f"{len(detection.leads)} drops flagged at the drop or <= 4 steps early, leads {leads}, "
-          f"{detection.false_alarms}/{detection.successes} successes falsely flagged")
+          f"{detection.false_alarms}/{detection.successes} successes falsely flagged; fed the measured test "
+          f"series instead: {on_measured.within}/{len(on_measured.leads)} drops in time, "
+          f"{on_measured.false_alarms}/{on_measured.successes} false alarms")
     data = {"series_train": len(train), "series_test": len(test), "size_m": sorted({t.info.size for t in trials}),
             "steps_total": int(sum(len(t.motors) for t in trials))}
     model.save(out / f"{task}_forward", PullCard(kind="forward_model", task=task, data=data,
                                                  metrics={"rollout_error_mean": mean, "rollout_error_std": std}))
     evaluator.save(out / f"{task}_thresholds", PullCard(kind="thresholds", task=task, data=data, metrics={
         "drops_within_4_steps": detection.within, "drops": len(detection.leads), "leads": leads,
-        "false_alarms": detection.false_alarms, "successes": detection.successes}))
+        "false_alarms": detection.false_alarms, "successes": detection.successes,
+        "measured_drops_within_4_steps": on_measured.within, "measured_false_alarms": on_measured.false_alarms}))
     if args.figures is not None:
         ok = next((v for v, t in zip(test_views, test, strict=True) if t.info.success), None)
         bad = next((v for v, t in zip(test_views, test, strict=True) if t.info.drop_step >= 0), None)
@@ -137,10 +141,10 @@ def _train(args: argparse.Namespace) -> None:
     out = args.weights
     for task in args.tasks:
         if args.forward:
-            series = load_trials(args.data / ("forward.npz" if task == "roll" else "pull.npz"))
+            series = with_drop_steps(load_trials(args.data / ("forward.npz" if task == "roll" else "pull.npz")))
             _forward(series, task, args, out)
         if args.svm:
-            _svm(load_trials(args.data / f"{task}.npz"), task, args, out)
+            _svm(with_drop_steps(load_trials(args.data / f"{task}.npz")), task, args, out)
 
 
 def main() -> None:

@@ -13,13 +13,14 @@ not successful, like just opening the hand." The simulated operator
 The stage places the sphere at the centre of the start pinch or 6 mm to either side (Sec. V).
 Every 10 ms step is kept as arrays (motors, the commanded motors, the 14-value touch state, the
 skin sums, whether both fingertips hold the sphere); each trial's outcome is judged by ground
-truth (:func:`handsdk.pull.tasks.succeeded`), and where the grasp was lost, the step it was lost.
+truth (:func:`handsdk.pull.tasks.succeeded`), and where the sphere fell, the step it began to.
 Saved as one ``.npz`` (no pickles): per-step arrays concatenated, trial boundaries and a JSON
 list of the trials' metadata.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections.abc import Iterator, Sequence
@@ -48,6 +49,7 @@ OPERATOR_DURATION = 3.0  # s of the operator's motion (seed 000 Sec. VI-B: "abou
 CLOSE_SCALE = (0.55, 1.6)  # a near miss goes this fraction of the way, uniform
 CLOSE_VARIABILITY = OperatorVariability(goal_jitter=0.15, duration_jitter=0.3)
 OPEN_BY = 0.6  # rad the index MP1 and thumb CM1 open in an intentional failure
+FALL = 0.02  # m below its start: the sphere was dropped (a sphere wedged off the fingertips is not)
 STEP_ARRAYS = ("motors", "commanded", "touch", "skin", "held", "object")
 
 
@@ -59,7 +61,7 @@ class TrialInfo:
     mode: str
     seed: int
     success: bool
-    drop_step: int  # first step the sphere is no longer held by both fingertips for good; -1: never
+    drop_step: int  # first step of the sphere's fall (:func:`drop_step`); -1: never
 
 
 @dataclass(frozen=True)
@@ -87,12 +89,20 @@ def operator_goal(mode: str, postures: RegraspPostures, rng: np.random.Generator
     raise ConfigurationError(f"unknown demonstration mode {mode!r}; known: {', '.join(MODES)}")
 
 
-def drop_step(holding: np.ndarray) -> int:
-    """The step after the last one that held, where the trial ends not holding; else -1."""
-    if holding.size == 0 or holding[-1]:
+def drop_step(object_height: np.ndarray, fall: float = FALL) -> int:
+    """The first step from which the sphere stays ``fall`` m or more below where it started
+    (it was dropped); -1 where it never falls (held, or wedged off the fingertips)."""
+    below = object_height <= object_height[0] - fall if object_height.size else np.zeros(0, dtype=bool)
+    if not below.size or not below[-1]:
         return -1
-    holds = np.flatnonzero(holding)
-    return int(holds[-1] + 1) if holds.size else 0
+    above = np.flatnonzero(~below)
+    return int(above[-1] + 1) if above.size else 0
+
+
+def with_drop_steps(trials: Sequence[Trial]) -> list[Trial]:
+    """The trials with their drop steps computed again from the recorded object heights."""
+    return [dataclasses.replace(t, info=dataclasses.replace(t.info, drop_step=drop_step(t.object[:, 2])))
+            for t in trials]
 
 
 def run_trial(rig: Rig, task: Task, size: float, offset: tuple[float, float, float], mode: str,
@@ -129,7 +139,7 @@ def run_trial(rig: Rig, task: Task, size: float, offset: tuple[float, float, flo
         operator.close()
     arrays = {k: np.array(v) for k, v in steps.items()}
     info = TrialInfo(task, size, offset, mode, seed, succeeded(task, world, arrays["object"][0]),
-                     drop_step(arrays["held"]))
+                     drop_step(arrays["object"][:, 2]))
     return Trial(info, **arrays)
 
 

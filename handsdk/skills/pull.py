@@ -31,6 +31,7 @@ from handsdk.skills.base import DoneReason, Skill, SkillInfo
 
 Mode = Literal["replan", "online"]
 REPLAN_TOLERANCE = 0.3  # scaled touch units: well past the forward model's rollout error
+REPLAN_INTERVAL = 20  # steps at least between two plans (the measured state needs time to follow)
 
 
 class PlannedManipulation(Skill):
@@ -39,18 +40,22 @@ class PlannedManipulation(Skill):
         goal: (7,) rad, the target grasp's index and thumb motors.
         mode: ``"replan"`` or ``"online"`` (above).
         hold: s the target is held before done; period: s, the control period.
+        replan_interval: steps at least between two plans; once the plan's last state (the
+            target) is reached, the skill holds it and plans no more.
     """
 
     name = "planned_manipulation"
 
     def __init__(self, planner: Planner, goal: npt.ArrayLike, mode: Mode = "replan",
                  replan_tolerance: float = REPLAN_TOLERANCE, hold: float = 0.5, period: float = 0.01,
-                 max_steps: int = 1000) -> None:
+                 max_steps: int = 1000, replan_interval: int = REPLAN_INTERVAL) -> None:
         super().__init__()
         if mode not in ("replan", "online"):
             raise ConfigurationError(f"unknown planning mode {mode!r}; known: replan, online")
         self.planner, self.goal, self.mode = planner, np.asarray(goal, dtype=float), mode
         self.replan_tolerance, self.hold, self.period, self.max_steps = replan_tolerance, hold, period, max_steps
+        self.replan_interval = replan_interval
+        self._since_plan = 0
         self.replans = 0
         self._plan: Plan | None = None
         self._k = 0
@@ -61,12 +66,12 @@ class PlannedManipulation(Skill):
     def reset(self, obs: Observation, task: str | float | None = None) -> None:
         reading = read_hand(obs)
         self._base = np.array(obs.hand.positions, dtype=float)
-        self._steps = self._held = self._k = self.replans = 0
+        self._steps = self._held = self._k = self.replans = self._since_plan = 0
         self._plan = self.planner.plan(reading.motors, reading.touch, self.goal) if self.mode == "replan" else None
         self._info = SkillInfo(task=0.0)
 
     def _departed(self, touch: np.ndarray) -> bool:
-        if self._plan is None or self._k >= len(self._plan.touch):
+        if self._plan is None or self._k >= len(self._plan.touch) - 1 or self._since_plan < self.replan_interval:
             return False
         s = self.planner.model.scaling
         return bool(np.max(np.abs(s.touch(touch) - s.touch(self._plan.touch[self._k]))) > self.replan_tolerance)
@@ -76,9 +81,10 @@ class PlannedManipulation(Skill):
         if self.mode == "online":
             nxt, _, _ = self.planner.next_state(reading.motors, reading.touch, self.goal)
             return nxt
+        self._since_plan += 1
         if self._plan is None or self._departed(reading.touch):
             self._plan = self.planner.plan(reading.motors, reading.touch, self.goal)
-            self._k = 0
+            self._k = self._since_plan = 0
             self.replans += 1
         self._k = min(self._k + 1, len(self._plan.motors) - 1)
         return np.asarray(self._plan.motors[self._k])

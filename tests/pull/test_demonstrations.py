@@ -15,10 +15,10 @@ from handsdk.sim.config import ObjectConfig
 from handsdk.sim.tasks.twendy_regrasp import regrasp_rig
 
 
-def test_drop_step_is_where_the_grasp_is_lost_for_good() -> None:
-    assert drop_step(np.array([True, True, False, True, False, False])) == 4
-    assert drop_step(np.array([True, False, True])) == -1  # held at the end
-    assert drop_step(np.array([False, False])) == 0
+def test_drop_step_is_where_the_sphere_starts_its_fall_for_good() -> None:
+    assert drop_step(np.array([0.2, 0.2, 0.17, 0.2, 0.15, 0.1])) == 4
+    assert drop_step(np.array([0.2, 0.17, 0.195])) == -1  # caught again
+    assert drop_step(np.array([0.2, 0.19, 0.185])) == -1  # sagged, not fallen
 
 
 def test_operator_goals_by_mode() -> None:

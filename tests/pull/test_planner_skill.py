@@ -84,7 +84,7 @@ def test_pull_follows_the_plan_to_the_target_and_holds_the_other_motors(mode: st
 
 def test_pull_replans_when_the_measured_touch_departs_from_the_prediction() -> None:
     planner = Planner(_unchanging_model(), lambda q, h: np.ones(len(q), dtype=bool), step=0.01)
-    skill = Pull(planner, GOAL, replan_tolerance=0.1)
+    skill = Pull(planner, GOAL, replan_tolerance=0.1, replan_interval=1)
     skill.reset(_observation(t1.HOME))
     skill.step(_observation(t1.HOME, force=0.0))
     assert skill.replans == 0
