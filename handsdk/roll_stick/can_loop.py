@@ -44,8 +44,9 @@ def run_over_can(scene: RollScene, skill: RollStick, start: np.ndarray, goal: Ro
     physics steps (shared with a Digit emulator rendering the scene from its own thread)."""
     stepping = lock if lock is not None else nullcontext()
     q = full_posture(start)
-    with stepping:
+    with stepping:  # parked while the driver handshakes: the emulator runs in real time then
         scene.put_object(q, y)
+        scene.park_object()
     emulator = AllegroCanEmulator(channel=channel, plant=scene)
     hand = AllegroCanHand("hand", AllegroCanConfig(interface="virtual", channel=channel, foreign_listen_s=0.0),
                           clock=scene)
@@ -56,6 +57,8 @@ def run_over_can(scene: RollScene, skill: RollStick, start: np.ndarray, goal: Ro
     finally:
         emulator.stop()
     try:
+        with stepping:
+            scene.put_object(q, y)
         hand.activate()
         hand.command(JointTarget(q))
         for _ in range(round(SETTLE / period)):

@@ -186,9 +186,11 @@ class RollScene:
 
     def put_object(self, q: FloatArray, y: float = 0.0, angle: float = 0.0) -> None:
         """Reset the physics with the hand at ``q`` (16,) and the object between the fingertips
-        (as :meth:`place`), at rest, without stepping."""
+        (as :meth:`place`), at rest, without stepping; the clock runs on."""
         d = self.data
+        now = d.time
         mujoco.mj_resetData(self.model, d)
+        d.time = now
         d.qpos[self._qadr] = q
         mujoco.mj_kinematics(self.model, d)
         origin, axes = self.gel_frame()
