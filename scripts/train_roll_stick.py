@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from handsdk.roll_stick.data import SIM_GRASP_STRENGTH, Transitions
-from handsdk.roll_stick.model import TrainConfig, test_errors, train
+from handsdk.roll_stick.model import TrainConfig, table1_errors, train
 from handsdk.roll_stick.weights import DynamicsCard, input_names, save_dynamics
 
 
@@ -38,7 +38,7 @@ def main() -> None:
     for torques, name in ((False, "dynamics"), (True, "dynamics_torque")):
         start = time.perf_counter()
         model = train(train_set, torques, config)
-        errors = test_errors(model, test_set, SIM_GRASP_STRENGTH)
+        errors = table1_errors(model, test_set, SIM_GRASP_STRENGTH)
         card = DynamicsCard(
             n_in=model.n_in, torques=torques, inputs=input_names(torques), grasp_strength=SIM_GRASP_STRENGTH,
             actions=actions.tolist(),
