@@ -57,13 +57,15 @@ def main() -> None:
     }
     for name, fn in parts.items():
         wall, cpu = _timed(fn, args.repeats)
-        print(f"{name}: {wall * 1e3:.2f} ms wall, {cpu * 1e3:.2f} ms CPU = {wall / CONTROL_PERIOD:.2f} control periods")
+        print(f"{name}: {wall * 1e3:.2f} ms wall, {cpu * 1e3:.2f} ms CPU = {wall / CONTROL_PERIOD:.2f} control "
+              f"periods in wall time, {cpu / CONTROL_PERIOD:.2f} in CPU time")
     w, c = time.perf_counter(), time.process_time()
     plan = planner.plan(start, touch, goal)
     wall, cpu = time.perf_counter() - w, time.process_time() - c
     motion = (len(plan.motors) - 1) * CONTROL_PERIOD
     print(f"whole plan: {len(plan.motors) - 1} steps ({motion:.2f} s of motion, reached {plan.reached}, "
-          f"{plan.blocked} blocked) in {wall:.2f} s wall, {cpu:.2f} s CPU = {wall / max(motion, 1e-9):.2f}x the motion")
+          f"{plan.blocked} blocked) in {wall:.2f} s wall, {cpu:.2f} s CPU = {wall / max(motion, 1e-9):.2f}x the motion "
+          f"in wall time, {cpu / max(motion, 1e-9):.2f}x in CPU time")
 
 
 if __name__ == "__main__":

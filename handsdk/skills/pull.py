@@ -79,7 +79,7 @@ class PlannedManipulation(Skill):
     def _next_motors(self, obs: Observation) -> np.ndarray:
         reading = read_hand(obs)
         if self.mode == "online":
-            nxt, _, _ = self.planner.next_state(reading.motors, reading.touch, self.goal)
+            nxt, _, _ = self.planner.next_state(reading.motors, reading.touch, self.goal, self._base[list(MOTORS)])
             return nxt
         self._since_plan += 1
         if self._plan is None or self._departed(reading.touch):

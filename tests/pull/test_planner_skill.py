@@ -31,12 +31,22 @@ def _band(motors: np.ndarray, touch: np.ndarray) -> np.ndarray:
     return np.asarray(np.abs(motors[:, 0] - START[0]) <= 0.015)
 
 
+def _off_line(plan_motors: np.ndarray) -> float:
+    d = GOAL - START
+    t = np.clip((plan_motors - START) @ d / (d @ d), 0, 1)
+    return float(np.max(np.linalg.norm(plan_motors - (START + t[:, None] * d), axis=1)))
+
+
 def test_greedy_search_walks_to_the_target_one_step_per_joint_at_a_time() -> None:
+    shortest = int(np.ceil(np.max(np.abs(GOAL - START)) / 0.01 - 1e-9)) - 1
+    straight = Planner(_unchanging_model(), lambda q, h: np.ones(len(q), dtype=bool), step=0.01, lead=1e6)
+    fastest = straight.plan(START, np.zeros(14), GOAL)
+    assert fastest.reached and fastest.blocked == 0 and len(fastest.motors) - 1 == shortest
     planner = Planner(_unchanging_model(), lambda q, h: np.ones(len(q), dtype=bool), step=0.01)
     plan = planner.plan(START, np.zeros(14), GOAL)
-    assert plan.reached and plan.blocked == 0
-    assert len(plan.motors) - 1 == int(np.ceil(np.max(np.abs(GOAL - START)) / 0.01 - 1e-9)) - 1
+    assert plan.reached and shortest <= len(plan.motors) - 1 <= 2 * shortest
     assert np.all(np.abs(np.diff(plan.motors, axis=0)) <= 0.01 + 1e-12)
+    assert _off_line(plan.motors) < _off_line(fastest.motors)  # it keeps nearer interpolation's line
     assert len(MOVES) == 3**7
 
 
