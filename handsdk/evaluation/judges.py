@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from handsdk.controllers import task_label
+from handsdk.evaluation.markdown import markdown_table
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.tasks import Outcome
 from handsdk.sim.tasks.grasp_judge import FAILURES, Tolerances, failure_of, measures_of
@@ -48,8 +49,6 @@ def judge_rows(outcomes: Sequence[Outcome], tolerances: Tolerances | None = None
 
 def render(rows: Sequence[dict[str, Any]]) -> str:
     """The rows as a markdown table."""
-    from handsdk.evaluation.report import markdown_table
-
     return markdown_table(HEAD, [[r["controller"], r["task_name"], r["protocol"], r["trials"], r["contacts"],
                                   r["full"], *(r["failures"][f] for f in FAILURES)] for r in rows])
 

@@ -24,6 +24,7 @@ import numpy.typing as npt
 
 from handsdk.evaluation.intervals import interval_text, wilson_interval
 from handsdk.evaluation.judges import judge_rows, report_section
+from handsdk.evaluation.markdown import markdown_table
 from handsdk.evaluation.protocols import Results, grid_axis
 from handsdk.evaluation.trials import BASELINE, task_label
 from handsdk.sim.tasks import Outcome
@@ -31,12 +32,6 @@ from handsdk.skills.grip_reflex import GRIP_FLOOR
 
 # Seed 002 Sec. V-A: positions with 3/3 successes, CNN-LSTM (architecture III).
 SEED002_GRID_33 = {"twist": 23, "push": 39}
-
-
-def markdown_table(head: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def _finite(value: Any) -> Any:

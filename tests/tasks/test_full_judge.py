@@ -174,9 +174,16 @@ def test_the_reference_arrangement_follows_the_world() -> None:
     from handsdk.sim.tasks.reference import reference_arrangement
 
     postures = POSTURES.pressing_to(0.05)
-    a = reference_arrangement(postures, 1.0, SimConfig())
-    assert a is not None and reference_arrangement(postures, 1.0, SimConfig(seed=7)) == a  # seeds set aside
-    assert reference_arrangement(postures, 1.0, SimConfig(hand_drive="torque")) == a  # the CAN emulator's world
+    made: list[PinchTask] = []
+
+    def contacts_task() -> PinchTask:
+        made.append(PinchTask(postures, 1.0, judge="contacts", measure_reference=False))
+        return made[-1]
+
+    a = reference_arrangement(postures, 1.0, SimConfig(), contacts_task)
+    assert a is not None and reference_arrangement(postures, 1.0, SimConfig(seed=7), contacts_task) == a  # seeds set aside
+    assert reference_arrangement(postures, 1.0, SimConfig(hand_drive="torque"), contacts_task) == a  # the CAN emulator's world
+    assert len(made) <= 1  # measured once, then kept
     assert np.isclose(np.linalg.norm(a.pinch_axis), 1.0) and 90.0 < a.opposition <= 180.0
 
 

@@ -8,13 +8,14 @@ Seed 000's regrasp on the simulated TWENDY-ONE is :mod:`~handsdk.sim.tasks.twend
 """
 
 from handsdk.sim.tasks.base import Task, world_of
-from handsdk.sim.tasks.episode import StepCallback, place_and_grasp, run_episode, trial_rig_config
+from handsdk.sim.tasks.episode import place_and_grasp, run_episode, trial_rig_config
 from handsdk.sim.tasks.grasp_judge import JUDGES, GraspMeasures, JudgeName, Verdict, failure_of, rejudge, verdict
 from handsdk.sim.tasks.outcome import ENCODER_ERROR, ENCODER_OFFSETS, Outcome
 from handsdk.sim.tasks.pinch import CONTACT_TOLERANCE, DROP_HEIGHT, PinchTask, pad_distance
+from handsdk.sim.tasks.trial import StepCallback, run_trial
 
 __all__ = [
     "CONTACT_TOLERANCE", "DROP_HEIGHT", "ENCODER_ERROR", "ENCODER_OFFSETS", "JUDGES", "GraspMeasures", "JudgeName",
     "Outcome", "PinchTask", "StepCallback", "Task", "Verdict", "failure_of", "pad_distance", "place_and_grasp",
-    "rejudge", "run_episode", "trial_rig_config", "verdict", "world_of",
+    "rejudge", "run_episode", "run_trial", "trial_rig_config", "verdict", "world_of",
 ]

@@ -17,7 +17,6 @@ filmstrip can follow the motion.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -25,17 +24,16 @@ import numpy as np
 import numpy.typing as npt
 
 from handsdk.config import seed_rig_config
-from handsdk.data.features import REACHED_START
-from handsdk.interfaces import JointTarget, Observation
+from handsdk.interfaces import Observation
 from handsdk.rig import Rig
 from handsdk.sim.config import ObjectConfig
+from handsdk.sim.tasks.base import Task
 from handsdk.sim.tasks.outcome import Outcome
 from handsdk.sim.tasks.pinch import PinchTask
+from handsdk.sim.tasks.trial import StepCallback, run_trial
 from handsdk.skills.base import Skill
 from handsdk.skills.grasp import Grasp
 from handsdk.skills.postures import Postures
-
-StepCallback = Callable[[Observation, JointTarget], object]
 
 
 def trial_rig_config(seed: int, obj: ObjectConfig, encoder_error: float = 0.0) -> dict[str, Any]:
@@ -54,43 +52,16 @@ def place_and_grasp(rig: Rig, postures: Postures, offset: npt.ArrayLike) -> npt.
     return Grasp(postures).run(rig)
 
 
-def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float | PinchTask = "twist",
+def run_episode(rig: Rig, skill: Skill, postures: Postures, task: str | float | Task = "twist",
                 offset: npt.ArrayLike = (0.0, 0.0, 0.0), max_steps: int | None = None,
                 on_step: StepCallback | None = None,
                 on_start: Callable[[Observation], None] | None = None) -> Outcome:
     """Run one trial of the :class:`~handsdk.sim.tasks.pinch.PinchTask` ``task`` on
-    ``postures`` (or of ``task`` itself, a task made with its own judge); returns its outcome.
+    ``postures`` (or of ``task`` itself, a task made with its own judge): :func:`run_trial`.
     The rig must be connected and active.
-
-    ``on_start`` sees the observation the skill is reset with; ``on_step`` each later one. With
-    ``postures.grasp_force``, the outcome's ``extra["start"]`` (``REACHED_START``) is the start
-    the close reached.
 
     Raises:
         ConfigurationError: ``task`` does not run on ``postures``, or the rig is not simulated.
     """
-    pinch = task if isinstance(task, PinchTask) else PinchTask(postures, task)
-    offset = np.asarray(offset, dtype=float)
-    pinch.place(rig, offset)
-    start = Grasp(postures).run(rig)
-    skill.start_from(start)
-    at_start = pinch.judge(rig, offset, 0, skill.name)
-    if at_start.dropped:  # nothing to manipulate: the offset is not a grasp
-        return dataclasses.replace(at_start, success=False, grasped=False, reason="no grasp")
-    obs = rig.observe()
-    if on_start is not None:
-        on_start(obs)
-    skill.reset(obs, pinch.parameter)
-    limit = max_steps or pinch.step_limit(rig.period)
-    steps = 0
-    while not skill.done and steps < limit:
-        sent = rig.hand.command(skill.step(obs))
-        if on_step is not None:
-            on_step(obs, sent)
-        rig.tick()
-        steps += 1
-        obs = rig.observe()
-    outcome = pinch.judge(rig, offset, steps, skill.name)
-    if postures.grasp_force is not None:  # recorded, so that training corrects the motion the skill ran
-        outcome.extra[REACHED_START] = start.tolist()
-    return outcome
+    chosen = task if isinstance(task, Task) else PinchTask(postures, task)
+    return run_trial(rig, skill, postures, chosen, offset, max_steps, on_step, on_start)

@@ -130,9 +130,11 @@ class PinchTask(Task):
         """The centred reference trial's arrangement in this world (None: not measured)."""
         if not self.measure_reference:
             return None
-        from handsdk.sim.tasks.reference import reference_arrangement  # it runs episodes of this task
+        from handsdk.sim.tasks.reference import reference_arrangement  # it runs a trial of this task
 
-        return reference_arrangement(self.postures, self.parameter, world.config)
+        return reference_arrangement(
+            self.postures, self.parameter, world.config,
+            lambda: PinchTask(self.postures, self.parameter, judge="contacts", measure_reference=False))
 
 
 def world_extra(world: World) -> dict[str, Any]:

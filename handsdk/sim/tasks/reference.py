@@ -9,36 +9,40 @@ world in a process (about a second) and kept.
 
 from __future__ import annotations
 
-import functools
+from collections.abc import Callable
 
 from handsdk.config import seed_rig_config
+from handsdk.rig import Rig
 from handsdk.sim.config import SimConfig
+from handsdk.sim.tasks.base import Task, world_of
 from handsdk.sim.tasks.grasp_judge import Arrangement, arrangement
+from handsdk.sim.tasks.trial import run_trial
+from handsdk.skills.interpolation import InterpolationSkill
 from handsdk.skills.postures import Postures
 
 
-def reference_arrangement(postures: Postures, task: float, world: SimConfig) -> Arrangement | None:
+def reference_arrangement(postures: Postures, task: float, world: SimConfig,
+                          contacts_task: Callable[[], Task]) -> Arrangement | None:
     """The arrangement at the end of the centred interpolation trial of ``task`` on ``postures``
     in ``world`` (its seed and encoder error set aside, and its PD run in the model: a world
     driven by torques from outside, the CAN emulator's, runs the same law); None if that trial
-    dropped the object."""
+    dropped the object. ``contacts_task`` makes the task the trial runs: the caller's own,
+    judged by the contacts alone and measuring no reference of its own."""
     canonical = world.model_copy(update={"seed": 0, "hand_drive": "pd",
                                          "sensors": world.sensors.model_copy(update={"encoder_error": 0.0})})
-    return _measured(postures.to_json(), round(task, 9), canonical.model_dump_json())
+    key = (postures.to_json(), round(task, 9), canonical.model_dump_json())
+    if key not in _MEASURED:
+        if len(_MEASURED) >= _KEEP:
+            _MEASURED.pop(next(iter(_MEASURED)))
+        _MEASURED[key] = _measure(postures, canonical, contacts_task())
+    return _MEASURED[key]
 
 
-@functools.lru_cache(maxsize=64)
-def _measured(postures_json: str, task: float, world_json: str) -> Arrangement | None:
-    import json
+_KEEP = 64  # reference trials kept per process
+_MEASURED: dict[tuple[str, float, str], Arrangement | None] = {}
 
-    from handsdk.rig import Rig
-    from handsdk.sim.tasks.base import world_of
-    from handsdk.sim.tasks.episode import run_episode
-    from handsdk.sim.tasks.pinch import PinchTask
-    from handsdk.skills.interpolation import InterpolationSkill
 
-    postures = Postures.from_dict(json.loads(postures_json))
-    with Rig.from_config(seed_rig_config(**json.loads(world_json))) as rig:
-        outcome = run_episode(rig, InterpolationSkill(postures), postures,
-                              PinchTask(postures, task, judge="contacts", measure_reference=False))
+def _measure(postures: Postures, world: SimConfig, task: Task) -> Arrangement | None:
+    with Rig.from_config(seed_rig_config(**world.model_dump())) as rig:
+        outcome = run_trial(rig, InterpolationSkill(postures), postures, task)
         return None if outcome.dropped else arrangement(world_of(rig))
