@@ -165,7 +165,10 @@ def run_demo(out: Path, task: str = "twist", object_name: str = "sphere_40",
         {label: [asdict(r[i]) for r in rows] for i, label in enumerate(factories)}, indent=1))
     summary = ", ".join(f"{label} {sum(r[i].success for r in rows)}/{len(rows)}"
                         for i, label in enumerate(factories))
-    print(f"succeeded: {summary}; picture: {picture}; tables: {out / 'outcomes.md'} "
+    by_contacts = ", ".join(f"{sum(rejudge(r[i], 'contacts').success for r in rows)}/{len(rows)}"
+                            for i in range(len(factories)))
+    print(f"succeeded (full judge): {summary}; by the contacts alone: {by_contacts}; "
+          f"picture: {picture}; tables: {out / 'outcomes.md'} "
           f"({time.perf_counter() - start:.1f} s)")
     return rows
 
