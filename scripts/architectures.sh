@@ -74,8 +74,9 @@ lane 1 & b=$!
 wait_all $a $b
 
 # Seed 002's table on the solved start without the grip reflex, as the papers ran; seed 001's
-# likewise. A single-task network runs only the task it was trained on.
-protocol="--grasp-force-n 0 --grip-reflex-n 0 --seed 0 --trials $trials --quiet"
+# likewise; judged by the contacts, as results.md's architecture tables were (JUDGE=full for the
+# seeds' full judge). A single-task network runs only the task it was trained on.
+protocol="--grasp-force-n 0 --grip-reflex-n 0 --judge ${JUDGE:-contacts} --seed 0 --trials $trials --quiet"
 evaluate() {  # NAME EVAL-ARGS...: handsdk eval into NAME, unless already there
   local name=$1; shift
   [ -f "$name/results.json" ] || $handsdk eval "$@" $protocol --out "$name" > "$name.log" 2>&1 \
