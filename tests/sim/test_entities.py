@@ -7,6 +7,7 @@ import sys
 import mujoco
 import numpy as np
 import pytest
+from sim_helpers import pinched_world
 
 from handsdk.interfaces.errors import ConfigurationError
 from handsdk.sim.config import SimConfig
@@ -14,9 +15,7 @@ from handsdk.sim.entities.base import FingertipModule, new_spec
 from handsdk.sim.entities.ft_sensor import add_ft_sensor
 from handsdk.sim.entities.registry import FINGERTIPS, HANDS
 from handsdk.sim.world import World
-from handsdk.skills.postures import load_postures
 
-POSTURES = load_postures("sphere_40")
 CAPSULE_MASS = 0.02  # kg
 
 
@@ -51,18 +50,9 @@ def capsule():
     FINGERTIPS.unregister("test_capsule")
 
 
-def pinched(config: SimConfig) -> World:
-    world = World(config)
-    world.define_stage_frame(POSTURES.start)
-    world.reset(POSTURES.start, object_position=world.stage_to_world([0, 0, 0]))
-    for _ in range(30):
-        world.set_hand_targets(POSTURES.start)
-        world.step_control()
-    return world
-
 
 def test_a_new_fingertip_module_is_a_class_and_a_configuration_line(capsule):
-    world = pinched(SimConfig.ideal(fingertips={"index": capsule, "thumb": "uskin"}))
+    world = pinched_world(SimConfig.ideal(fingertips={"index": capsule, "thumb": "uskin"}))
     assert isinstance(world.fingertips["index"], CapsuleTip)
     contacts = world.contacts("index")
     assert contacts and {c.geom for c in contacts} == {"shell"}

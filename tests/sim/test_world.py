@@ -1,21 +1,9 @@
 import numpy as np
 import pytest
+from sim_helpers import POSTURES, pinched_world
 
 from handsdk.sim.config import SimConfig
 from handsdk.sim.world import World
-from handsdk.skills.postures import load_postures
-
-POSTURES = load_postures("sphere_40")
-
-
-def pinched_world(config: SimConfig) -> World:
-    world = World(config)
-    world.define_stage_frame(POSTURES.start)
-    world.reset(POSTURES.start, object_position=world.stage_to_world([0, 0, 0]))
-    for _ in range(30):
-        world.set_hand_targets(POSTURES.start)
-        world.step_control()
-    return world
 
 
 def test_control_period_must_be_whole_physics_steps():
